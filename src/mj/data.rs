@@ -1,0 +1,346 @@
+//! [`Data`]: an owned `mjData` tied to its [`Model`].
+
+use std::ptr::NonNull;
+
+use super::model::{Model, ObjKind};
+use super::{MjError, handlers, sys};
+
+/// Simulation state and workspace for one model. Borrowing the model makes it impossible for the
+/// data to outlive it.
+#[derive(Debug)]
+pub struct Data<'m> {
+    raw: NonNull<sys::mjData>,
+    model: &'m Model,
+    poisoned: bool,
+}
+
+// SAFETY: the data is exclusively owned, it only refers to its model (which is `Sync`), and
+// MuJoCo keeps no thread-affine state in it; moving it to another thread is sound. It is not
+// `Sync`: even read-only MuJoCo queries use the data's internal stack.
+unsafe impl Send for Data<'_> {}
+
+impl Drop for Data<'_> {
+    fn drop(&mut self) {
+        // SAFETY: `raw` came from `mj_makeData`, is owned by this value alone and freed once.
+        unsafe { sys::mj_deleteData(self.raw.as_ptr()) }
+    }
+}
+
+const WARNING_NAMES: [&str; sys::mjNWARNING as usize] = [
+    "INERTIA",
+    "CONTACTFULL",
+    "CNSTRFULL",
+    "VGEOMFULL",
+    "BADQPOS",
+    "BADQVEL",
+    "BADQACC",
+    "BADCTRL",
+];
+
+/// Slices over `mjData` arrays; each length is written once, next to the field.
+macro_rules! data_arrays {
+    ($( $(#[$doc:meta])* $field:ident, $field_mut:ident : $elem:ty, $count:ident; )*) => {
+        impl Data<'_> {
+            $(
+                $(#[$doc])*
+                pub fn $field(&self) -> &[$elem] {
+                    let n = self.model.$count();
+                    // SAFETY: `mj_makeData` allocates `$field` with `$count` rows of the layout
+                    // `$elem`, and it lives as long as the data borrowed here.
+                    unsafe { std::slice::from_raw_parts(self.d().$field as *const $elem, n) }
+                }
+                /// Mutable view of the same array.
+                pub fn $field_mut(&mut self) -> &mut [$elem] {
+                    let n = self.model.$count();
+                    // SAFETY: as above; `&mut self` makes the access exclusive.
+                    unsafe { std::slice::from_raw_parts_mut(self.d_mut().$field as *mut $elem, n) }
+                }
+            )*
+        }
+    };
+}
+
+data_arrays! {
+    /// Joint positions (rad for hinges).
+    qpos, qpos_mut: f64, nq;
+    /// Joint velocities (rad/s).
+    qvel, qvel_mut: f64, nv;
+    /// Joint accelerations (rad/s²); input of [`Data::inverse`].
+    qacc, qacc_mut: f64, nv;
+    /// Actuator controls (N m for the shipped torque motors).
+    ctrl, ctrl_mut: f64, nu;
+    /// Applied generalized forces (N m); persists across steps.
+    qfrc_applied, qfrc_applied_mut: f64, nv;
+    /// Applied Cartesian force and torque per body, `[fx, fy, fz, tx, ty, tz]` in the world
+    /// frame, acting at the body's centre of mass (`xipos`); persists across steps.
+    xfrc_applied, xfrc_applied_mut: [f64; 6], nbody;
+    /// Bias forces C(q, q̇) q̇ + g(q) (N m), from the velocity stage.
+    qfrc_bias, qfrc_bias_mut: f64, nv;
+    /// Passive forces (damping, springs) (N m).
+    qfrc_passive, qfrc_passive_mut: f64, nv;
+    /// Actuator forces (N m).
+    qfrc_actuator, qfrc_actuator_mut: f64, nv;
+    /// Net unconstrained force: passive − bias + applied + actuator + Jᵀ xfrc (N m).
+    qfrc_smooth, qfrc_smooth_mut: f64, nv;
+    /// Constraint forces (contacts, friction loss, limits) (N m).
+    qfrc_constraint, qfrc_constraint_mut: f64, nv;
+    /// Output of [`Data::inverse`] (N m).
+    qfrc_inverse, qfrc_inverse_mut: f64, nv;
+    /// Sensor outputs.
+    sensordata, sensordata_mut: f64, nsensordata;
+    /// Body frame origins (m, world).
+    xpos, xpos_mut: [f64; 3], nbody;
+    /// Body centres of mass (m, world).
+    xipos, xipos_mut: [f64; 3], nbody;
+    /// Site positions (m, world).
+    site_xpos, site_xpos_mut: [f64; 3], nsite;
+}
+
+impl<'m> Data<'m> {
+    /// Allocates data for `model`, in the model's default state (`qpos0`, zero velocity).
+    ///
+    /// # Errors
+    /// [`MjError::Engine`] when MuJoCo cannot allocate.
+    pub fn new(model: &'m Model) -> Result<Data<'m>, MjError> {
+        // SAFETY: the model is valid; an allocation failure is reported through `mju_error`,
+        // which the guard turns into an error.
+        let raw = handlers::guard(|| unsafe { sys::mj_makeData(model.raw()) })?;
+        let raw = NonNull::new(raw)
+            .ok_or_else(|| MjError::Engine("mj_makeData returned no data".to_string()))?;
+        Ok(Data {
+            raw,
+            model,
+            poisoned: false,
+        })
+    }
+
+    /// The model this data belongs to.
+    pub fn model(&self) -> &'m Model {
+        self.model
+    }
+
+    fn d(&self) -> &sys::mjData {
+        // SAFETY: `raw` is valid for the lifetime of `self`.
+        unsafe { self.raw.as_ref() }
+    }
+
+    fn d_mut(&mut self) -> &mut sys::mjData {
+        // SAFETY: `raw` is valid and `&mut self` makes the access exclusive.
+        unsafe { self.raw.as_mut() }
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.d().time
+    }
+
+    /// Sets the simulation time (s).
+    pub fn set_time(&mut self, t: f64) {
+        self.d_mut().time = t;
+    }
+
+    /// Resets to the model's default state (`mj_resetData`): time 0, `qpos0`, zero velocity,
+    /// inputs cleared. Clears a poisoned state.
+    pub fn reset(&mut self) {
+        // SAFETY: model and data are valid and belong together; reset cannot fail.
+        unsafe { sys::mj_resetData(self.model.raw(), self.raw.as_ptr()) };
+        self.poisoned = false;
+    }
+
+    /// Runs one MuJoCo entry point with the error guard, the poison flag and the warning check.
+    fn call(&mut self, f: unsafe extern "C-unwind" fn(*const sys::mjModel, *mut sys::mjData)) -> Result<(), MjError> {
+        let (m, d) = (self.model.raw(), self.raw.as_ptr());
+        // SAFETY: `m` and `d` are valid and belong together (the data was made from this model,
+        // which it borrows). An engine error unwinds out of `f` and is caught by the guard.
+        self.guarded(|| unsafe { f(m, d) })
+    }
+
+    /// Runs `f` (a MuJoCo call on this data) under the error guard, then checks warnings.
+    fn guarded<R>(&mut self, f: impl FnOnce() -> R) -> Result<R, MjError> {
+        if self.poisoned {
+            return Err(MjError::Poisoned);
+        }
+        let time = self.time();
+        match handlers::guard(f) {
+            Ok(r) => {
+                self.check_warnings(time)?;
+                Ok(r)
+            }
+            Err(e) => {
+                // The C stack mark was not restored on the way out: the data must be reset.
+                self.poisoned = true;
+                Err(e)
+            }
+        }
+    }
+
+    /// Velocity of an object, `[angular(3), linear(3)]`, at the object's position, in the world
+    /// orientation (`flg_local = 0`) or the object's own (`mj_objectVelocity`). Valid kinds are
+    /// bodies (at the COM) and sites; any other kind is an engine error.
+    ///
+    /// # Errors
+    /// [`MjError::IdOutOfRange`], [`MjError::Engine`] for an unsupported kind.
+    pub fn object_velocity(&mut self, kind: ObjKind, id: usize, local: bool) -> Result<[f64; 6], MjError> {
+        self.model.check_id(kind, id)?;
+        let (m, d) = (self.model.raw(), self.raw.as_ptr());
+        let mut res = [0.0; 6];
+        let out = res.as_mut_ptr();
+        // SAFETY: the id is checked against its kind's count, `out` points at 6 doubles on our
+        // stack; a kind MuJoCo does not support raises `mju_error`, which the guard catches.
+        self.guarded(|| unsafe { sys::mj_objectVelocity(m, d, kind.raw(), id as i32, out, local as i32) })?;
+        Ok(res)
+    }
+
+    fn check_warnings(&mut self, time: f64) -> Result<(), MjError> {
+        let mut raised = None;
+        for (i, w) in self.d_mut().warning.iter_mut().enumerate() {
+            if w.number > 0 {
+                raised.get_or_insert(i);
+                w.number = 0;
+            }
+        }
+        match raised {
+            None => Ok(()),
+            Some(i) => Err(MjError::Warning {
+                kind: WARNING_NAMES[i],
+                time,
+                message: handlers::take_warning()
+                    .unwrap_or_else(|| format!("warning {} raised", WARNING_NAMES[i])),
+            }),
+        }
+    }
+
+    /// Advances the simulation by one time step with the model's integrator (`mj_step`).
+    ///
+    /// # Errors
+    /// [`MjError::Warning`] when MuJoCo flags the state as unstable (it has then reset the data:
+    /// nothing after the error is the continuation of the run), [`MjError::Engine`], or
+    /// [`MjError::Poisoned`].
+    pub fn step(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_step)
+    }
+
+    /// First half of a step: position and velocity stages, their sensors (`mj_step1`).
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn step1(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_step1)
+    }
+
+    /// Second half of a step: always integrates with Euler, whatever the model says
+    /// (`mj_step2`).
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn step2(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_step2)
+    }
+
+    /// Computes all derived quantities for the current state without integrating (`mj_forward`).
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn forward(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_forward)
+    }
+
+    /// Inverse dynamics for the current `qpos`, `qvel` and `qacc`, into `qfrc_inverse`
+    /// (`mj_inverse`).
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn inverse(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_inverse)
+    }
+
+    /// Dense joint-space mass matrix M(q), row-major `nv × nv` (`mj_fullM` of `qM`). Needs the
+    /// position stage of the current state ([`Data::forward`]).
+    ///
+    /// # Errors
+    /// [`MjError::LengthMismatch`] if `dst.len() != nv²`.
+    pub fn mass_matrix_into(&self, dst: &mut [f64]) -> Result<(), MjError> {
+        let nv = self.model.nv();
+        if dst.len() != nv * nv {
+            return Err(MjError::LengthMismatch {
+                what: "mass matrix buffer",
+                expected: nv * nv,
+                got: dst.len(),
+            });
+        }
+        // SAFETY: `dst` holds nv² doubles (checked), `qM` is the model-sized sparse inertia of
+        // this data; `mj_fullM` only reads the model and `qM`.
+        unsafe { sys::mj_fullM(self.model.raw(), dst.as_mut_ptr(), self.d().qM) };
+        Ok(())
+    }
+
+    fn check_jac(&self, jacp: &[f64]) -> Result<(), MjError> {
+        let n = 3 * self.model.nv();
+        if jacp.len() != n {
+            return Err(MjError::LengthMismatch {
+                what: "translational Jacobian buffer (3 × nv, row-major)",
+                expected: n,
+                got: jacp.len(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Translational Jacobian of a site, row-major `3 × nv` (`mj_jacSite`). Needs the position
+    /// stage of the current state.
+    ///
+    /// # Errors
+    /// [`MjError::IdOutOfRange`] or [`MjError::LengthMismatch`].
+    pub fn jac_site_into(&mut self, site: usize, jacp: &mut [f64]) -> Result<(), MjError> {
+        self.model.check_id(ObjKind::Site, site)?;
+        self.check_jac(jacp)?;
+        let (m, d) = (self.model.raw(), self.raw.as_ptr());
+        // SAFETY: ids and buffer length are checked above; the rotational part is not requested
+        // (NULL is allowed); the call only reads positions and writes `jacp`.
+        unsafe { sys::mj_jacSite(m, d, jacp.as_mut_ptr(), std::ptr::null_mut(), site as i32) };
+        Ok(())
+    }
+
+    /// Translational Jacobian of a world point rigidly attached to `body`, row-major `3 × nv`
+    /// (`mj_jac`). Needs the position stage of the current state.
+    ///
+    /// # Errors
+    /// [`MjError::IdOutOfRange`] or [`MjError::LengthMismatch`].
+    pub fn jac_point_into(&mut self, body: usize, point: [f64; 3], jacp: &mut [f64]) -> Result<(), MjError> {
+        self.model.check_id(ObjKind::Body, body)?;
+        self.check_jac(jacp)?;
+        let (m, d) = (self.model.raw(), self.raw.as_ptr());
+        // SAFETY: ids and buffer length are checked above; `point` is a 3-vector on our stack.
+        unsafe {
+            sys::mj_jac(m, d, jacp.as_mut_ptr(), std::ptr::null_mut(), point.as_ptr(), body as i32)
+        };
+        Ok(())
+    }
+
+    /// Adds the generalized force of a world-frame force and torque acting at world `point` on
+    /// `body` into `qfrc_applied` (`mj_applyFT`). Needs the position stage of the current state.
+    ///
+    /// # Errors
+    /// [`MjError::IdOutOfRange`].
+    pub fn apply_ft(&mut self, body: usize, point: [f64; 3], force: [f64; 3], torque: [f64; 3]) -> Result<(), MjError> {
+        self.model.check_id(ObjKind::Body, body)?;
+        let (m, d) = (self.model.raw(), self.raw.as_ptr());
+        // SAFETY: the body id is checked; `qfrc_applied` is this data's nv-vector, which
+        // `mj_applyFT` only adds into; the other inputs are 3-vectors on our stack.
+        unsafe {
+            sys::mj_applyFT(m, d, force.as_ptr(), torque.as_ptr(), point.as_ptr(), body as i32, (*d).qfrc_applied)
+        };
+        Ok(())
+    }
+
+    /// Computes the position-dependent quantities only (`mj_kinematics` then `mj_comPos`), e.g. to
+    /// refresh `xpos`/`site_xpos` after `mj_step`, which leaves them describing the state before
+    /// the step.
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn kinematics(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_kinematics)?;
+        self.call(sys::mj_comPos)
+    }
+}

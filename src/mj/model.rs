@@ -1,0 +1,527 @@
+//! [`Model`]: an owned, compiled `mjModel`.
+
+use std::ffi::{CStr, CString, c_char, c_int};
+use std::path::Path;
+use std::ptr::NonNull;
+
+use super::{MjError, handlers, sys};
+
+/// Object kinds that can be looked up by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjKind {
+    /// A body (`<body>`; id 0 is the world).
+    Body,
+    /// A joint.
+    Joint,
+    /// A site.
+    Site,
+    /// An actuator.
+    Actuator,
+    /// A sensor.
+    Sensor,
+    /// A geom.
+    Geom,
+}
+
+impl ObjKind {
+    pub(super) fn raw(self) -> c_int {
+        (match self {
+            ObjKind::Body => sys::mjOBJ_BODY,
+            ObjKind::Joint => sys::mjOBJ_JOINT,
+            ObjKind::Site => sys::mjOBJ_SITE,
+            ObjKind::Actuator => sys::mjOBJ_ACTUATOR,
+            ObjKind::Sensor => sys::mjOBJ_SENSOR,
+            ObjKind::Geom => sys::mjOBJ_GEOM,
+        }) as c_int
+    }
+
+    /// Lower-case name used in messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            ObjKind::Body => "body",
+            ObjKind::Joint => "joint",
+            ObjKind::Site => "site",
+            ObjKind::Actuator => "actuator",
+            ObjKind::Sensor => "sensor",
+            ObjKind::Geom => "geom",
+        }
+    }
+}
+
+/// MuJoCo joint types (`mjtJoint`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// 6-DOF free joint.
+    Free,
+    /// 3-DOF ball joint.
+    Ball,
+    /// Prismatic joint.
+    Slide,
+    /// Revolute joint.
+    Hinge,
+}
+
+impl JointKind {
+    /// Lower-case MJCF keyword.
+    pub fn label(self) -> &'static str {
+        match self {
+            JointKind::Free => "free",
+            JointKind::Ball => "ball",
+            JointKind::Slide => "slide",
+            JointKind::Hinge => "hinge",
+        }
+    }
+}
+
+/// Numerical integrators of MuJoCo 2.2 (`mjtIntegrator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// Semi-implicit Euler (MuJoCo's default).
+    Euler,
+    /// Fourth-order Runge-Kutta.
+    Rk4,
+    /// Implicit in velocity.
+    Implicit,
+}
+
+impl Integrator {
+    /// Name as written in MJCF (`Euler`, `RK4`, `implicit`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Integrator::Euler => "Euler",
+            Integrator::Rk4 => "RK4",
+            Integrator::Implicit => "implicit",
+        }
+    }
+}
+
+/// An owned, compiled MuJoCo model.
+#[derive(Debug)]
+pub struct Model {
+    raw: NonNull<sys::mjModel>,
+}
+
+// SAFETY: `Model` owns its `mjModel` exclusively; MuJoCo never mutates a model through the
+// `const mjModel*` its simulation functions take, and every method that mutates it takes
+// `&mut self`. Moving it to another thread or sharing `&Model` between threads is therefore safe.
+unsafe impl Send for Model {}
+// SAFETY: see the `Send` impl: shared access is read-only.
+unsafe impl Sync for Model {}
+
+impl Drop for Model {
+    fn drop(&mut self) {
+        // SAFETY: `raw` came from `mj_loadXML`, is owned by this value alone and is freed once.
+        unsafe { sys::mj_deleteModel(self.raw.as_ptr()) }
+    }
+}
+
+pub(super) fn version_string() -> String {
+    // SAFETY: `mj_versionString` returns a pointer to a static NUL-terminated string.
+    unsafe { CStr::from_ptr(sys::mj_versionString()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn check_version() -> Result<(), MjError> {
+    // SAFETY: `mj_version` has no preconditions.
+    let library = unsafe { sys::mj_version() };
+    let header = sys::mjVERSION_HEADER as i32;
+    if library != header {
+        return Err(MjError::VersionMismatch { library, header });
+    }
+    Ok(())
+}
+
+/// Size of the error buffer handed to the loader.
+const ERR_LEN: usize = 1000;
+
+fn load(path: &CStr, vfs: *const sys::mjVFS, source_name: &str) -> Result<Model, MjError> {
+    check_version()?;
+    handlers::install();
+    let mut err: [c_char; ERR_LEN] = [0; ERR_LEN];
+    // SAFETY: `path` is NUL-terminated, `vfs` is null or a VFS initialised by the caller, and
+    // `err` is a writable buffer of the length passed. Parse errors never reach `mju_error`
+    // (the loader catches them internally), so this call does not unwind.
+    let raw = unsafe { sys::mj_loadXML(path.as_ptr(), vfs, err.as_mut_ptr(), ERR_LEN as c_int) };
+    // SAFETY: the loader NUL-terminates `err` (it was zeroed, so it is terminated in any case).
+    let text = unsafe { CStr::from_ptr(err.as_ptr()) }
+        .to_string_lossy()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" | ");
+    match NonNull::new(raw) {
+        Some(raw) => Ok(Model { raw }),
+        None => Err(MjError::Load {
+            source_name: source_name.to_string(),
+            message: if text.is_empty() {
+                "MuJoCo returned no model and no message".to_string()
+            } else {
+                text
+            },
+        }),
+    }
+}
+
+impl Model {
+    /// Loads and compiles an MJCF file.
+    ///
+    /// # Errors
+    /// [`MjError::Load`] with MuJoCo's own message (which names the line or object), or
+    /// [`MjError::VersionMismatch`].
+    pub fn from_xml(path: impl AsRef<Path>) -> Result<Model, MjError> {
+        let path = path.as_ref();
+        let shown = path.display().to_string();
+        if !path.is_file() {
+            return Err(MjError::Load {
+                source_name: shown,
+                message: "file not found (or not a regular file)".to_string(),
+            });
+        }
+        let c = CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MjError::Load {
+            source_name: shown.clone(),
+            message: "path contains a NUL byte".to_string(),
+        })?;
+        load(&c, std::ptr::null(), &shown)
+    }
+
+    /// Compiles an MJCF document held in memory, through MuJoCo's virtual file system. The
+    /// document must not include other files.
+    ///
+    /// # Errors
+    /// As [`Model::from_xml`].
+    pub fn from_xml_str(xml: &str) -> Result<Model, MjError> {
+        const NAME: &str = "model.xml";
+        let load_err = |message: String| MjError::Load {
+            source_name: "<in-memory MJCF>".to_string(),
+            message,
+        };
+        let size = c_int::try_from(xml.len())
+            .map_err(|_| load_err("document larger than 2 GiB".to_string()))?;
+        let cname = CString::new(NAME).expect("constant has no NUL");
+        // mjVFS is ~2 MB: keep it on the heap.
+        let mut vfs: Box<std::mem::MaybeUninit<sys::mjVFS>> = Box::new_uninit();
+        // SAFETY: `mj_defaultVFS` fully initialises the struct it is given.
+        unsafe { sys::mj_defaultVFS(vfs.as_mut_ptr()) };
+        // SAFETY: initialised just above.
+        let mut vfs: Box<sys::mjVFS> = unsafe { vfs.assume_init() };
+        // SAFETY: `vfs` is an initialised VFS and `cname` is NUL-terminated.
+        let rc = unsafe { sys::mj_makeEmptyFileVFS(&mut *vfs, cname.as_ptr(), size) };
+        if rc != 0 {
+            // SAFETY: the VFS is initialised; deleting frees whatever it allocated.
+            unsafe { sys::mj_deleteVFS(&mut *vfs) };
+            return Err(load_err(format!("MuJoCo's VFS refused the file (code {rc})")));
+        }
+        // SAFETY: `mj_findFileVFS` only reads the initialised VFS.
+        let idx = unsafe { sys::mj_findFileVFS(&*vfs, cname.as_ptr()) };
+        let result = if idx < 0 {
+            Err(load_err("MuJoCo's VFS lost the file".to_string()))
+        } else {
+            let dst = vfs.filedata[idx as usize] as *mut u8;
+            // SAFETY: `mj_makeEmptyFileVFS` allocated `size` = `xml.len()` bytes at `dst`, and
+            // the regions cannot overlap (one is ours, one is MuJoCo's fresh allocation).
+            unsafe { std::ptr::copy_nonoverlapping(xml.as_ptr(), dst, xml.len()) };
+            load(&cname, &*vfs, "<in-memory MJCF>")
+        };
+        // SAFETY: frees the buffers allocated by `mj_makeEmptyFileVFS`; the model does not keep
+        // references into the VFS after loading.
+        unsafe { sys::mj_deleteVFS(&mut *vfs) };
+        result
+    }
+
+    pub(super) fn raw(&self) -> *const sys::mjModel {
+        self.raw.as_ptr()
+    }
+
+    fn m(&self) -> &sys::mjModel {
+        // SAFETY: `raw` is a valid model for the lifetime of `self`.
+        unsafe { self.raw.as_ref() }
+    }
+
+    fn m_mut(&mut self) -> &mut sys::mjModel {
+        // SAFETY: `raw` is valid and `&mut self` guarantees exclusive access.
+        unsafe { self.raw.as_mut() }
+    }
+
+    /// Number of generalized coordinates.
+    pub fn nq(&self) -> usize {
+        self.m().nq as usize
+    }
+    /// Number of degrees of freedom.
+    pub fn nv(&self) -> usize {
+        self.m().nv as usize
+    }
+    /// Number of actuators.
+    pub fn nu(&self) -> usize {
+        self.m().nu as usize
+    }
+    /// Number of bodies, including the world (id 0).
+    pub fn nbody(&self) -> usize {
+        self.m().nbody as usize
+    }
+    /// Number of joints.
+    pub fn njnt(&self) -> usize {
+        self.m().njnt as usize
+    }
+    /// Number of sites.
+    pub fn nsite(&self) -> usize {
+        self.m().nsite as usize
+    }
+    /// Number of geoms.
+    pub fn ngeom(&self) -> usize {
+        self.m().ngeom as usize
+    }
+    /// Number of sensors.
+    pub fn nsensor(&self) -> usize {
+        self.m().nsensor as usize
+    }
+    /// Length of `sensordata`.
+    pub fn nsensordata(&self) -> usize {
+        self.m().nsensordata as usize
+    }
+
+    /// Physics time step (s).
+    pub fn timestep(&self) -> f64 {
+        self.m().opt.timestep
+    }
+    /// Sets the physics time step (s).
+    pub fn set_timestep(&mut self, dt: f64) {
+        self.m_mut().opt.timestep = dt;
+    }
+    /// Gravity vector (m/s², world frame).
+    pub fn gravity(&self) -> [f64; 3] {
+        self.m().opt.gravity
+    }
+    /// Sets the gravity vector (m/s², world frame).
+    pub fn set_gravity(&mut self, g: [f64; 3]) {
+        self.m_mut().opt.gravity = g;
+    }
+    /// The integrator `mj_step` uses.
+    pub fn integrator(&self) -> Integrator {
+        match self.m().opt.integrator as u32 {
+            sys::mjINT_RK4 => Integrator::Rk4,
+            sys::mjINT_IMPLICIT => Integrator::Implicit,
+            _ => Integrator::Euler,
+        }
+    }
+    /// Selects the integrator `mj_step` uses.
+    pub fn set_integrator(&mut self, i: Integrator) {
+        self.m_mut().opt.integrator = match i {
+            Integrator::Euler => sys::mjINT_EULER,
+            Integrator::Rk4 => sys::mjINT_RK4,
+            Integrator::Implicit => sys::mjINT_IMPLICIT,
+        } as c_int;
+    }
+
+    fn count(&self, kind: ObjKind) -> usize {
+        match kind {
+            ObjKind::Body => self.nbody(),
+            ObjKind::Joint => self.njnt(),
+            ObjKind::Site => self.nsite(),
+            ObjKind::Actuator => self.nu(),
+            ObjKind::Sensor => self.nsensor(),
+            ObjKind::Geom => self.ngeom(),
+        }
+    }
+
+    /// The name of object `id`, if it has one.
+    pub fn name(&self, kind: ObjKind, id: usize) -> Option<String> {
+        if id >= self.count(kind) {
+            return None;
+        }
+        // SAFETY: the model is valid and `id` was checked against the object count.
+        let p = unsafe { sys::mj_id2name(self.raw(), kind.raw(), id as c_int) };
+        if p.is_null() {
+            return None;
+        }
+        // SAFETY: a non-null result points into the model's NUL-terminated name buffer.
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+
+    /// All names of one kind (unnamed objects are skipped).
+    pub fn names(&self, kind: ObjKind) -> Vec<String> {
+        (0..self.count(kind))
+            .filter_map(|i| self.name(kind, i))
+            .collect()
+    }
+
+    /// Looks an object up by name.
+    ///
+    /// # Errors
+    /// [`MjError::NameNotFound`], listing the names of that kind that exist.
+    pub fn id(&self, kind: ObjKind, name: &str) -> Result<usize, MjError> {
+        let not_found = || MjError::NameNotFound {
+            kind: kind.label(),
+            name: name.to_string(),
+            available: self.names(kind),
+        };
+        let c = CString::new(name).map_err(|_| not_found())?;
+        // SAFETY: the model is valid and `c` is NUL-terminated.
+        let id = unsafe { sys::mj_name2id(self.raw(), kind.raw(), c.as_ptr()) };
+        usize::try_from(id).map_err(|_| not_found())
+    }
+
+    /// Returns an error unless `id < count(kind)`.
+    pub fn check_id(&self, kind: ObjKind, id: usize) -> Result<(), MjError> {
+        let count = self.count(kind);
+        if id < count {
+            Ok(())
+        } else {
+            Err(MjError::IdOutOfRange {
+                kind: kind.label(),
+                id,
+                count,
+            })
+        }
+    }
+
+    /// Type of joint `j`.
+    ///
+    /// # Panics
+    /// If `j >= njnt` (a programmer error: ids come from the model).
+    pub fn joint_kind(&self, j: usize) -> JointKind {
+        match self.jnt_type()[j] as u32 {
+            sys::mjJNT_FREE => JointKind::Free,
+            sys::mjJNT_BALL => JointKind::Ball,
+            sys::mjJNT_SLIDE => JointKind::Slide,
+            _ => JointKind::Hinge,
+        }
+    }
+}
+
+/// Read-only (and, for tunable physical parameters, writable) views of the model's arrays. Each
+/// length is written once, next to the field, from the model's own counts.
+macro_rules! model_arrays {
+    ($( $(#[$doc:meta])* $field:ident : $elem:ty, $count:ident; )*) => {
+        impl Model {
+            $(
+                $(#[$doc])*
+                pub fn $field(&self) -> &[$elem] {
+                    let n = self.$count();
+                    // SAFETY: MuJoCo allocates `$field` with `$count` rows of exactly the
+                    // element layout `$elem` (a scalar or a fixed-size row of mjtNum/int), and
+                    // the buffer lives as long as the model borrowed here.
+                    unsafe { std::slice::from_raw_parts(self.m().$field as *const $elem, n) }
+                }
+            )*
+        }
+    };
+}
+
+macro_rules! model_arrays_mut {
+    ($( $(#[$doc:meta])* $name:ident => $field:ident : $elem:ty, $count:ident; )*) => {
+        impl Model {
+            $(
+                $(#[$doc])*
+                pub fn $name(&mut self) -> &mut [$elem] {
+                    let n = self.$count();
+                    // SAFETY: as for the read-only view; `&mut self` makes the access exclusive,
+                    // and no data is stepping on this model while it is borrowed mutably.
+                    unsafe { std::slice::from_raw_parts_mut(self.m_mut().$field as *mut $elem, n) }
+                }
+            )*
+        }
+    };
+}
+
+model_arrays! {
+    /// Parent body id of each body.
+    body_parentid: i32, nbody;
+    /// Number of joints of each body.
+    body_jntnum: i32, nbody;
+    /// First joint id of each body (-1: none).
+    body_jntadr: i32, nbody;
+    /// Body frame position in the parent frame (m).
+    body_pos: [f64; 3], nbody;
+    /// Body frame orientation in the parent frame (w, x, y, z).
+    body_quat: [f64; 4], nbody;
+    /// COM position in the body frame (m).
+    body_ipos: [f64; 3], nbody;
+    /// Principal inertia frame orientation in the body frame.
+    body_iquat: [f64; 4], nbody;
+    /// Body mass (kg).
+    body_mass: f64, nbody;
+    /// Principal inertia about the COM (kg m²).
+    body_inertia: [f64; 3], nbody;
+    /// Joint type (`mjtJoint` as int).
+    jnt_type: i32, njnt;
+    /// Body id of each joint.
+    jnt_bodyid: i32, njnt;
+    /// First qpos address of each joint.
+    jnt_qposadr: i32, njnt;
+    /// First dof address of each joint.
+    jnt_dofadr: i32, njnt;
+    /// Whether each joint is limited.
+    jnt_limited: u8, njnt;
+    /// Joint anchor in the body frame (m).
+    jnt_pos: [f64; 3], njnt;
+    /// Joint axis in the body frame.
+    jnt_axis: [f64; 3], njnt;
+    /// Joint stiffness (N m/rad).
+    jnt_stiffness: f64, njnt;
+    /// Dry friction of each dof (N m).
+    dof_frictionloss: f64, nv;
+    /// Armature (rotor inertia) of each dof (kg m²).
+    dof_armature: f64, nv;
+    /// Viscous damping of each dof (N m s/rad).
+    dof_damping: f64, nv;
+    /// Body id of each site.
+    site_bodyid: i32, nsite;
+    /// Site position in its body frame (m).
+    site_pos: [f64; 3], nsite;
+    /// Transmission type of each actuator (`mjtTrn`).
+    actuator_trntype: i32, nu;
+    /// Transmission target ids of each actuator.
+    actuator_trnid: [i32; 2], nu;
+    /// Gear of each actuator.
+    actuator_gear: [f64; 6], nu;
+    /// Whether each actuator's control is clamped.
+    actuator_ctrllimited: u8, nu;
+    /// Body id of each geom.
+    geom_bodyid: i32, ngeom;
+    /// Contact type bits of each geom.
+    geom_contype: i32, ngeom;
+    /// Contact affinity bits of each geom.
+    geom_conaffinity: i32, ngeom;
+    /// Sensor type (`mjtSensor`).
+    sensor_type: i32, nsensor;
+    /// Sensorized object id.
+    sensor_objid: i32, nsensor;
+    /// Sensor output dimension.
+    sensor_dim: i32, nsensor;
+    /// Sensor address in `sensordata`.
+    sensor_adr: i32, nsensor;
+    /// Reference configuration: a hinge turns its body by `qpos - qpos0`.
+    qpos0: f64, nq;
+}
+
+model_arrays_mut! {
+    /// Body masses, for in-memory perturbation (kg).
+    body_mass_mut => body_mass: f64, nbody;
+    /// Principal inertias, for in-memory perturbation (kg m²).
+    body_inertia_mut => body_inertia: [f64; 3], nbody;
+    /// COM positions, for in-memory perturbation (m, body frame).
+    body_ipos_mut => body_ipos: [f64; 3], nbody;
+    /// Dof damping, for in-memory perturbation (N m s/rad).
+    dof_damping_mut => dof_damping: f64, nv;
+    /// Dof dry friction, for in-memory perturbation (N m).
+    dof_frictionloss_mut => dof_frictionloss: f64, nv;
+    /// Dof armature, for in-memory perturbation (kg m²).
+    dof_armature_mut => dof_armature: f64, nv;
+}
+
+impl Model {
+    /// Whether `actuator` is a joint-transmission motor, and if so on which joint.
+    pub fn actuator_joint(&self, actuator: usize) -> Option<usize> {
+        let trn = *self.actuator_trntype().get(actuator)?;
+        if trn as u32 != sys::mjTRN_JOINT {
+            return None;
+        }
+        usize::try_from(self.actuator_trnid()[actuator][0]).ok()
+    }
+
+    /// `mjtSensor` code of a force sensor (for matching `sensor_type`).
+    pub const SENSOR_FORCE: i32 = sys::mjSENS_FORCE as i32;
+}
