@@ -14,3 +14,35 @@ pub mod analytic;
 pub mod mj;
 pub mod mjcf;
 
+pub mod verify;
+
+/// Runs `$body` with the const generic `$N` set to the runtime chain size `$n` (2 to 6 links);
+/// anything else evaluates `$other`.
+#[macro_export]
+macro_rules! with_chain_size {
+    ($n:expr, $N:ident => $body:expr, _ => $other:expr) => {
+        match $n {
+            2 => {
+                const $N: usize = 2;
+                $body
+            }
+            3 => {
+                const $N: usize = 3;
+                $body
+            }
+            4 => {
+                const $N: usize = 4;
+                $body
+            }
+            5 => {
+                const $N: usize = 5;
+                $body
+            }
+            6 => {
+                const $N: usize = 6;
+                $body
+            }
+            _ => $other,
+        }
+    };
+}

@@ -29,7 +29,10 @@ fn planar3_has_the_documented_structure() {
 fn missing_file_is_an_error_naming_the_path() {
     let e = Model::from_xml("models/does-not-exist.xml").unwrap_err();
     let s = e.to_string();
-    assert!(s.contains("models/does-not-exist.xml") && s.contains("not found"), "{s}");
+    assert!(
+        s.contains("models/does-not-exist.xml") && s.contains("not found"),
+        "{s}"
+    );
 }
 
 #[test]
@@ -37,7 +40,10 @@ fn malformed_xml_returns_mujocos_text_with_line() {
     let e = Model::from_xml_str("<mujoco>\n<worldbody>\n<body>\n</mujoco>").unwrap_err();
     let s = e.to_string();
     assert!(matches!(e, MjError::Load { .. }), "{e:?}");
-    assert!(s.contains("XML") && s.to_lowercase().contains("line number=3"), "{s}");
+    assert!(
+        s.contains("XML") && s.to_lowercase().contains("line number=3"),
+        "{s}"
+    );
 }
 
 #[test]
@@ -51,7 +57,10 @@ fn inertia_mujoco_rejects_is_reported_with_object_and_line() {
   </worldbody>
 </mujoco>"#;
     let s = Model::from_xml_str(xml).unwrap_err().to_string();
-    assert!(s.contains("A + B >= C") && s.contains("bad") && s.contains("line = 3"), "{s}");
+    assert!(
+        s.contains("A + B >= C") && s.contains("bad") && s.contains("line = 3"),
+        "{s}"
+    );
 }
 
 #[test]
@@ -81,7 +90,10 @@ fn engine_error_becomes_a_rust_error_and_poisons_the_data() {
     let mut d = Data::new(&m).unwrap();
     d.forward().unwrap();
     let e = d.object_velocity(ObjKind::Joint, 0, false).unwrap_err();
-    assert!(matches!(&e, MjError::Engine(msg) if msg.contains("object type")), "{e:?}");
+    assert!(
+        matches!(&e, MjError::Engine(msg) if msg.contains("object type")),
+        "{e:?}"
+    );
     assert_eq!(d.step().unwrap_err(), MjError::Poisoned);
     d.reset();
     d.step().unwrap();
@@ -99,7 +111,11 @@ fn instability_reset_is_reported_not_silent() {
     let t = d.time();
     d.qvel_mut()[1] = f64::INFINITY;
     match d.step().unwrap_err() {
-        MjError::Warning { kind, time, message } => {
+        MjError::Warning {
+            kind,
+            time,
+            message,
+        } => {
             assert_eq!(kind, "BADQVEL");
             assert_eq!(time, t);
             assert!(message.contains("QVEL"), "{message}");
@@ -118,9 +134,26 @@ fn slices_have_model_sizes() {
     assert_eq!(d.sensordata().len(), 0);
     let mut wrong = vec![0.0; 8];
     let e = d.mass_matrix_into(&mut wrong).unwrap_err();
-    assert!(matches!(e, MjError::LengthMismatch { expected: 9, got: 8, .. }));
+    assert!(matches!(
+        e,
+        MjError::LengthMismatch {
+            expected: 9,
+            got: 8,
+            ..
+        }
+    ));
     let e = d.jac_site_into(7, &mut [0.0; 9]).unwrap_err();
-    assert!(matches!(e, MjError::IdOutOfRange { id: 7, count: 1, .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            MjError::IdOutOfRange {
+                id: 7,
+                count: 1,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
 }
 
 /// xfrc_applied acts at a body's centre of mass. The `ee` body carries an explicit inertial at
@@ -133,9 +166,13 @@ fn xfrc_on_ee_body_equals_tip_jacobian_transpose_force() {
     let ee = m.id(ObjKind::Body, "ee").unwrap();
     let tip = m.id(ObjKind::Site, "tip").unwrap();
     let elbow = m.id(ObjKind::Body, "elbow").unwrap();
-    for (k, q) in [[0.3, 0.5, -0.2], [1.022148, 1.609267, -2.631415], [-2.0, 0.1, 2.9]]
-        .iter()
-        .enumerate()
+    for (k, q) in [
+        [0.3, 0.5, -0.2],
+        [1.022148, 1.609267, -2.631415],
+        [-2.0, 0.1, 2.9],
+    ]
+    .iter()
+    .enumerate()
     {
         d.qpos_mut().copy_from_slice(q);
         d.qvel_mut().copy_from_slice(&[0.2, -0.1, 0.4]);

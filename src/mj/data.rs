@@ -148,7 +148,10 @@ impl<'m> Data<'m> {
     }
 
     /// Runs one MuJoCo entry point with the error guard, the poison flag and the warning check.
-    fn call(&mut self, f: unsafe extern "C-unwind" fn(*const sys::mjModel, *mut sys::mjData)) -> Result<(), MjError> {
+    fn call(
+        &mut self,
+        f: unsafe extern "C-unwind" fn(*const sys::mjModel, *mut sys::mjData),
+    ) -> Result<(), MjError> {
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
         // SAFETY: `m` and `d` are valid and belong together (the data was made from this model,
         // which it borrows). An engine error unwinds out of `f` and is caught by the guard.
@@ -180,14 +183,21 @@ impl<'m> Data<'m> {
     ///
     /// # Errors
     /// [`MjError::IdOutOfRange`], [`MjError::Engine`] for an unsupported kind.
-    pub fn object_velocity(&mut self, kind: ObjKind, id: usize, local: bool) -> Result<[f64; 6], MjError> {
+    pub fn object_velocity(
+        &mut self,
+        kind: ObjKind,
+        id: usize,
+        local: bool,
+    ) -> Result<[f64; 6], MjError> {
         self.model.check_id(kind, id)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
         let mut res = [0.0; 6];
         let out = res.as_mut_ptr();
         // SAFETY: the id is checked against its kind's count, `out` points at 6 doubles on our
         // stack; a kind MuJoCo does not support raises `mju_error`, which the guard catches.
-        self.guarded(|| unsafe { sys::mj_objectVelocity(m, d, kind.raw(), id as i32, out, local as i32) })?;
+        self.guarded(|| unsafe {
+            sys::mj_objectVelocity(m, d, kind.raw(), id as i32, out, local as i32)
+        })?;
         Ok(res)
     }
 
@@ -306,13 +316,25 @@ impl<'m> Data<'m> {
     ///
     /// # Errors
     /// [`MjError::IdOutOfRange`] or [`MjError::LengthMismatch`].
-    pub fn jac_point_into(&mut self, body: usize, point: [f64; 3], jacp: &mut [f64]) -> Result<(), MjError> {
+    pub fn jac_point_into(
+        &mut self,
+        body: usize,
+        point: [f64; 3],
+        jacp: &mut [f64],
+    ) -> Result<(), MjError> {
         self.model.check_id(ObjKind::Body, body)?;
         self.check_jac(jacp)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
         // SAFETY: ids and buffer length are checked above; `point` is a 3-vector on our stack.
         unsafe {
-            sys::mj_jac(m, d, jacp.as_mut_ptr(), std::ptr::null_mut(), point.as_ptr(), body as i32)
+            sys::mj_jac(
+                m,
+                d,
+                jacp.as_mut_ptr(),
+                std::ptr::null_mut(),
+                point.as_ptr(),
+                body as i32,
+            )
         };
         Ok(())
     }
@@ -322,15 +344,61 @@ impl<'m> Data<'m> {
     ///
     /// # Errors
     /// [`MjError::IdOutOfRange`].
-    pub fn apply_ft(&mut self, body: usize, point: [f64; 3], force: [f64; 3], torque: [f64; 3]) -> Result<(), MjError> {
+    pub fn apply_ft(
+        &mut self,
+        body: usize,
+        point: [f64; 3],
+        force: [f64; 3],
+        torque: [f64; 3],
+    ) -> Result<(), MjError> {
         self.model.check_id(ObjKind::Body, body)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
         // SAFETY: the body id is checked; `qfrc_applied` is this data's nv-vector, which
         // `mj_applyFT` only adds into; the other inputs are 3-vectors on our stack.
         unsafe {
-            sys::mj_applyFT(m, d, force.as_ptr(), torque.as_ptr(), point.as_ptr(), body as i32, (*d).qfrc_applied)
+            sys::mj_applyFT(
+                m,
+                d,
+                force.as_ptr(),
+                torque.as_ptr(),
+                point.as_ptr(),
+                body as i32,
+                (*d).qfrc_applied,
+            )
         };
         Ok(())
+    }
+
+    /// Body accelerations `cacc` for the current `qacc` (`mj_rnePostConstraint`), the input of
+    /// [`Data::object_acceleration`].
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn rne_post_constraint(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_rnePostConstraint)
+    }
+
+    /// Acceleration of an object, `[angular(3), linear(3)]`, from `cacc`
+    /// (`mj_objectAcceleration`; call [`Data::rne_post_constraint`] first). MuJoCo includes the
+    /// gravity offset: the world's own acceleration is −gravity.
+    ///
+    /// # Errors
+    /// [`MjError::IdOutOfRange`], [`MjError::Engine`] for an unsupported kind.
+    pub fn object_acceleration(
+        &mut self,
+        kind: ObjKind,
+        id: usize,
+        local: bool,
+    ) -> Result<[f64; 6], MjError> {
+        self.model.check_id(kind, id)?;
+        let (m, d) = (self.model.raw(), self.raw.as_ptr());
+        let mut res = [0.0; 6];
+        let out = res.as_mut_ptr();
+        // SAFETY: as in `object_velocity`.
+        self.guarded(|| unsafe {
+            sys::mj_objectAcceleration(m, d, kind.raw(), id as i32, out, local as i32)
+        })?;
+        Ok(res)
     }
 
     /// Computes the position-dependent quantities only (`mj_kinematics` then `mj_comPos`), e.g. to

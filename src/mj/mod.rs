@@ -34,7 +34,9 @@ pub use model::{Integrator, JointKind, Model, ObjKind};
 #[non_exhaustive]
 pub enum MjError {
     /// The shared library and the headers the crate was built against differ.
-    #[error("MuJoCo library version {library} does not match the headers the harness was built with ({header}); rebuild against the installed libmujoco-dev")]
+    #[error(
+        "MuJoCo library version {library} does not match the headers the harness was built with ({header}); rebuild against the installed libmujoco-dev"
+    )]
     VersionMismatch {
         /// `mj_version()`.
         library: i32,
@@ -94,7 +96,9 @@ pub enum MjError {
         message: String,
     },
     /// A previous engine error left this data inconsistent.
-    #[error("this MuJoCo data was poisoned by an earlier engine error; call reset() before using it")]
+    #[error(
+        "this MuJoCo data was poisoned by an earlier engine error; call reset() before using it"
+    )]
     Poisoned,
 }
 

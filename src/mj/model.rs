@@ -212,7 +212,9 @@ impl Model {
         if rc != 0 {
             // SAFETY: the VFS is initialised; deleting frees whatever it allocated.
             unsafe { sys::mj_deleteVFS(&mut *vfs) };
-            return Err(load_err(format!("MuJoCo's VFS refused the file (code {rc})")));
+            return Err(load_err(format!(
+                "MuJoCo's VFS refused the file (code {rc})"
+            )));
         }
         // SAFETY: `mj_findFileVFS` only reads the initialised VFS.
         let idx = unsafe { sys::mj_findFileVFS(&*vfs, cname.as_ptr()) };

@@ -1,0 +1,19 @@
+//! The controller's own rigid-body model of the arm: a planar serial chain of hinges (all axes
+//! along +z, world plane x-y), independent of MuJoCo.
+//!
+//! - [`params`]: the physical parameters (Table I, or a JSON file) and their validation.
+//! - [`chain`]: kinematics (x, J, J̇ of the tip and of any point on a link) and the terms of the
+//!   dynamics (7), `M(q) q̈ + C(q, q̇) q̇ + g(q) + b∘q̇ = τ + Jᵀ f`, with `f` the force applied ON
+//!   the robot at the tip and C in Christoffel form so that `Ṁ − 2C` is skew-symmetric.
+//! - [`sim`]: an analytic RK4 forward simulation of the same model, for checks against MuJoCo.
+//!
+//! Units are SI, angles in rad; `N` (the number of joints) is a compile-time constant so every
+//! evaluation uses stack-allocated nalgebra types.
+
+pub mod chain;
+pub mod params;
+pub mod sim;
+
+pub use chain::{Dynamics, Kinematics, Mat2N, MatN, PlanarChain, VecN};
+pub use params::{ChainParams, LinkParams, ParamError};
+pub use sim::{State, rk4_step};

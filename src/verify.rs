@@ -1,0 +1,714 @@
+//! `cosim verify` and `cosim inspect`: the analytic model read out of an MJCF chain against
+//! MuJoCo's own numbers on random states, plus an open-loop trajectory through both RK4s.
+
+use std::path::Path;
+
+use nalgebra::{SVector, Vector2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::analytic::{ChainParams, PlanarChain, State, VecN, rk4_step};
+use crate::mj::{Data, Integrator, MjError, Model, ObjKind};
+use crate::mjcf::{MjcfChain, MjcfError, Unmodelled, from_mjcf};
+
+/// Errors of `verify` / `inspect`.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum VerifyError {
+    /// MuJoCo refused the model or a call.
+    #[error(transparent)]
+    Mj(#[from] MjError),
+    /// The model is not a planar chain.
+    #[error("{path}: {source}")]
+    Chain {
+        /// Model file.
+        path: String,
+        /// Why.
+        source: MjcfError,
+    },
+    /// Something about the request is wrong (chain size, state length, actuators).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// Options of `cosim verify`.
+#[derive(Debug, Clone)]
+pub struct VerifyOptions {
+    /// Number of random states.
+    pub states: usize,
+    /// PRNG seed of the random states.
+    pub seed: u64,
+    /// End-effector site.
+    pub tip_site: String,
+    /// Duration of the open-loop trajectory (s).
+    pub duration: f64,
+    /// A controller parameter file to diff against the MJCF.
+    pub controller_params: Option<(String, ChainParams)>,
+}
+
+impl Default for VerifyOptions {
+    fn default() -> Self {
+        VerifyOptions {
+            states: 100,
+            seed: 1,
+            tip_site: "tip".to_string(),
+            duration: 2.0,
+            controller_params: None,
+        }
+    }
+}
+
+/// One row of the comparison table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    /// What was compared.
+    pub quantity: String,
+    /// Largest absolute difference over all states and components.
+    pub max_abs: f64,
+    /// `max_abs` relative to the largest magnitude of the MuJoCo value.
+    pub max_rel: f64,
+    /// Pass threshold on `max_abs`.
+    pub tolerance: f64,
+    /// Unit of `max_abs`.
+    pub unit: &'static str,
+    /// `max_abs <= tolerance`.
+    pub pass: bool,
+}
+
+/// One row of the parameter diff between a controller parameter file and the MJCF.
+#[derive(Debug, Clone, Serialize)]
+pub struct ParamDiff {
+    /// `link 1`, `joint 2`, ...
+    pub item: String,
+    /// Parameter name and unit.
+    pub parameter: String,
+    /// Value in the controller's parameter file.
+    pub controller: String,
+    /// Value in the MJCF (what MuJoCo simulates).
+    pub plant: String,
+    /// Whether they differ.
+    pub differs: bool,
+}
+
+/// The result of `cosim verify`.
+#[derive(Debug, Clone, Serialize)]
+pub struct VerifyReport {
+    /// Model file.
+    pub model: String,
+    /// MuJoCo library version.
+    pub mujoco_version: String,
+    /// Integrator of the open-loop comparison.
+    pub integrator: &'static str,
+    /// Integrator the model file selects.
+    pub model_integrator: &'static str,
+    /// Time step (s) of the open-loop comparison.
+    pub timestep: f64,
+    /// Number of joints.
+    pub joints: usize,
+    /// Number of random states.
+    pub states: usize,
+    /// PRNG seed.
+    pub seed: u64,
+    /// Every comparison.
+    pub checks: Vec<Check>,
+    /// Duration of the open-loop trajectory (s).
+    pub trajectory_duration: f64,
+    /// Properties MuJoCo simulates that the analytic model lacks.
+    pub unmodelled: Vec<Unmodelled>,
+    /// Controller parameter file diffed against the MJCF, if any.
+    pub controller_model: Option<String>,
+    /// The diff, if a controller parameter file was given.
+    pub param_diff: Vec<ParamDiff>,
+    /// All checks passed.
+    pub pass: bool,
+}
+
+/// Tolerance of the per-state comparisons: the round-off target. The quantities are
+/// O(1..300) in SI units; double-precision round-off through a few dozen operations is ~1e-13.
+const ROUNDOFF_TOL: f64 = 1e-9;
+
+/// Tolerance of the 2 s open-loop joint-angle gap between MuJoCo's RK4 and the analytic RK4
+/// (both at the model time step, same zero-order-hold torques and tip force). Both integrate the
+/// same ODE with the same scheme and the same stage evaluations, so the gap is round-off
+/// amplified by the chaotic dynamics: measured 4.4e-16 rad on planar3 (`cosim verify`). 1e-9 rad
+/// leaves six orders of magnitude for more chaotic user chains, while any genuine modelling
+/// difference (a parameter off in its 9th digit) moves q by more within 2 s.
+const TRAJECTORY_TOL: f64 = 1e-9;
+
+#[derive(Default)]
+struct Acc {
+    max_abs: f64,
+    max_mag: f64,
+}
+
+impl Acc {
+    fn add(&mut self, got: &[f64], want: &[f64]) {
+        for (g, w) in got.iter().zip(want) {
+            let d = (g - w).abs();
+            // A NaN difference must fail the check, so it is kept rather than skipped by max().
+            if d.is_nan() || d > self.max_abs {
+                self.max_abs = d;
+            }
+            self.max_mag = self.max_mag.max(w.abs());
+        }
+    }
+    fn check(&self, quantity: &str, tolerance: f64, unit: &'static str) -> Check {
+        Check {
+            quantity: quantity.to_string(),
+            max_abs: self.max_abs,
+            max_rel: if self.max_mag > 0.0 {
+                self.max_abs / self.max_mag
+            } else {
+                self.max_abs
+            },
+            tolerance,
+            unit,
+            pass: self.max_abs <= tolerance && self.max_abs.is_finite(),
+        }
+    }
+}
+
+fn load_chain(path: &Path, tip_site: &str) -> Result<(Model, MjcfChain), VerifyError> {
+    let model = Model::from_xml(path)?;
+    let chain = from_mjcf(&model, tip_site).map_err(|source| VerifyError::Chain {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok((model, chain))
+}
+
+/// Writes joint torques `tau` (chain order) into MuJoCo's controls through each joint's motor.
+fn write_torques(d: &mut Data<'_>, chain: &MjcfChain, tau: &[f64]) -> Result<(), VerifyError> {
+    for (l, t) in tau.iter().enumerate() {
+        match chain.actuators[l] {
+            Some((a, gear)) if gear != 0.0 => d.ctrl_mut()[a] = t / gear,
+            _ => {
+                return Err(VerifyError::Invalid(format!(
+                    "joint '{}' has no motor actuator with a non-zero gear; the harness drives every joint through a <motor joint=...>",
+                    chain.joints[l]
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Body that forces on the end-effector are applied to: the jointless body whose COM sits at
+/// the tip site, if the model has one (planar3's `ee`).
+pub fn tip_force_body(
+    model: &Model,
+    d: &mut Data<'_>,
+    chain: &MjcfChain,
+) -> Result<Option<usize>, MjError> {
+    d.forward()?;
+    let tip = d.site_xpos()[chain.tip_site];
+    let site_body = model.site_bodyid()[chain.tip_site] as usize;
+    let parent = model.body_parentid();
+    for (b, &p) in parent.iter().enumerate().skip(1) {
+        let attached = b == site_body || p as usize == site_body;
+        let at_tip = (0..3).all(|k| (d.xipos()[b][k] - tip[k]).abs() < 1e-12);
+        if attached && at_tip && model.body_jntnum()[b] == 0 {
+            return Ok(Some(b));
+        }
+    }
+    Ok(None)
+}
+
+fn set_state(d: &mut Data<'_>, chain: &MjcfChain, q: &[f64], qd: &[f64]) {
+    let model = d.model();
+    for (l, &j) in chain.joint_ids.iter().enumerate() {
+        let qa = model.jnt_qposadr()[j] as usize;
+        d.qpos_mut()[qa] = q[l];
+        d.qvel_mut()[chain.dofs[l]] = qd[l];
+    }
+}
+
+fn dof_vec<const N: usize>(v: &[f64], chain: &MjcfChain) -> VecN<N> {
+    VecN::<N>::from_fn(|l, _| v[chain.dofs[l]])
+}
+
+/// Runs every comparison; see the module docs.
+///
+/// # Errors
+/// A model MuJoCo refuses, a model that is not a planar chain, or a chain size outside 2..=6.
+pub fn verify(path: &Path, opts: &VerifyOptions) -> Result<VerifyReport, VerifyError> {
+    verify_model(Model::from_xml(path)?, path, opts)
+}
+
+/// [`verify`] on a model already loaded (e.g. from an XML string); `path` names it in reports.
+///
+/// # Errors
+/// As [`verify`].
+pub fn verify_model(
+    model: Model,
+    path: &Path,
+    opts: &VerifyOptions,
+) -> Result<VerifyReport, VerifyError> {
+    let chain = from_mjcf(&model, &opts.tip_site).map_err(|source| VerifyError::Chain {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let n = chain.params.n();
+    crate::with_chain_size!(n, N => verify_n::<N>(path, model, chain, opts), _ => Err(VerifyError::Invalid(format!(
+        "{}: the chain has {n} joints; verify supports 2 to 6", path.display()))))
+}
+
+fn verify_n<const N: usize>(
+    path: &Path,
+    mut model: Model,
+    chain: MjcfChain,
+    opts: &VerifyOptions,
+) -> Result<VerifyReport, VerifyError> {
+    let analytic = PlanarChain::<N>::new(&chain.params)
+        .map_err(|e| VerifyError::Invalid(format!("{}: {e}", path.display())))?;
+    let model_integrator = model.integrator().label();
+    model.set_integrator(Integrator::Rk4);
+    let model = model;
+    let nv = model.nv();
+    if nv != N {
+        return Err(VerifyError::Invalid(format!(
+            "{}: the model has {nv} dofs but the chain {N} hinges",
+            path.display()
+        )));
+    }
+    let mut d = Data::new(&model)?;
+    let ee_body = tip_force_body(&model, &mut d, &chain)?;
+    let tip_body = model.site_bodyid()[chain.tip_site] as usize;
+    let g3 = model.gravity();
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let mut acc_m = Acc::default();
+    let mut acc_cqd = Acc::default();
+    let mut acc_g = Acc::default();
+    let mut acc_x = Acc::default();
+    let mut acc_j = Acc::default();
+    let mut acc_jdqd = Acc::default();
+    let mut acc_jtf = Acc::default();
+    let mut acc_inv = Acc::default();
+    let mut mm = vec![0.0; nv * nv];
+    let mut jac = vec![0.0; 3 * nv];
+    let pi = std::f64::consts::PI;
+    for _ in 0..opts.states {
+        let q = SVector::<f64, N>::from_fn(|_, _| rng.random_range(-pi..pi));
+        let qd = SVector::<f64, N>::from_fn(|_, _| rng.random_range(-2.0..2.0));
+        let qdd = SVector::<f64, N>::from_fn(|_, _| rng.random_range(-5.0..5.0));
+        let f = Vector2::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+        let dynm = analytic.dynamics(&q, &qd);
+
+        d.reset();
+        set_state(&mut d, &chain, q.as_slice(), &[0.0; N]);
+        d.forward()?;
+        let g_mj = dof_vec::<N>(d.qfrc_bias(), &chain);
+        acc_g.add(dynm.gravity.as_slice(), g_mj.as_slice());
+
+        set_state(&mut d, &chain, q.as_slice(), qd.as_slice());
+        d.forward()?;
+        let bias = dof_vec::<N>(d.qfrc_bias(), &chain);
+        let cqd = dynm.coriolis * qd;
+        acc_cqd.add(cqd.as_slice(), (bias - g_mj).as_slice());
+
+        d.mass_matrix_into(&mut mm)?;
+        let m_mj =
+            nalgebra::SMatrix::<f64, N, N>::from_fn(|r, c| mm[chain.dofs[r] * nv + chain.dofs[c]]);
+        acc_m.add(dynm.mass_matrix.as_slice(), m_mj.as_slice());
+
+        let x_mj = d.site_xpos()[chain.tip_site];
+        acc_x.add(dynm.kin.x.as_slice(), &x_mj[..2]);
+        d.jac_site_into(chain.tip_site, &mut jac)?;
+        let j_mj = nalgebra::SMatrix::<f64, 2, N>::from_fn(|r, c| jac[r * nv + chain.dofs[c]]);
+        acc_j.add(dynm.kin.jacobian.as_slice(), j_mj.as_slice());
+
+        // J̇ q̇ is the tip's acceleration when q̈ = 0; MuJoCo's cacc carries the −gravity offset.
+        d.qacc_mut().iter_mut().for_each(|a| *a = 0.0);
+        d.rne_post_constraint()?;
+        let a = d.object_acceleration(ObjKind::Site, chain.tip_site, false)?;
+        let jdqd_mj = [a[3] + g3[0], a[4] + g3[1]];
+        let jdqd = dynm.kin.jacobian_dot * qd;
+        acc_jdqd.add(jdqd.as_slice(), &jdqd_mj);
+
+        // Jᵀ f: the change of MuJoCo's net generalized force when f acts at the tip.
+        let base = dof_vec::<N>(d.qfrc_smooth(), &chain);
+        match ee_body {
+            Some(b) => d.xfrc_applied_mut()[b] = [f.x, f.y, 0.0, 0.0, 0.0, 0.0],
+            None => d.apply_ft(tip_body, x_mj, [f.x, f.y, 0.0], [0.0; 3])?,
+        }
+        d.forward()?;
+        let jtf_mj = dof_vec::<N>(d.qfrc_smooth(), &chain) - base;
+        let jtf = dynm.kin.jacobian.transpose() * f;
+        acc_jtf.add(jtf.as_slice(), jtf_mj.as_slice());
+        d.xfrc_applied_mut().iter_mut().for_each(|r| *r = [0.0; 6]);
+        d.qfrc_applied_mut().iter_mut().for_each(|r| *r = 0.0);
+
+        for (l, v) in qdd.iter().enumerate() {
+            d.qacc_mut()[chain.dofs[l]] = *v;
+        }
+        d.inverse()?;
+        let inv_mj = dof_vec::<N>(d.qfrc_inverse(), &chain);
+        let inv = analytic.inverse_dynamics(&q, &qd, &qdd);
+        acc_inv.add(inv.as_slice(), inv_mj.as_slice());
+    }
+
+    let (traj_q, traj_x) = open_loop::<N>(&model, &chain, &analytic, ee_body, opts.duration)?;
+    let mut checks = vec![
+        acc_m.check("mass matrix M(q)", ROUNDOFF_TOL, "kg m²"),
+        acc_cqd.check("Coriolis C(q,q̇) q̇", ROUNDOFF_TOL, "N m"),
+        acc_g.check("gravity g(q)", ROUNDOFF_TOL, "N m"),
+        acc_x.check("tip position x(q)", ROUNDOFF_TOL, "m"),
+        acc_j.check("tip Jacobian J(q)", ROUNDOFF_TOL, "m"),
+        acc_jdqd.check("J̇(q,q̇) q̇", ROUNDOFF_TOL, "m/s²"),
+        acc_jtf.check("Jᵀ f (tip force)", ROUNDOFF_TOL, "N m"),
+        acc_inv.check("inverse dynamics τ(q,q̇,q̈)", ROUNDOFF_TOL, "N m"),
+    ];
+    checks.push(traj_q.check(
+        &format!("open-loop q(t), {} s RK4", opts.duration),
+        TRAJECTORY_TOL,
+        "rad",
+    ));
+    checks.push(traj_x.check(
+        &format!("open-loop tip x(t), {} s RK4", opts.duration),
+        TRAJECTORY_TOL,
+        "m",
+    ));
+    let (controller_model, param_diff) = match &opts.controller_params {
+        Some((name, p)) => (Some(name.clone()), param_diff(p, &chain, &model)),
+        None => (None, Vec::new()),
+    };
+    let pass = checks.iter().all(|c| c.pass);
+    Ok(VerifyReport {
+        model: path.display().to_string(),
+        mujoco_version: crate::mj::version_string(),
+        integrator: Integrator::Rk4.label(),
+        model_integrator,
+        timestep: model.timestep(),
+        joints: N,
+        states: opts.states,
+        seed: opts.seed,
+        checks,
+        trajectory_duration: opts.duration,
+        unmodelled: chain.unmodelled.clone(),
+        controller_model,
+        param_diff,
+        pass,
+    })
+}
+
+/// The open-loop torque profile of the trajectory check: smooth, different per joint, and large
+/// enough (with gravity) to swing the arm through a wide range of configurations.
+fn open_loop_torque<const N: usize>(t: f64) -> VecN<N> {
+    VecN::<N>::from_fn(|i, _| {
+        let k = i as f64 + 1.0;
+        (20.0 / k) * (1.3 * k * t).sin()
+    })
+}
+
+/// Tip force of the open-loop check (N, world frame).
+const OPEN_LOOP_FORCE: [f64; 2] = [3.0, -2.0];
+
+fn open_loop<const N: usize>(
+    model: &Model,
+    chain: &MjcfChain,
+    analytic: &PlanarChain<N>,
+    ee_body: Option<usize>,
+    duration: f64,
+) -> Result<(Acc, Acc), VerifyError> {
+    let mut d = Data::new(model)?;
+    let dt = model.timestep();
+    let steps = (duration / dt).round() as usize;
+    let q0 =
+        VecN::<N>::from_fn(|i, _| 0.3 * (i as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 });
+    let mut s = State {
+        q: q0,
+        qd: VecN::<N>::zeros(),
+    };
+    set_state(&mut d, chain, s.q.as_slice(), s.qd.as_slice());
+    let f = Vector2::from(OPEN_LOOP_FORCE);
+    let tip_body = model.site_bodyid()[chain.tip_site] as usize;
+    let (mut acc_q, mut acc_x) = (Acc::default(), Acc::default());
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let tau = open_loop_torque::<N>(t);
+        write_torques(&mut d, chain, tau.as_slice())?;
+        let mut tau_extra = VecN::<N>::zeros();
+        match ee_body {
+            Some(b) => d.xfrc_applied_mut()[b] = [f.x, f.y, 0.0, 0.0, 0.0, 0.0],
+            None => {
+                // Without a marker body the force is applied as a generalized force frozen over
+                // the step, so the analytic side must do the same to compare like with like.
+                d.kinematics()?;
+                d.qfrc_applied_mut().iter_mut().for_each(|v| *v = 0.0);
+                let p = d.site_xpos()[chain.tip_site];
+                d.apply_ft(tip_body, p, [f.x, f.y, 0.0], [0.0; 3])?;
+                tau_extra = analytic.jacobian(&s.q).transpose() * f;
+            }
+        }
+        d.step()?;
+        let (tau_a, f_a) = match ee_body {
+            Some(_) => (tau, f),
+            None => (tau + tau_extra, Vector2::zeros()),
+        };
+        s = rk4_step(analytic, &s, dt, &tau_a, &f_a).ok_or_else(|| {
+            VerifyError::Invalid(format!(
+                "analytic RK4 failed at t = {t:.3} s (mass matrix not positive definite)"
+            ))
+        })?;
+        let q_mj =
+            VecN::<N>::from_fn(|l, _| d.qpos()[model.jnt_qposadr()[chain.joint_ids[l]] as usize]);
+        acc_q.add(s.q.as_slice(), q_mj.as_slice());
+        let x_mj = analytic.tip_position(&q_mj);
+        acc_x.add(analytic.tip_position(&s.q).as_slice(), x_mj.as_slice());
+    }
+    Ok((acc_q, acc_x))
+}
+
+fn fmt_num(v: f64) -> String {
+    format!("{v:.6}")
+}
+
+fn param_diff(p: &ChainParams, chain: &MjcfChain, model: &Model) -> Vec<ParamDiff> {
+    let mut rows = Vec::new();
+    let mut row = |item: String, parameter: &str, c: String, m: String| {
+        let differs = c != m;
+        rows.push(ParamDiff {
+            item,
+            parameter: parameter.to_string(),
+            controller: c,
+            plant: m,
+            differs,
+        });
+    };
+    let plant = &chain.params;
+    let n = p.links.len().max(plant.links.len());
+    row(
+        "chain".into(),
+        "links",
+        p.links.len().to_string(),
+        plant.links.len().to_string(),
+    );
+    row(
+        "chain".into(),
+        "gravity (m/s²)",
+        format!("{:?}", p.gravity),
+        format!("{:?}", plant.gravity),
+    );
+    for i in 0..n {
+        let (a, b) = (p.links.get(i), plant.links.get(i));
+        let item = format!("link {}", i + 1);
+        let show = |l: Option<&crate::analytic::LinkParams>,
+                    f: &dyn Fn(&crate::analytic::LinkParams) -> String| {
+            l.map_or_else(|| "—".to_string(), f)
+        };
+        let len = |l: &crate::analytic::LinkParams| fmt_num(Vector2::from(l.next).norm());
+        row(item.clone(), "length (m)", show(a, &len), show(b, &len));
+        let mass = |l: &crate::analytic::LinkParams| fmt_num(l.mass);
+        row(item.clone(), "mass (kg)", show(a, &mass), show(b, &mass));
+        let com = |l: &crate::analytic::LinkParams| {
+            format!("[{}, {}]", fmt_num(l.com[0]), fmt_num(l.com[1]))
+        };
+        row(
+            item.clone(),
+            "COM (m, link frame)",
+            show(a, &com),
+            show(b, &com),
+        );
+        let inertia = |l: &crate::analytic::LinkParams| fmt_num(l.inertia);
+        row(
+            item.clone(),
+            "inertia Izz (kg m²)",
+            show(a, &inertia),
+            show(b, &inertia),
+        );
+        let jitem = format!("joint {}", i + 1);
+        let damping = |l: &crate::analytic::LinkParams| fmt_num(l.damping);
+        row(
+            jitem.clone(),
+            "damping (N m s/rad)",
+            show(a, &damping),
+            show(b, &damping),
+        );
+        let armature = |l: &crate::analytic::LinkParams| fmt_num(l.armature);
+        row(
+            jitem.clone(),
+            "armature (kg m²)",
+            show(a, &armature),
+            show(b, &armature),
+        );
+        if i < chain.dofs.len() {
+            let fl = model.dof_frictionloss()[chain.dofs[i]];
+            row(
+                jitem,
+                "frictionloss (N m)",
+                "— (not modelled)".to_string(),
+                fmt_num(fl),
+            );
+        }
+    }
+    rows
+}
+
+/// One quantity of `cosim inspect`, from both sides.
+#[derive(Debug, Clone, Serialize)]
+pub struct InspectRow {
+    /// Quantity.
+    pub quantity: String,
+    /// MuJoCo's value (row-major for matrices).
+    pub mujoco: Vec<f64>,
+    /// The analytic model's value.
+    pub analytic: Vec<f64>,
+    /// Largest absolute difference.
+    pub max_abs_diff: f64,
+}
+
+/// The result of `cosim inspect`.
+#[derive(Debug, Clone, Serialize)]
+pub struct InspectReport {
+    /// Model file.
+    pub model: String,
+    /// Joint angles (rad).
+    pub q: Vec<f64>,
+    /// Joint velocities (rad/s).
+    pub qd: Vec<f64>,
+    /// Tip force used for the Jᵀ f row (N).
+    pub f: [f64; 2],
+    /// Side-by-side values.
+    pub rows: Vec<InspectRow>,
+}
+
+/// Every verified quantity at one state, from MuJoCo and from the analytic model.
+///
+/// # Errors
+/// As [`verify`], plus a state whose length is not the number of joints.
+pub fn inspect(
+    path: &Path,
+    tip_site: &str,
+    q: &[f64],
+    qd: &[f64],
+    f: [f64; 2],
+) -> Result<InspectReport, VerifyError> {
+    let (model, chain) = load_chain(path, tip_site)?;
+    let n = chain.params.n();
+    for (name, v) in [("--q", q), ("--qd", qd)] {
+        if v.len() != n {
+            return Err(VerifyError::Invalid(format!(
+                "{name}: expected {n} comma-separated values (one per joint of {}), got {}",
+                path.display(),
+                v.len()
+            )));
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(VerifyError::Invalid(format!(
+                "{name}: value {x} is not a finite number"
+            )));
+        }
+    }
+    crate::with_chain_size!(n, N => inspect_n::<N>(path, &model, &chain, q, qd, f), _ => Err(VerifyError::Invalid(format!(
+        "{}: the chain has {n} joints; inspect supports 2 to 6", path.display()))))
+}
+
+fn inspect_n<const N: usize>(
+    path: &Path,
+    model: &Model,
+    chain: &MjcfChain,
+    q: &[f64],
+    qd: &[f64],
+    f: [f64; 2],
+) -> Result<InspectReport, VerifyError> {
+    let analytic = PlanarChain::<N>::new(&chain.params)
+        .map_err(|e| VerifyError::Invalid(format!("{}: {e}", path.display())))?;
+    let qv = VecN::<N>::from_column_slice(q);
+    let qdv = VecN::<N>::from_column_slice(qd);
+    let fv = Vector2::from(f);
+    let dynm = analytic.dynamics(&qv, &qdv);
+    let nv = model.nv();
+    let mut d = Data::new(model)?;
+    let ee_body = tip_force_body(model, &mut d, chain)?;
+    let mut rows = Vec::new();
+    let mut push = |quantity: &str, mujoco: Vec<f64>, analytic: Vec<f64>| {
+        let max_abs_diff = mujoco
+            .iter()
+            .zip(&analytic)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        rows.push(InspectRow {
+            quantity: quantity.to_string(),
+            mujoco,
+            analytic,
+            max_abs_diff,
+        });
+    };
+    d.reset();
+    set_state(&mut d, chain, q, &[0.0; N]);
+    d.forward()?;
+    let g_mj = dof_vec::<N>(d.qfrc_bias(), chain);
+    set_state(&mut d, chain, q, qd);
+    d.forward()?;
+    let bias = dof_vec::<N>(d.qfrc_bias(), chain);
+    let mut mm = vec![0.0; nv * nv];
+    d.mass_matrix_into(&mut mm)?;
+    let m_rows: Vec<f64> = (0..N)
+        .flat_map(|r| (0..N).map(move |c| (r, c)))
+        .map(|(r, c)| mm[chain.dofs[r] * nv + chain.dofs[c]])
+        .collect();
+    let m_an: Vec<f64> = (0..N)
+        .flat_map(|r| (0..N).map(move |c| (r, c)))
+        .map(|(r, c)| dynm.mass_matrix[(r, c)])
+        .collect();
+    push("M(q) (kg m², row-major)", m_rows, m_an);
+    push(
+        "C(q,q̇) q̇ (N m)",
+        (bias - g_mj).as_slice().to_vec(),
+        (dynm.coriolis * qdv).as_slice().to_vec(),
+    );
+    push(
+        "g(q) (N m)",
+        g_mj.as_slice().to_vec(),
+        dynm.gravity.as_slice().to_vec(),
+    );
+    let x = d.site_xpos()[chain.tip_site];
+    push("tip x (m)", x[..2].to_vec(), dynm.kin.x.as_slice().to_vec());
+    let v = d.object_velocity(ObjKind::Site, chain.tip_site, false)?;
+    push(
+        "tip ẋ (m/s)",
+        v[3..5].to_vec(),
+        dynm.kin.xd.as_slice().to_vec(),
+    );
+    let mut jac = vec![0.0; 3 * nv];
+    d.jac_site_into(chain.tip_site, &mut jac)?;
+    let j_mj: Vec<f64> = (0..2)
+        .flat_map(|r| (0..N).map(move |c| (r, c)))
+        .map(|(r, c)| jac[r * nv + chain.dofs[c]])
+        .collect();
+    let j_an: Vec<f64> = (0..2)
+        .flat_map(|r| (0..N).map(move |c| (r, c)))
+        .map(|(r, c)| dynm.kin.jacobian[(r, c)])
+        .collect();
+    push("J(q) (m, row-major)", j_mj, j_an);
+    d.qacc_mut().iter_mut().for_each(|a| *a = 0.0);
+    d.rne_post_constraint()?;
+    let a = d.object_acceleration(ObjKind::Site, chain.tip_site, false)?;
+    let g3 = model.gravity();
+    push(
+        "J̇ q̇ (m/s²)",
+        vec![a[3] + g3[0], a[4] + g3[1]],
+        (dynm.kin.jacobian_dot * qdv).as_slice().to_vec(),
+    );
+    let base = dof_vec::<N>(d.qfrc_smooth(), chain);
+    let tip_body = model.site_bodyid()[chain.tip_site] as usize;
+    match ee_body {
+        Some(b) => d.xfrc_applied_mut()[b] = [f[0], f[1], 0.0, 0.0, 0.0, 0.0],
+        None => d.apply_ft(tip_body, x, [f[0], f[1], 0.0], [0.0; 3])?,
+    }
+    d.forward()?;
+    let jtf = dof_vec::<N>(d.qfrc_smooth(), chain) - base;
+    push(
+        "Jᵀ f (N m)",
+        jtf.as_slice().to_vec(),
+        (dynm.kin.jacobian.transpose() * fv).as_slice().to_vec(),
+    );
+    Ok(InspectReport {
+        model: path.display().to_string(),
+        q: q.to_vec(),
+        qd: qd.to_vec(),
+        f,
+        rows,
+    })
+}
