@@ -11,8 +11,18 @@
 #![deny(unsafe_code)]
 
 pub mod analytic;
+pub mod control;
+pub mod cosim;
+pub mod forces;
+pub mod log;
 pub mod mj;
 pub mod mjcf;
+pub mod output;
+pub mod plant;
+pub mod plot;
+pub mod report;
+pub mod runner;
+pub mod scenario;
 
 pub mod verify;
 

@@ -59,6 +59,30 @@ pub struct MjcfChain {
     pub actuators: Vec<Option<(usize, f64)>>,
     /// Joint properties MuJoCo simulates that the analytic model lacks.
     pub unmodelled: Vec<Unmodelled>,
+    /// For every body on the arm: its link (0-based) and its centre of mass in that link's
+    /// frame (m); `None` for the world and for bodies welded to the world.
+    pub body_com: Vec<Option<(usize, [f64; 2])>>,
+}
+
+impl MjcfChain {
+    /// Link and link-frame point of `body`'s centre of mass, if the body is part of the arm.
+    pub fn body_com_in_link(&self, body: usize) -> Option<(usize, [f64; 2])> {
+        self.body_com.get(body).copied().flatten()
+    }
+}
+
+/// A jointless body on the last link whose centre of mass is the tip (planar3's `ee`): forces
+/// applied to it through `xfrc_applied` act exactly at the end-effector.
+pub fn tip_marker_body(model: &Model, chain: &MjcfChain) -> Option<usize> {
+    let n = chain.params.n();
+    let tip = chain.params.links[n - 1].next;
+    // Tolerance: the marker's COM and the site are compiled from the same decimal numbers, so
+    // they coincide to round-off when the model means them to.
+    (1..model.nbody()).find(|&b| {
+        model.body_jntnum()[b] == 0
+            && matches!(chain.body_com[b], Some((l, p)) if l == n - 1
+                && (p[0] - tip[0]).abs() < 1e-12 && (p[1] - tip[1]).abs() < 1e-12)
+    })
 }
 
 /// Rotation about z of a unit quaternion (w, x, y, z), or `None` if it tilts the z axis.
@@ -356,7 +380,17 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             });
         }
     }
+    let body_com = (0..nbody)
+        .map(|b| match (link_of[b], pose[b]) {
+            (Some(l), Some(ps)) => {
+                let c = ps.apply(ipos[b]);
+                Some((l, [c.x, c.y]))
+            }
+            _ => None,
+        })
+        .collect();
     Ok(MjcfChain {
+        body_com,
         params,
         joints,
         joint_ids,

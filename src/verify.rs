@@ -194,27 +194,6 @@ fn write_torques(d: &mut Data<'_>, chain: &MjcfChain, tau: &[f64]) -> Result<(),
     Ok(())
 }
 
-/// Body that forces on the end-effector are applied to: the jointless body whose COM sits at
-/// the tip site, if the model has one (planar3's `ee`).
-pub fn tip_force_body(
-    model: &Model,
-    d: &mut Data<'_>,
-    chain: &MjcfChain,
-) -> Result<Option<usize>, MjError> {
-    d.forward()?;
-    let tip = d.site_xpos()[chain.tip_site];
-    let site_body = model.site_bodyid()[chain.tip_site] as usize;
-    let parent = model.body_parentid();
-    for (b, &p) in parent.iter().enumerate().skip(1) {
-        let attached = b == site_body || p as usize == site_body;
-        let at_tip = (0..3).all(|k| (d.xipos()[b][k] - tip[k]).abs() < 1e-12);
-        if attached && at_tip && model.body_jntnum()[b] == 0 {
-            return Ok(Some(b));
-        }
-    }
-    Ok(None)
-}
-
 fn set_state(d: &mut Data<'_>, chain: &MjcfChain, q: &[f64], qd: &[f64]) {
     let model = d.model();
     for (l, &j) in chain.joint_ids.iter().enumerate() {
@@ -273,7 +252,7 @@ fn verify_n<const N: usize>(
         )));
     }
     let mut d = Data::new(&model)?;
-    let ee_body = tip_force_body(&model, &mut d, &chain)?;
+    let ee_body = crate::mjcf::tip_marker_body(&model, &chain);
     let tip_body = model.site_bodyid()[chain.tip_site] as usize;
     let g3 = model.gravity();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
@@ -620,7 +599,7 @@ fn inspect_n<const N: usize>(
     let dynm = analytic.dynamics(&qv, &qdv);
     let nv = model.nv();
     let mut d = Data::new(model)?;
-    let ee_body = tip_force_body(model, &mut d, chain)?;
+    let ee_body = crate::mjcf::tip_marker_body(model, chain);
     let mut rows = Vec::new();
     let mut push = |quantity: &str, mujoco: Vec<f64>, analytic: Vec<f64>| {
         let max_abs_diff = mujoco

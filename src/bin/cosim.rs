@@ -4,9 +4,25 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
+
+/// `outln!` that ends the process quietly when stdout is closed (e.g. piped into `head`),
+/// instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout().lock(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+        }
+    }};
+}
 use clap::{Parser, Subcommand};
 
 use cosim::analytic::ChainParams;
+use cosim::cosim::PlantKind;
+use cosim::report::Summary;
+use cosim::runner::{self, RunRequest, RunSet};
 use cosim::verify::{self, VerifyOptions, VerifyReport};
 
 /// Co-simulation of a model-based impedance controller against MuJoCo 2.2.
@@ -19,6 +35,28 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run a scenario: the paper's controller against MuJoCo (or the analytic plant), writing
+    /// the time series, summary.json and figures. Plain `cosim` runs scenarios/paper.json.
+    Run {
+        /// Scenario JSON file.
+        #[arg(long, default_value = "scenarios/paper.json")]
+        scenario: PathBuf,
+        /// Plant MJCF replacing the scenario's `plant.model`.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Output directory (default: out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The plant: MuJoCo, or the analytic model integrated with RK4.
+        #[arg(long, value_enum, default_value = "mujoco")]
+        plant: PlantKind,
+        /// Skip the figures.
+        #[arg(long)]
+        no_figures: bool,
+        /// Print the summary as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Compare the analytic model read from an MJCF chain with MuJoCo on random states and an
     /// open-loop trajectory; exits non-zero if anything disagrees.
     Verify {
@@ -87,11 +125,22 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
-        None => run_verify(
-            VerifyOptions::default(),
-            PathBuf::from("models/planar3.xml"),
+        None => run_scenario(
+            PathBuf::from("scenarios/paper.json"),
+            None,
+            None,
+            PlantKind::Mujoco,
+            true,
             false,
         ),
+        Some(Command::Run {
+            scenario,
+            model,
+            out,
+            plant,
+            no_figures,
+            json,
+        }) => run_scenario(scenario, model, out, plant, !no_figures, json),
         Some(Command::Verify {
             model,
             states,
@@ -132,16 +181,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             let r = verify::inspect(&model, &tip_site, &q, &qd, [force[0], force[1]])?;
             if json {
-                println!("{}", serde_json::to_string_pretty(&r)?);
+                outln!("{}", serde_json::to_string_pretty(&r)?);
             } else {
-                println!(
+                outln!(
                     "{}: q = {:?} rad, q̇ = {:?} rad/s, f = {:?} N",
-                    r.model, r.q, r.qd, r.f
+                    r.model,
+                    r.q,
+                    r.qd,
+                    r.f
                 );
                 for row in &r.rows {
-                    println!("\n{}   (max |Δ| = {:.2e})", row.quantity, row.max_abs_diff);
-                    println!("  mujoco   {}", fmt_vec(&row.mujoco));
-                    println!("  analytic {}", fmt_vec(&row.analytic));
+                    outln!("\n{}   (max |Δ| = {:.2e})", row.quantity, row.max_abs_diff);
+                    outln!("  mujoco   {}", fmt_vec(&row.mujoco));
+                    outln!("  analytic {}", fmt_vec(&row.analytic));
                 }
             }
             Ok(ExitCode::SUCCESS)
@@ -159,7 +211,7 @@ fn fmt_vec(v: &[f64]) -> String {
 fn run_verify(opts: VerifyOptions, model: PathBuf, json: bool) -> Result<ExitCode> {
     let r = verify::verify(&model, &opts)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        outln!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         print_verify(&r);
     }
@@ -171,7 +223,7 @@ fn run_verify(opts: VerifyOptions, model: PathBuf, json: bool) -> Result<ExitCod
 }
 
 fn print_verify(r: &VerifyReport) {
-    println!(
+    outln!(
         "verify {} — MuJoCo {}, {} joints, {} random states (seed {}); trajectory: {} at dt = {} s for {} s (model file selects {})",
         r.model,
         r.mujoco_version,
@@ -183,12 +235,16 @@ fn print_verify(r: &VerifyReport) {
         r.trajectory_duration,
         r.model_integrator
     );
-    println!(
+    outln!(
         "{:<34} {:>12} {:>12} {:>10}  {:<6} result",
-        "quantity", "max |Δ|", "max rel", "tolerance", "unit"
+        "quantity",
+        "max |Δ|",
+        "max rel",
+        "tolerance",
+        "unit"
     );
     for c in &r.checks {
-        println!(
+        outln!(
             "{:<34} {:>12.3e} {:>12.3e} {:>10.0e}  {:<6} {}",
             c.quantity,
             c.max_abs,
@@ -199,19 +255,22 @@ fn print_verify(r: &VerifyReport) {
         );
     }
     if !r.unmodelled.is_empty() {
-        println!("\nMuJoCo simulates what the analytic model lacks:");
+        outln!("\nMuJoCo simulates what the analytic model lacks:");
         for u in &r.unmodelled {
-            println!("  {}: {} = {}", u.joint, u.property, u.value);
+            outln!("  {}: {} = {}", u.joint, u.property, u.value);
         }
     }
     if let Some(name) = &r.controller_model {
-        println!("\ncontroller model {name} vs plant {}:", r.model);
-        println!(
+        outln!("\ncontroller model {name} vs plant {}:", r.model);
+        outln!(
             "{:<8} {:<24} {:>26} {:>26}",
-            "item", "parameter", "controller", "plant"
+            "item",
+            "parameter",
+            "controller",
+            "plant"
         );
         for p in &r.param_diff {
-            println!(
+            outln!(
                 "{:<8} {:<24} {:>26} {:>26}{}",
                 p.item,
                 p.parameter,
@@ -221,7 +280,7 @@ fn print_verify(r: &VerifyReport) {
             );
         }
     }
-    println!(
+    outln!(
         "\n{}",
         if r.pass {
             "all checks passed"
@@ -229,4 +288,156 @@ fn print_verify(r: &VerifyReport) {
             "SOME CHECKS FAILED"
         }
     );
+}
+
+fn run_scenario(
+    scenario: PathBuf,
+    model: Option<PathBuf>,
+    out: Option<PathBuf>,
+    plant: PlantKind,
+    figures: bool,
+    json: bool,
+) -> Result<ExitCode> {
+    let out = out.unwrap_or_else(|| {
+        let stem = scenario
+            .file_stem()
+            .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+        let suffix = if plant == PlantKind::Analytic {
+            "-analytic"
+        } else {
+            ""
+        };
+        PathBuf::from("out").join(format!("{stem}{suffix}"))
+    });
+    let req = RunRequest {
+        scenario,
+        model,
+        out,
+        plant,
+        figures,
+    };
+    let set = runner::execute(&req)?;
+    if json {
+        let summaries: Vec<&Summary> = set.runs.iter().map(|r| &r.summary).collect();
+        if summaries.len() == 1 {
+            outln!("{}", serde_json::to_string_pretty(summaries[0])?);
+        } else {
+            outln!("{}", serde_json::to_string_pretty(&summaries)?);
+        }
+    } else {
+        print_runs(&set);
+    }
+    Ok(if set.any_aborted() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or_else(
+        || "n/a (stopped before)".to_string(),
+        |x| format!("{x:.3e}"),
+    )
+}
+
+fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
+    format!(
+        "[{}]",
+        v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(", ")
+    )
+}
+
+fn v2(v: [f64; 2], prec: usize) -> String {
+    format!("[{:.prec$}, {:.prec$}]", v[0], v[1])
+}
+
+fn print_runs(set: &RunSet) {
+    for r in &set.runs {
+        let s = &r.summary;
+        let m = &s.metrics;
+        let rep = &s.reproduce;
+        if let Some(l) = &r.label {
+            outln!("\n== {l}");
+        }
+        outln!(
+            "{} — plant {:?} ({} at dt = {} s, control every {} step(s)), MuJoCo {}",
+            rep.scenario_file,
+            rep.plant,
+            rep.integrator,
+            rep.physics_dt,
+            rep.control_every,
+            rep.mujoco_version
+        );
+        match &s.abort {
+            Some(a) => outln!(
+                "STOPPED at t = {:.4} s: {}\n  q = {:?}\n  q̇ = {:?}",
+                a.time,
+                a.reason,
+                a.q,
+                a.qd
+            ),
+            None => outln!(
+                "completed {:.3} s ({} control ticks)",
+                m.simulated_time,
+                m.rows
+            ),
+        }
+        outln!("  {:<44} {}", "quantity", "value");
+        let row = |k: &str, v: String| outln!("  {k:<44} {v}");
+        if let Some(ss) = &m.steady_state {
+            row(
+                "steady-state displacement x(end) − x0 (m)",
+                v2(ss.measured_displacement, 6),
+            );
+            row("target Gd⁻¹ f (m)", v2(ss.predicted_displacement, 6));
+            row("relative error", format!("{:.3e}", ss.relative_error));
+        }
+        row("RMS |e| = |x − x_imp| (m)", format!("{:.3e}", m.rms_e));
+        row(
+            &format!("max |e| after {} s (m)", m.transient),
+            opt(m.max_e_after_transient),
+        );
+        row(
+            "final e (m)",
+            format!("[{:.3e}, {:.3e}]", m.final_e[0], m.final_e[1]),
+        );
+        row(
+            &format!("max |w| after {} s (N)", m.transient),
+            opt(m.max_w_after_transient),
+        );
+        row(
+            "final w (N)",
+            format!("[{:.3e}, {:.3e}]", m.final_w[0], m.final_w[1]),
+        );
+        row(
+            &format!("max |z| after {} s (m/s)", m.transient),
+            opt(m.max_z_after_transient),
+        );
+        if let Some(t) = m.settle_time {
+            row("settle time (2 % band) (s)", format!("{t:.3}"));
+        }
+        row(
+            "peak |τ| per joint (N m)",
+            list(&m.peak_tau, |x| format!("{x:.1}")),
+        );
+        row(
+            "max joint excursion |q − q(0)| (rad)",
+            list(&m.max_joint_excursion, |x| format!("{x:.4}")),
+        );
+        row(
+            "final posture error |q − q*| (rad)",
+            list(&m.final_posture_error, |x| format!("{x:.2e}")),
+        );
+        row("max cond(J M⁻¹ Jᵀ)", format!("{:.1}", m.max_condition));
+        outln!(
+            "  wrote {} (CSV {:.3} s, figures {:.3} s)",
+            r.dir.display(),
+            r.written.csv_seconds,
+            r.written.figures_seconds
+        );
+    }
+    if let Some(c) = &set.comparison {
+        outln!("\nforce-level comparison: {}", c.display());
+    }
 }

@@ -1,0 +1,736 @@
+//! The controller's configuration: a serde-friendly [`ControllerConfig`] (JSON in the scenario
+//! files) and its validation into fixed-size gain matrices.
+//!
+//! # JSON shape
+//! ```json
+//! {
+//!   "target": { "md": 0.1, "cd": [10, 10], "gd": [[200, 0], [0, 200]] },
+//!   "kp_ctrl": [100, 100],
+//!   "kv": [344],
+//!   "kq": 100,
+//!   "x0": [0.4, 2.0],
+//!   "posture": [1.022148, 1.609267, -2.631415],
+//!   "singularity": { "policy": "stop", "max_condition": 1e6, "min_abs_det_jm": 1e-6 },
+//!   "discretisation": "sampled"
+//! }
+//! ```
+//! Every matrix ([`Gain`]) is written as a number (that times the identity), a list (the
+//! diagonal) or a list of rows (the full matrix, row-major). `posture` defaults to the initial
+//! configuration, `singularity` to `{"policy": "stop"}` with the default limits (the Damp
+//! policy is `{"policy": "damp", "lambda": 0.05}`) and `discretisation` to `"sampled"` (the
+//! paper's law; `"step_average"` is the O(dt²) variant, see [`Discretisation`]). Unknown fields
+//! are rejected everywhere.
+
+use std::fmt;
+
+use nalgebra::{Cholesky, Matrix2, SMatrix, Vector2};
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize};
+
+use super::target::{ImpedanceTarget, TargetFactorisation};
+use super::{ControlError, check_dimensions};
+use crate::analytic::{MatN, VecN};
+
+/// Default `singularity.max_condition`: the largest accepted `cond(J M⁻¹ Jᵀ)`.
+pub const DEFAULT_MAX_CONDITION: f64 = 1e6;
+/// Default `singularity.min_abs_det_jm`: the smallest accepted `|det Jm|`, m².
+pub const DEFAULT_MIN_ABS_DET_JM: f64 = 1e-6;
+
+fn default_max_condition() -> f64 {
+    DEFAULT_MAX_CONDITION
+}
+
+fn default_min_abs_det_jm() -> f64 {
+    DEFAULT_MIN_ABS_DET_JM
+}
+
+/// A square gain matrix as written in a configuration.
+///
+/// JSON: a number `k` (= k·I), a list `[a, b]` (= diag{a, b}) or a list of rows
+/// `[[a, b], [c, d]]` (row-major). Sizes are checked against the arm when the controller is
+/// built, so one configuration type serves every N.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Gain {
+    /// `k · I`.
+    Scalar(f64),
+    /// `diag{…}`.
+    Diagonal(Vec<f64>),
+    /// Full matrix, rows from top to bottom.
+    Full(Vec<Vec<f64>>),
+}
+
+/// One element of a JSON gain list: a number or a row.
+enum Entry {
+    Number(f64),
+    Row(Vec<f64>),
+}
+
+struct EntryVisitor;
+
+impl<'de> Visitor<'de> for EntryVisitor {
+    type Value = Entry;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a number or a row of numbers")
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Entry, E> {
+        Ok(Entry::Number(v))
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Entry, E> {
+        Ok(Entry::Number(v as f64))
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Entry, E> {
+        Ok(Entry::Number(v as f64))
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Entry, A::Error> {
+        let mut row = Vec::new();
+        while let Some(v) = seq.next_element::<f64>()? {
+            row.push(v);
+        }
+        Ok(Entry::Row(row))
+    }
+}
+
+impl<'de> Deserialize<'de> for Entry {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(EntryVisitor)
+    }
+}
+
+struct GainVisitor;
+
+impl<'de> Visitor<'de> for GainVisitor {
+    type Value = Gain;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a gain: a number, a list of numbers (the diagonal) or a list of rows")
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Gain, E> {
+        Ok(Gain::Scalar(v))
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Gain, E> {
+        Ok(Gain::Scalar(v as f64))
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Gain, E> {
+        Ok(Gain::Scalar(v as f64))
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Gain, A::Error> {
+        let mut numbers = Vec::new();
+        let mut rows = Vec::new();
+        while let Some(entry) = seq.next_element::<Entry>()? {
+            match entry {
+                Entry::Number(v) => numbers.push(v),
+                Entry::Row(r) => rows.push(r),
+            }
+        }
+        match (numbers.is_empty(), rows.is_empty()) {
+            (false, true) => Ok(Gain::Diagonal(numbers)),
+            (true, false) => Ok(Gain::Full(rows)),
+            (true, true) => Ok(Gain::Diagonal(numbers)),
+            (false, false) => Err(de::Error::custom(
+                "a gain is a list of numbers (the diagonal) or a list of rows, not a mix of both",
+            )),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Gain {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(GainVisitor)
+    }
+}
+
+/// What a gain matrix must be.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Definiteness {
+    /// Symmetric positive definite.
+    Positive,
+    /// Symmetric positive semi-definite.
+    SemiPositive,
+}
+
+impl Gain {
+    /// `k · I`.
+    pub fn scalar(k: f64) -> Self {
+        Self::Scalar(k)
+    }
+
+    /// `diag{values}`.
+    pub fn diagonal(values: &[f64]) -> Self {
+        Self::Diagonal(values.to_vec())
+    }
+
+    /// The gain as a D × D matrix, checked for size, finiteness, symmetry and definiteness.
+    /// `field` names the gain and `context` says where D comes from, e.g.
+    /// "for a 4-joint arm (null space of dimension 2)".
+    pub(crate) fn to_matrix<const D: usize>(
+        &self,
+        field: &str,
+        context: &str,
+        definiteness: Definiteness,
+    ) -> Result<SMatrix<f64, D, D>, ControlError> {
+        let err = |message: String| ControlError::Config {
+            field: field.to_owned(),
+            message,
+        };
+        let what = match definiteness {
+            Definiteness::Positive => "positive definite",
+            Definiteness::SemiPositive => "positive semi-definite",
+        };
+        let entry_ok = |v: f64| match definiteness {
+            Definiteness::Positive => v.is_finite() && v > 0.0,
+            Definiteness::SemiPositive => v.is_finite() && v >= 0.0,
+        };
+        let bound = match definiteness {
+            Definiteness::Positive => "> 0",
+            Definiteness::SemiPositive => ">= 0",
+        };
+        match self {
+            Self::Scalar(k) => {
+                if entry_ok(*k) {
+                    Ok(SMatrix::<f64, D, D>::identity() * *k)
+                } else {
+                    Err(err(format!(
+                        "{k}: expected a finite gain {bound} (it multiplies the {D}×{D} identity)"
+                    )))
+                }
+            }
+            Self::Diagonal(values) => {
+                if values.len() != D {
+                    return Err(err(format!(
+                        "expected {D} values {context}, got {}",
+                        values.len()
+                    )));
+                }
+                if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !entry_ok(**v)) {
+                    return Err(err(format!(
+                        "diagonal entry {i} = {v}: expected a finite gain {bound} (the matrix must be {what})"
+                    )));
+                }
+                Ok(SMatrix::<f64, D, D>::from_diagonal(
+                    &SMatrix::<f64, D, 1>::from_fn(|i, _| values[i]),
+                ))
+            }
+            Self::Full(rows) => {
+                if rows.len() != D {
+                    return Err(err(format!(
+                        "expected a {D}×{D} matrix ({D} rows of {D}) {context}, got {} rows",
+                        rows.len()
+                    )));
+                }
+                if let Some((i, r)) = rows.iter().enumerate().find(|(_, r)| r.len() != D) {
+                    return Err(err(format!(
+                        "row {i} has {} values: expected a {D}×{D} matrix {context}",
+                        r.len()
+                    )));
+                }
+                let m = SMatrix::<f64, D, D>::from_fn(|i, j| rows[i][j]);
+                if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+                    return Err(err(format!("entry {v}: expected finite values")));
+                }
+                check_symmetric(&m).map_err(|(i, j)| {
+                    err(format!(
+                        "not symmetric: row {i} column {j} = {} but row {j} column {i} = {}; \
+                         expected a symmetric {what} matrix",
+                        m[(i, j)],
+                        m[(j, i)]
+                    ))
+                })?;
+                let scale = m.amax();
+                // A tiny shift turns the PD test into a PSD test: a PSD matrix with eigenvalues
+                // ≥ −1e-12·|K| (round-off in the user's numbers) passes.
+                let shifted = match definiteness {
+                    Definiteness::Positive => m,
+                    Definiteness::SemiPositive => {
+                        m + SMatrix::<f64, D, D>::identity()
+                            * (1e-12 * scale.max(f64::MIN_POSITIVE))
+                    }
+                };
+                if Cholesky::new(shifted).is_none() {
+                    return Err(err(format!(
+                        "not {what}: the Cholesky factorisation failed; expected a symmetric {what} matrix"
+                    )));
+                }
+                Ok(m)
+            }
+        }
+    }
+}
+
+/// `Err((i, j))` for the first pair with `|a_ij − a_ji| > 1e-12 · max|a|`.
+pub(crate) fn check_symmetric<const D: usize>(
+    m: &SMatrix<f64, D, D>,
+) -> Result<(), (usize, usize)> {
+    let tol = 1e-12 * m.amax();
+    for i in 0..D {
+        for j in (i + 1)..D {
+            if (m[(i, j)] - m[(j, i)]).abs() > tol {
+                return Err((i, j));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What the controller does where the task Jacobian or the null-space basis degenerates.
+///
+/// JSON: `{"policy": "stop"}` (optionally with `max_condition`, `min_abs_det_jm`) or
+/// `{"policy": "damp", "lambda": 0.05}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "policy", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SingularityPolicy {
+    /// Return [`ControlError::Singular`] (and no torque) when `cond(J M⁻¹ Jᵀ) > max_condition`
+    /// or `|det Jm| < min_abs_det_jm`. Exact inverses are used everywhere else, so every
+    /// decoupling identity holds to round-off.
+    Stop {
+        /// Largest accepted `cond(J M⁻¹ Jᵀ)` (ratio of its eigenvalues), >= 1.
+        #[serde(default = "default_max_condition")]
+        max_condition: f64,
+        /// Smallest accepted `|det Jm|`, m², >= 0.
+        #[serde(default = "default_min_abs_det_jm")]
+        min_abs_det_jm: f64,
+    },
+    /// Damped inverses that stay bounded through singularities:
+    /// `Mx = (J M⁻¹ Jᵀ + λ² I)⁻¹` and `Jm⁻¹ → (Jmᵀ Jm + λ² I)⁻¹ Jmᵀ` in L (with L̇ its exact
+    /// derivative). The same number λ is used in both, in SI units (λ² is compared with the
+    /// eigenvalues of J M⁻¹ Jᵀ, in 1/kg, and of Jmᵀ Jm, in m²). The price: `J J# ≠ I` and
+    /// `J L ≠ 0`, by a relative O(λ²/σ²) where the smallest such eigenvalue σ² ≫ λ², and by
+    /// O(1) along the lost direction at the singularity itself; the task and null-space loops
+    /// are then no longer decoupled and (23), (27) hold only approximately. A safety fallback
+    /// that keeps torques bounded, not an accurate controller near a singularity.
+    Damp {
+        /// Damping factor λ > 0 (with λ² > 0 representable).
+        lambda: f64,
+    },
+}
+
+impl Default for SingularityPolicy {
+    fn default() -> Self {
+        Self::Stop {
+            max_condition: DEFAULT_MAX_CONDITION,
+            min_abs_det_jm: DEFAULT_MIN_ABS_DET_JM,
+        }
+    }
+}
+
+impl SingularityPolicy {
+    /// λ² of the Damp policy, 0 for Stop.
+    #[inline]
+    pub fn lambda_squared(&self) -> f64 {
+        match self {
+            Self::Stop { .. } => 0.0,
+            Self::Damp { lambda } => lambda * lambda,
+        }
+    }
+
+    /// Checks the limits; the error names the field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let err = |field: &str, message: String| ControlError::Config {
+            field: format!("singularity.{field}"),
+            message,
+        };
+        match *self {
+            Self::Stop {
+                max_condition,
+                min_abs_det_jm,
+            } => {
+                if !(max_condition.is_finite() && max_condition >= 1.0) {
+                    return Err(err(
+                        "max_condition",
+                        format!(
+                            "{max_condition}: expected a finite condition number >= 1 \
+                             (a condition number is never below 1)"
+                        ),
+                    ));
+                }
+                if !(min_abs_det_jm.is_finite() && min_abs_det_jm >= 0.0) {
+                    return Err(err(
+                        "min_abs_det_jm",
+                        format!("{min_abs_det_jm}: expected a finite |det Jm| >= 0 m²"),
+                    ));
+                }
+            }
+            Self::Damp { lambda } => {
+                let l2 = lambda * lambda;
+                if !(lambda.is_finite() && lambda > 0.0 && l2.is_normal()) {
+                    return Err(err(
+                        "lambda",
+                        format!(
+                            "{lambda}: expected a finite damping factor > 0 whose square is a \
+                             normal f64 (use the Stop policy for exact inverses)"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How the continuous law (21) is sampled: which reference acceleration ẍr it uses over a
+/// control period in which the torque is held (zero-order hold).
+///
+/// JSON: `"sampled"` (default) or `"step_average"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Discretisation {
+    /// The paper's law evaluated at the sample: ẍr = −Υ γ̇ − ξ̇. The loop then matches the
+    /// continuous theory to O(dt): the held torque lags the changing ẍr by dt/2 on average, so
+    /// each change Δẍr of the reference kicks z by ≈ (dt/2) Δẍr, which then decays only as
+    /// fast as (23) allows (time constant ≈ Mx / Kp_ctrl, ~0.3 s on Table I).
+    #[default]
+    Sampled,
+    /// The mean of ẍr over the coming period: with the tip acceleration a (nearly) constant over
+    /// the step and `Δẋr = −Υ Δγ − Δξ`, `Δγ ≈ ẋ dt + a dt²/2`, Δξ exact from the ZOH filter,
+    /// matching `Δẋ = a dt` to `Δẋr` gives `a = (I + Υ dt/2)⁻¹ (−Υ ẋ − Δξ/dt)`. It tends to
+    /// the sampled ẍr as dt → 0 and removes the O(dt) kick (about 1000× smaller |x − x_imp| on
+    /// Table I at 1 ms); it is a discretisation of (21), not part of the paper.
+    StepAverage,
+}
+
+/// Everything the controller is configured with; see the module documentation for the JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// The impedance target (12): Md, Cd, Gd.
+    pub target: ImpedanceTarget,
+    /// The controller gain of (21), 2 × 2 symmetric positive definite, N s/m (the paper's
+    /// `Kp = diag{100, …}`; not `Kp = Md⁻¹ Gd`). With Mx it sets the decay of z in (23).
+    pub kp_ctrl: Gain,
+    /// Null-space damping Kv of (25), R × R symmetric positive definite, N m s.
+    pub kv: Gain,
+    /// Posture stiffness Kq of (25), N × N symmetric positive semi-definite, N m/rad.
+    pub kq: Gain,
+    /// The fixed task target x0 (12), world frame, m. `ẋ0 = ẍ0 = 0`.
+    pub x0: [f64; 2],
+    /// Posture q* of (25), rad; defaults to the initial configuration.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub posture: Option<Vec<f64>>,
+    /// Singularity handling; defaults to Stop with [`DEFAULT_MAX_CONDITION`] and
+    /// [`DEFAULT_MIN_ABS_DET_JM`].
+    #[serde(default)]
+    pub singularity: SingularityPolicy,
+    /// How (21) is sampled; defaults to [`Discretisation::Sampled`] (the paper's law).
+    #[serde(default)]
+    pub discretisation: Discretisation,
+}
+
+/// A configuration checked against the arm size, in fixed-size form.
+#[derive(Debug, Clone)]
+pub(crate) struct ValidatedConfig<const N: usize, const R: usize> {
+    pub factors: TargetFactorisation,
+    pub kp_ctrl: Matrix2<f64>,
+    pub kv: SMatrix<f64, R, R>,
+    pub kq: MatN<N>,
+    pub x0: Vector2<f64>,
+    pub posture: Option<VecN<N>>,
+    pub policy: SingularityPolicy,
+    pub discretisation: Discretisation,
+}
+
+impl ControllerConfig {
+    /// The consistent Section IV set (NOTES.md): Md = 0.1 I kg, Cd = 10 I N s/m, Gd = 200 I N/m
+    /// (Υ = 72.36, Ψ = 27.64 1/s), Kp_ctrl = 100 I, Kv = 344 I (null-space ζ ≈ 0.7 on Table I),
+    /// Kq = 100 I, posture = the initial configuration, Stop policy with default limits.
+    pub fn section_iv(x0: Vector2<f64>) -> Self {
+        Self {
+            target: ImpedanceTarget::isotropic(0.1, 10.0, 200.0),
+            kp_ctrl: Gain::Scalar(100.0),
+            kv: Gain::Scalar(344.0),
+            kq: Gain::Scalar(100.0),
+            x0: [x0.x, x0.y],
+            posture: None,
+            singularity: SingularityPolicy::default(),
+            discretisation: Discretisation::Sampled,
+        }
+    }
+
+    /// Parses a JSON configuration; serde's message (with line and column) names the problem.
+    /// Sizes are checked later, against the arm, by [`ControllerConfig::validate`].
+    pub fn from_json_str(text: &str) -> Result<Self, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+
+    /// Checks every field for an arm with N joints and an R-dimensional null space.
+    pub(crate) fn validate<const N: usize, const R: usize>(
+        &self,
+    ) -> Result<ValidatedConfig<N, R>, ControlError> {
+        check_dimensions::<N, R>()?;
+        let factors = self.target.factorise()?;
+        let kp_ctrl = self.kp_ctrl.to_matrix::<2>(
+            "kp_ctrl",
+            "(one per task coordinate x, y)",
+            Definiteness::Positive,
+        )?;
+        let kv = self.kv.to_matrix::<R>(
+            "kv",
+            &format!("for a {N}-joint arm (null space of dimension {R})"),
+            Definiteness::Positive,
+        )?;
+        let kq = self.kq.to_matrix::<N>(
+            "kq",
+            &format!("for a {N}-joint arm (one per joint)"),
+            Definiteness::SemiPositive,
+        )?;
+        let x0 = Vector2::from(self.x0);
+        if !(x0.x.is_finite() && x0.y.is_finite()) {
+            return Err(ControlError::Config {
+                field: "x0".to_owned(),
+                message: format!(
+                    "[{}, {}]: expected a finite target position in m",
+                    self.x0[0], self.x0[1]
+                ),
+            });
+        }
+        let posture = match &self.posture {
+            None => None,
+            Some(p) => {
+                let err = |message: String| ControlError::Config {
+                    field: "posture".to_owned(),
+                    message,
+                };
+                if p.len() != N {
+                    return Err(err(format!(
+                        "expected {N} joint angles for a {N}-joint arm, got {}",
+                        p.len()
+                    )));
+                }
+                if let Some((i, v)) = p.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                    return Err(err(format!(
+                        "joint {i} = {v}: expected a finite angle in rad"
+                    )));
+                }
+                Some(VecN::<N>::from_fn(|i, _| p[i]))
+            }
+        };
+        self.singularity.validate()?;
+        Ok(ValidatedConfig {
+            factors,
+            kp_ctrl,
+            kv,
+            kq,
+            x0,
+            posture,
+            policy: self.singularity,
+            discretisation: self.discretisation,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config_err<const N: usize, const R: usize>(c: &ControllerConfig) -> String {
+        match c.validate::<N, R>() {
+            Ok(_) => panic!("expected an error for {c:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn documented_json_parses_and_validates() {
+        let text = r#"{
+          "target": { "md": 0.1, "cd": [10, 10], "gd": [[200, 0], [0, 200]] },
+          "kp_ctrl": [100, 100],
+          "kv": [344],
+          "kq": 100,
+          "x0": [0.4, 2.0],
+          "posture": [1.022148, 1.609267, -2.631415],
+          "singularity": { "policy": "stop", "max_condition": 1e6, "min_abs_det_jm": 1e-6 }
+        }"#;
+        let c = ControllerConfig::from_json_str(text).expect("documented example");
+        let v = c.validate::<3, 1>().expect("valid for N = 3");
+        assert_eq!(v.kp_ctrl, Matrix2::identity() * 100.0);
+        assert_eq!(v.kv[(0, 0)], 344.0);
+        assert_eq!(v.kq, MatN::<3>::identity() * 100.0);
+        assert_eq!(v.posture.map(|p| p[2]), Some(-2.631415));
+        assert_eq!(c.target, ImpedanceTarget::isotropic(0.1, 10.0, 200.0));
+        // The same text describes an N = 4 arm except for kv's and posture's sizes.
+        let msg = config_err::<4, 2>(&c);
+        assert_eq!(
+            msg,
+            "kv: expected 2 values for a 4-joint arm (null space of dimension 2), got 1"
+        );
+    }
+
+    #[test]
+    fn defaults_and_damp_policy() {
+        let text = r#"{"target": {"md": 0.1, "cd": 10, "gd": 200}, "kp_ctrl": 100,
+                       "kv": 344, "kq": [100, 100, 100], "x0": [0.4, 2],
+                       "singularity": {"policy": "damp", "lambda": 0.05}}"#;
+        let c = ControllerConfig::from_json_str(text).expect("valid");
+        assert_eq!(c.posture, None);
+        assert_eq!(c.singularity, SingularityPolicy::Damp { lambda: 0.05 });
+        let c2 = ControllerConfig::from_json_str(
+            r#"{"target": {"md": 0.1, "cd": 10, "gd": 200}, "kp_ctrl": 100, "kv": 344,
+                "kq": 0, "x0": [0, 0], "singularity": {"policy": "stop"}}"#,
+        )
+        .expect("valid");
+        assert_eq!(c2.singularity, SingularityPolicy::default());
+        let c3 = ControllerConfig::from_json_str(
+            r#"{"target": {"md": 0.1, "cd": 10, "gd": 200}, "kp_ctrl": 100, "kv": 344,
+                "kq": 0, "x0": [0, 0]}"#,
+        )
+        .expect("valid");
+        assert_eq!(c3.singularity, SingularityPolicy::default());
+        c3.validate::<3, 1>()
+            .expect("kq = 0 is positive semi-definite");
+    }
+
+    #[test]
+    fn json_round_trip() {
+        let mut c = ControllerConfig::section_iv(Vector2::new(0.4, 2.0));
+        c.kq = Gain::Full(vec![
+            vec![100.0, 1.0, 0.0],
+            vec![1.0, 90.0, 0.0],
+            vec![0.0, 0.0, 80.0],
+        ]);
+        c.posture = Some(vec![1.0, 2.0, 3.0]);
+        c.singularity = SingularityPolicy::Damp { lambda: 0.1 };
+        let text = serde_json::to_string(&c).expect("serialize");
+        let back = ControllerConfig::from_json_str(&text).expect("parse back");
+        // serde_json round-trips f64 exactly.
+        assert_eq!(back, c, "{text}");
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected() {
+        let base = r#""target": {"md": 0.1, "cd": 10, "gd": 200}, "kp_ctrl": 100, "kv": 344, "kq": 100, "x0": [0, 0]"#;
+        for (extra, name) in [
+            (r#", "kp": 100"#, "kp"),
+            (
+                r#", "singularity": {"policy": "stop", "lambda": 1}"#,
+                "lambda",
+            ),
+        ] {
+            let text = format!("{{{base}{extra}}}");
+            let msg = ControllerConfig::from_json_str(&text)
+                .expect_err("unknown field")
+                .to_string();
+            assert!(msg.contains(&format!("unknown field `{name}`")), "{msg}");
+        }
+        let text = format!(
+            "{{{}}}",
+            base.replace(r#""gd": 200"#, r#""gd": 200, "kd": 1"#)
+        );
+        let msg = ControllerConfig::from_json_str(&text)
+            .expect_err("unknown target field")
+            .to_string();
+        assert!(msg.contains("unknown field `kd`"), "{msg}");
+    }
+
+    #[test]
+    fn gain_shapes_and_messages() {
+        let mut c = ControllerConfig::section_iv(Vector2::zeros());
+        c.kv = Gain::diagonal(&[344.0, 1.0]);
+        assert_eq!(
+            config_err::<3, 1>(&c),
+            "kv: expected 1 values for a 3-joint arm (null space of dimension 1), got 2"
+        );
+        c.kv = Gain::Full(vec![vec![1.0, 2.0], vec![3.0, 4.0]]);
+        let msg = config_err::<4, 2>(&c);
+        assert!(
+            msg.starts_with("kv: not symmetric: row 0 column 1 = 2"),
+            "{msg}"
+        );
+        c.kv = Gain::Full(vec![vec![1.0, 2.0], vec![2.0, 1.0]]);
+        let msg = config_err::<4, 2>(&c);
+        assert!(msg.starts_with("kv: not positive definite"), "{msg}");
+        c.kv = Gain::Full(vec![vec![1.0, 2.0]]);
+        let msg = config_err::<4, 2>(&c);
+        assert!(msg.contains("got 1 rows"), "{msg}");
+        c.kv = Gain::Full(vec![vec![1.0, 0.0], vec![0.0]]);
+        let msg = config_err::<4, 2>(&c);
+        assert!(msg.starts_with("kv: row 1 has 1 values"), "{msg}");
+        c.kv = Gain::Scalar(0.0);
+        let msg = config_err::<3, 1>(&c);
+        assert!(
+            msg.starts_with("kv: 0: expected a finite gain > 0"),
+            "{msg}"
+        );
+        c.kv = Gain::Scalar(344.0);
+
+        c.kq = Gain::diagonal(&[100.0, -1.0, 100.0]);
+        let msg = config_err::<3, 1>(&c);
+        assert!(msg.starts_with("kq: diagonal entry 1 = -1"), "{msg}");
+        // Rank-one PSD Kq is accepted (the shifted Cholesky test), an indefinite one is not.
+        c.kq = Gain::Full(vec![
+            vec![1.0, 1.0, 0.0],
+            vec![1.0, 1.0, 0.0],
+            vec![0.0, 0.0, 0.0],
+        ]);
+        c.validate::<3, 1>().expect("PSD kq");
+        c.kq = Gain::Full(vec![
+            vec![1.0, 2.0, 0.0],
+            vec![2.0, 1.0, 0.0],
+            vec![0.0, 0.0, 0.0],
+        ]);
+        let msg = config_err::<3, 1>(&c);
+        assert!(msg.starts_with("kq: not positive semi-definite"), "{msg}");
+        c.kq = Gain::Scalar(100.0);
+
+        c.kp_ctrl = Gain::diagonal(&[100.0, 100.0, 100.0]);
+        assert_eq!(
+            config_err::<3, 1>(&c),
+            "kp_ctrl: expected 2 values (one per task coordinate x, y), got 3"
+        );
+        c.kp_ctrl = Gain::Scalar(f64::NAN);
+        assert!(config_err::<3, 1>(&c).starts_with("kp_ctrl: NaN"));
+        c.kp_ctrl = Gain::Scalar(100.0);
+
+        c.posture = Some(vec![0.0, 1.0]);
+        assert_eq!(
+            config_err::<3, 1>(&c),
+            "posture: expected 3 joint angles for a 3-joint arm, got 2"
+        );
+        c.posture = None;
+        c.x0 = [f64::NAN, 0.0];
+        assert!(config_err::<3, 1>(&c).starts_with("x0: [NaN, 0]"));
+    }
+
+    #[test]
+    fn mixed_gain_list_is_a_parse_error() {
+        let err = serde_json::from_str::<Gain>("[1, [2, 3]]").expect_err("mixed");
+        assert!(err.to_string().contains("not a mix"), "{err}");
+        let err = serde_json::from_str::<Gain>("\"stiff\"").expect_err("string");
+        assert!(err.to_string().contains("a gain: a number"), "{err}");
+        assert_eq!(
+            serde_json::from_str::<Gain>("[[1, 0], [0, 2]]").expect("full"),
+            Gain::Full(vec![vec![1.0, 0.0], vec![0.0, 2.0]])
+        );
+        assert_eq!(
+            serde_json::from_str::<Gain>("3").expect("int"),
+            Gain::Scalar(3.0)
+        );
+    }
+
+    #[test]
+    fn policy_limits_are_checked() {
+        let mut c = ControllerConfig::section_iv(Vector2::zeros());
+        c.singularity = SingularityPolicy::Damp { lambda: 0.0 };
+        assert!(config_err::<3, 1>(&c).starts_with("singularity.lambda: 0: expected"));
+        c.singularity = SingularityPolicy::Damp { lambda: 1e-200 };
+        assert!(config_err::<3, 1>(&c).starts_with("singularity.lambda: "));
+        c.singularity = SingularityPolicy::Stop {
+            max_condition: 0.5,
+            min_abs_det_jm: 1e-6,
+        };
+        assert!(config_err::<3, 1>(&c).starts_with("singularity.max_condition: 0.5"));
+        c.singularity = SingularityPolicy::Stop {
+            max_condition: 1e6,
+            min_abs_det_jm: -1.0,
+        };
+        assert!(config_err::<3, 1>(&c).starts_with("singularity.min_abs_det_jm: -1"));
+    }
+
+    #[test]
+    fn wrong_sizes_are_a_dimension_error() {
+        let c = ControllerConfig::section_iv(Vector2::zeros());
+        assert!(matches!(
+            c.validate::<4, 1>(),
+            Err(ControlError::Dimensions { n: 4, r: 1 })
+        ));
+    }
+}

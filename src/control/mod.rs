@@ -1,0 +1,252 @@
+//! The model-based task-space impedance controller with null-space compliance of Section III of
+//! the reference paper, built on the controller's own analytic model
+//! ([`crate::analytic::PlanarChain`]) and never on MuJoCo.
+//!
+//! # Conventions
+//! - Dynamics (7): `M q̈ + C q̇ + g + τe = τ`, with C the Christoffel matrix (`Ṁ = C + Cᵀ`).
+//!   The analytic model also has viscous joint damping `b∘q̇`; the controller treats
+//!   `h = C q̇ + g + b∘q̇` wherever the paper writes `C q̇ + g`, so the damping is compensated in
+//!   both the task part (through `J#ᵀ (b∘q̇)` added to `µx + gx`) and the null-space part
+//!   (`Lᵀ h`), and the two parts sum to exactly `b∘q̇` because `Jᵀ J#ᵀ + L#ᵀ Lᵀ = I`.
+//! - `f` is the force the environment applies ON the robot tip (world x-y plane, N). For forces
+//!   `f_p` at points p of the arm the load torque is `τe = −Σ J_pᵀ f_p`; the paper's
+//!   `fe = J#ᵀ τe` is therefore `−f` for a tip force.
+//! - m = 2 task coordinates (tip x, y), N joints, null-space dimension R = N − 2. Every type is
+//!   generic over `<const N: usize, const R: usize>`; constructors reject `R + 2 != N` or `N < 3`
+//!   with [`ControlError::Dimensions`] because stable Rust cannot write `N − 2` as a const
+//!   generic argument.
+//!
+//! # Sign corrections (from `shared/paper/NOTES.md`, which win over the printed equations)
+//! - Target (12): `Md γ̈ + Cd γ̇ + Gd γ = f`, `γ = x − x0`: the tip yields along the push and
+//!   settles at `x0 + Gd⁻¹ f`.
+//! - Filter (15): `ξ̇ + Ψ ξ = −Kf f` (= `Kf fe`). With the printed sign the tip would settle at
+//!   `x0 − Gd⁻¹ f`.
+//! - (18): `wb = ż + Ψ z` (the paper prints `ż + Υ z`).
+//! - Task law (21): `τx = −(Kp_ctrl + Cx) z + µx + gx + Mx ẍr + J#ᵀ τ̂e`: projecting (7) with
+//!   `J#ᵀ` gives `+J#ᵀ τe`, so the measured external torque is cancelled with a plus sign.
+//! - Null-space law (25): the desired value of `Lᵀ τn` is
+//!   `v = Mv ϑ̇d − (Kv + Cv) ϑ̃ − Lᵀ Kq q̃ − Mv L̇# q̇ + Lᵀ h` and `τn = L#ᵀ v`, giving the closed
+//!   loop (27) `Mv ϑ̃̇ + (Kv + Cv) ϑ̃ + Lᵀ Kq q̃ = −Lᵀ τe`. Here `ϑd = 0`.
+//! - The paper's "Kp" is two things: `Kp = Md⁻¹ Gd` (in [`TargetFactorisation::kp`]) and the
+//!   controller gain `diag{100, …}` (here `kp_ctrl`, 2 × 2).
+//! - Υ is the larger root of `s² − kd s + kp`: forces the controller does not measure see the
+//!   stiffness `Kp_ctrl · Υ`, so the larger root is the stiffer, safer choice.
+//! - For a push away from the tip, feed the ξ-filter with the tip force only (`f_filter`) while
+//!   `τ̂e` carries all external torque: the tip then holds and the arm yields in the null space.
+//!
+//! # Modules
+//! - [`target`]: the impedance target, its factorisation into Υ, Ψ (15) and the ideal response.
+//! - [`task`]: task-space quantities Mx, J#, µx, gx, Cx ((20)–(23)).
+//! - [`null_space`]: the null-space basis L, L#, Mv, Cv, ϑ and their derivatives ((3)–(6), (25)).
+//! - [`config`]: the serde-friendly [`ControllerConfig`] and its validation.
+//! - [`controller`]: [`ImpedanceController`], whose `tick` evaluates (11), (17), (21), (25).
+
+pub mod config;
+pub mod controller;
+pub mod null_space;
+pub mod target;
+pub mod task;
+
+#[cfg(test)]
+mod test_util;
+
+pub use config::{ControllerConfig, Discretisation, Gain, SingularityPolicy};
+pub use controller::{ControlOutput, ImpedanceController};
+pub use null_space::NullSpace;
+pub use target::{AxisFactors, IdealImpedance, ImpedanceTarget, TargetFactorisation};
+pub use task::TaskSpace;
+
+/// Which singularity test stopped the controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Singularity {
+    /// `cond(J M⁻¹ Jᵀ)` exceeded `singularity.max_condition`: the task Jacobian is (nearly)
+    /// rank-deficient, so `Mx = (J M⁻¹ Jᵀ)⁻¹` blows up.
+    Condition,
+    /// `|det Jm|` fell below `singularity.min_abs_det_jm`: the null-space basis
+    /// `L = [−Jm⁻¹ Jr; I]` degenerates even though J may still have full rank.
+    DetJm,
+    /// det Jm changed sign between two ticks: |det Jm| passed through 0 between the samples.
+    DetJmSignChange {
+        /// det Jm at the previous tick, m² (the error's `value` is the current one).
+        previous: f64,
+    },
+}
+
+/// Why the controller could not be built or could not produce a torque. Every variant displays
+/// as one line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    /// The const generics do not describe a redundant planar arm.
+    #[error(
+        "controller sizes: N = {n} joints and R = {r} null-space coordinates; need N >= 3 and R = N - 2"
+    )]
+    Dimensions {
+        /// Joints (const generic N).
+        n: usize,
+        /// Null-space dimension (const generic R).
+        r: usize,
+    },
+    /// A configuration field is out of range or has the wrong size.
+    #[error("{field}: {message}")]
+    Config {
+        /// The field path, e.g. `kv` or `singularity.lambda`.
+        field: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// The impedance target cannot be factorised into real positive Υ, Ψ (15).
+    #[error("impedance target: {message}")]
+    Target {
+        /// Which matrices or which axis, and why.
+        message: String,
+    },
+    /// The Stop policy found a (near-)singular configuration.
+    #[error("{}", singular_message(*what, *value, *limit, q))]
+    Singular {
+        /// Which test failed.
+        what: Singularity,
+        /// The condition number or |det Jm| that failed the test.
+        value: f64,
+        /// The configured limit.
+        limit: f64,
+        /// The configuration, rad.
+        q: Vec<f64>,
+    },
+    /// An input, or a computed torque, is not finite.
+    #[error("non-finite {what} at q = {} rad", fmt_vec(q))]
+    NonFinite {
+        /// Which quantity (e.g. `input q̇`, `joint torque τ`).
+        what: &'static str,
+        /// The configuration, rad (may itself hold the non-finite values).
+        q: Vec<f64>,
+    },
+    /// A force given to [`IdealImpedance::step`] is not finite.
+    #[error("non-finite force f = [{}, {}] N", f[0], f[1])]
+    NonFiniteForce {
+        /// The force, N.
+        f: [f64; 2],
+    },
+    /// A matrix that must be symmetric positive definite is not (the model is broken).
+    #[error(
+        "{what} is not positive definite at q = {} rad (Cholesky failed)",
+        fmt_vec(q)
+    )]
+    NotPositiveDefinite {
+        /// Which matrix (`M(q)` or `Mv = Lᵀ M L`).
+        what: &'static str,
+        /// The configuration, rad.
+        q: Vec<f64>,
+    },
+    /// The control or simulation period is not a finite positive number.
+    #[error("dt = {dt}: expected a finite period > 0 s")]
+    InvalidPeriod {
+        /// The offending period, s.
+        dt: f64,
+    },
+}
+
+fn singular_message(what: Singularity, value: f64, limit: f64, q: &[f64]) -> String {
+    let q = fmt_vec(q);
+    match what {
+        Singularity::Condition => format!(
+            "singular configuration at q = {q} rad: cond(J M⁻¹ Jᵀ) = {} exceeds \
+             singularity.max_condition = {} (Stop policy; the Damp policy passes through)",
+            fmt_sig(value, 4),
+            fmt_sig(limit, 4)
+        ),
+        Singularity::DetJm => format!(
+            "degenerate null-space basis at q = {q} rad: |det Jm| = {} m² is below \
+             singularity.min_abs_det_jm = {} (L = [−Jm⁻¹ Jr; I] needs the first two columns of J \
+             invertible; Stop policy)",
+            fmt_sig(value, 4),
+            fmt_sig(limit, 4)
+        ),
+        Singularity::DetJmSignChange { previous } => format!(
+            "degenerate null-space basis crossed at q = {q} rad: det Jm changed sign from {} to \
+             {} m² since the previous tick, so |det Jm| passed below \
+             singularity.min_abs_det_jm = {} between the samples (Stop policy)",
+            fmt_sig(previous, 4),
+            fmt_sig(value, 4),
+            fmt_sig(limit, 4)
+        ),
+    }
+}
+
+/// `x` with `sig` significant digits, trailing zeros trimmed; exponent form outside
+/// [1e-3, 1e6). For error messages, where `{}` would print 17 digits.
+pub(crate) fn fmt_sig(x: f64, sig: usize) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    if x == 0.0 {
+        return "0".to_owned();
+    }
+    let sig = sig.max(1);
+    let exponent = x.abs().log10().floor() as i32;
+    if (-3..6).contains(&exponent) {
+        let decimals = (sig as i32 - 1 - exponent).max(0) as usize;
+        trim_zeros(&format!("{x:.decimals$}"))
+    } else {
+        let text = format!("{x:.prec$e}", prec = sig - 1);
+        match text.split_once('e') {
+            Some((mantissa, exp)) => format!("{}e{exp}", trim_zeros(mantissa)),
+            None => text,
+        }
+    }
+}
+
+fn trim_zeros(s: &str) -> String {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s.to_owned()
+    }
+}
+
+/// `[a, b, c]` with 6 significant digits each.
+pub(crate) fn fmt_vec(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|&x| fmt_sig(x, 6)).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// The R + 2 = N, N >= 3 check shared by every constructor.
+#[inline]
+pub(crate) fn check_dimensions<const N: usize, const R: usize>() -> Result<(), ControlError> {
+    if N >= 3 && R + 2 == N {
+        Ok(())
+    } else {
+        Err(ControlError::Dimensions { n: N, r: R })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn number_formatting() {
+        assert_eq!(fmt_sig(8.94427191, 3), "8.94");
+        assert_eq!(fmt_sig(2500.0, 4), "2500");
+        assert_eq!(fmt_sig(0.1, 4), "0.1");
+        assert_eq!(fmt_sig(1e6, 4), "1e6");
+        assert_eq!(fmt_sig(1.23456e-7, 3), "1.23e-7");
+        assert_eq!(fmt_sig(f64::INFINITY, 3), "inf");
+        assert_eq!(fmt_sig(-0.0, 3), "0");
+        assert_eq!(
+            fmt_vec(&[1.022148, -2.631415, 0.0]),
+            "[1.02215, -2.63142, 0]"
+        );
+    }
+
+    #[test]
+    fn dimension_check() {
+        assert!(check_dimensions::<3, 1>().is_ok());
+        assert!(check_dimensions::<4, 2>().is_ok());
+        let e = check_dimensions::<4, 1>().expect_err("R = 1 with N = 4");
+        assert_eq!(
+            e.to_string(),
+            "controller sizes: N = 4 joints and R = 1 null-space coordinates; need N >= 3 and R = N - 2"
+        );
+        assert!(check_dimensions::<2, 0>().is_err());
+    }
+}

@@ -1,0 +1,247 @@
+//! Task-space quantities of the tip from the analytic model, for the task dynamics (20)
+//! `τx = Mx ẍ + µx + gx + J#ᵀ τe` (sign as in NOTES.md) and the closed loop (23).
+
+use nalgebra::{Cholesky, Matrix2, SMatrix, Vector2};
+
+use super::{ControlError, Singularity, SingularityPolicy};
+use crate::analytic::{Dynamics, Mat2N, MatN, VecN};
+
+/// The task quantities at one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskSpace<const N: usize> {
+    /// Λ⁻¹ = J M⁻¹ Jᵀ (2 × 2, symmetrised), 1/kg.
+    pub lambda_inv: Matrix2<f64>,
+    /// cond(Λ⁻¹): ratio of its eigenvalues (∞ if the smaller one is not > 0).
+    pub condition: f64,
+    /// Mx = Λ = (J M⁻¹ Jᵀ)⁻¹ of (20), kg; under the Damp policy (J M⁻¹ Jᵀ + λ² I)⁻¹.
+    pub mx: Matrix2<f64>,
+    /// J# = M⁻¹ Jᵀ Mx (N × 2), the dynamically consistent inverse of (9).
+    pub j_sharp: SMatrix<f64, N, 2>,
+    /// µx = J#ᵀ C q̇ − Mx J̇ q̇ of (20), N.
+    pub mu_x: Vector2<f64>,
+    /// gx = J#ᵀ g of (20), N.
+    pub g_x: Vector2<f64>,
+    /// Cx = (J#ᵀ C − Mx J̇) J# of (21), N s/m; `Ṁx − 2 Cx` is skew-symmetric (with the
+    /// Christoffel C and exact inverses), which (29)–(31) use.
+    pub c_x: Matrix2<f64>,
+}
+
+/// Condition number of a symmetric 2 × 2 matrix that should be positive definite: λmax / λmin,
+/// or ∞ if λmin is not > 0 (or anything is NaN). λmin = det / λmax avoids the cancellation in
+/// `mean − radius`.
+pub fn condition_2x2(a: &Matrix2<f64>) -> f64 {
+    let (p, b, c) = (a[(0, 0)], 0.5 * (a[(0, 1)] + a[(1, 0)]), a[(1, 1)]);
+    let mean = 0.5 * (p + c);
+    let radius = (0.5 * (p - c)).hypot(b);
+    let max = mean + radius;
+    let min = (p * c - b * b) / max;
+    if max > 0.0 && min > 0.0 {
+        max / min
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Inverse of a symmetric positive definite 2 × 2 matrix, `None` unless det > 0.
+#[inline]
+fn spd_inverse_2x2(a: &Matrix2<f64>) -> Option<Matrix2<f64>> {
+    let b = 0.5 * (a[(0, 1)] + a[(1, 0)]);
+    let det = a[(0, 0)] * a[(1, 1)] - b * b;
+    if det > 0.0 && det.is_finite() {
+        Some(Matrix2::new(a[(1, 1)], -b, -b, a[(0, 0)]) / det)
+    } else {
+        None
+    }
+}
+
+#[inline]
+pub(crate) fn to_vec<const N: usize>(q: &VecN<N>) -> Vec<f64> {
+    q.iter().copied().collect()
+}
+
+impl<const N: usize> TaskSpace<N> {
+    /// Evaluates Λ⁻¹, its condition number, Mx, J#, µx, gx, Cx from `d = chain.dynamics(q, q̇)`.
+    /// M⁻¹ enters only through one Cholesky solve `M⁻¹ Jᵀ`.
+    ///
+    /// Under [`SingularityPolicy::Stop`] a condition number above `max_condition` is
+    /// [`ControlError::Singular`]; under `Damp` Mx is the damped inverse. `q` is only used in
+    /// error messages.
+    pub fn new(
+        d: &Dynamics<N>,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+        policy: &SingularityPolicy,
+    ) -> Result<Self, ControlError> {
+        let chol =
+            Cholesky::new(d.mass_matrix).ok_or_else(|| ControlError::NotPositiveDefinite {
+                what: "M(q)",
+                q: to_vec(q),
+            })?;
+        let j = &d.kin.jacobian;
+        let minv_jt = chol.solve(&j.transpose());
+        let li = j * minv_jt;
+        let lambda_inv = (li + li.transpose()) * 0.5;
+        let condition = condition_2x2(&lambda_inv);
+        let limit = match *policy {
+            SingularityPolicy::Stop { max_condition, .. } => max_condition,
+            SingularityPolicy::Damp { .. } => f64::INFINITY,
+        };
+        let singular = || ControlError::Singular {
+            what: Singularity::Condition,
+            value: condition,
+            limit,
+            q: to_vec(q),
+        };
+        let exceeded = condition.is_nan() || condition > limit;
+        if exceeded && matches!(policy, SingularityPolicy::Stop { .. }) {
+            return Err(singular());
+        }
+        let damped = lambda_inv + Matrix2::identity() * policy.lambda_squared();
+        let mx = spd_inverse_2x2(&damped).ok_or_else(singular)?;
+        let j_sharp = minv_jt * mx;
+        let jst = j_sharp.transpose();
+        let jd = &d.kin.jacobian_dot;
+        Ok(Self {
+            lambda_inv,
+            condition,
+            mx,
+            j_sharp,
+            mu_x: jst * (d.coriolis * qd) - mx * (jd * qd),
+            g_x: jst * d.gravity,
+            c_x: (jst * d.coriolis - mx * jd) * j_sharp,
+        })
+    }
+
+    /// N = I − J# J (2), the null-space projector; `Nᵀ` filters τn in (11).
+    #[inline]
+    pub fn null_projector(&self, jacobian: &Mat2N<N>) -> MatN<N> {
+        MatN::<N>::identity() - self.j_sharp * jacobian
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_util::{Rng, four_link, max_abs, random_state, table1};
+
+    #[test]
+    fn condition_number_of_2x2() {
+        assert_eq!(condition_2x2(&Matrix2::new(4.0, 0.0, 0.0, 1.0)), 4.0);
+        let (s, c) = 0.4f64.sin_cos();
+        let v = Matrix2::new(c, -s, s, c);
+        let a = v * Matrix2::new(1e-3, 0.0, 0.0, 10.0) * v.transpose();
+        // Eigenvalue ratio 1e4 recovered to round-off of the rotation (~1e-16 · 1e4 relative).
+        assert!((condition_2x2(&a) / 1e4 - 1.0).abs() < 1e-10);
+        assert_eq!(
+            condition_2x2(&Matrix2::new(1.0, 0.0, 0.0, 0.0)),
+            f64::INFINITY
+        );
+        assert_eq!(
+            condition_2x2(&Matrix2::new(1.0, 2.0, 2.0, 1.0)),
+            f64::INFINITY
+        );
+        assert_eq!(
+            condition_2x2(&Matrix2::from_element(f64::NAN)),
+            f64::INFINITY
+        );
+    }
+
+    fn check_task<const N: usize>(chain: &crate::analytic::PlanarChain<N>, rng: &mut Rng) -> f64 {
+        let policy = SingularityPolicy::default();
+        let mut worst_skew: f64 = 0.0;
+        let mut done = 0;
+        while done < 40 {
+            let (q, qd) = random_state::<N>(rng);
+            let d = chain.dynamics(&q, &qd);
+            let Ok(t) = TaskSpace::new(&d, &q, &qd, &policy) else {
+                continue;
+            };
+            if t.condition > 1e3 {
+                // Near-singular states amplify round-off in every identity; skip them.
+                continue;
+            }
+            done += 1;
+            let m = d.mass_matrix;
+            let minv = m.try_inverse().expect("M is SPD");
+            let j = d.kin.jacobian;
+            let mx_direct = (j * minv * j.transpose()).try_inverse().expect("full rank");
+            let scale = max_abs(&mx_direct).max(1.0);
+            // Two different inversions of matrices with cond ≤ 1e3: agree to ~1e-13·cond.
+            assert!(max_abs(&(t.mx - mx_direct)) < 1e-9 * scale);
+            // (20): µx + gx is what J#ᵀ (C q̇ + g) − Mx J̇ q̇ gives; check against the direct formula.
+            let mu = t.j_sharp.transpose() * d.coriolis * qd - t.mx * d.kin.jacobian_dot * qd;
+            assert!((t.mu_x - mu).amax() < 1e-9 * scale.max(t.mu_x.amax()));
+            // Ṁx by central differences along q̇; Ṁx − 2Cx must be skew.
+            let h = 1e-6;
+            let mx_at = |q: &VecN<N>| {
+                let d = chain.dynamics(q, &VecN::zeros());
+                TaskSpace::new(&d, q, &VecN::zeros(), &policy)
+                    .expect("neighbour is regular")
+                    .mx
+            };
+            let mx_dot = (mx_at(&(q + qd * h)) - mx_at(&(q - qd * h))) / (2.0 * h);
+            let s = mx_dot - t.c_x * 2.0;
+            let skew = max_abs(&(s + s.transpose())) / max_abs(&mx_dot).max(1.0);
+            worst_skew = worst_skew.max(skew);
+            // Central differences of Mx (~scale, cond ≤ 1e3) at h = 1e-6: truncation h² ~ 1e-12,
+            // round-off ~1e-16·cond/h ~ 1e-7 relative; 1e-5 leaves margin.
+            assert!(skew < 1e-5, "Ṁx − 2Cx not skew: {skew:.3e} at q = {q}");
+        }
+        worst_skew
+    }
+
+    #[test]
+    fn mx_dot_minus_2cx_is_skew_symmetric() {
+        let mut rng = Rng::new(0x5eed_0001);
+        let w3 = check_task(&table1(), &mut rng);
+        let w4 = check_task(&four_link(), &mut rng);
+        println!("max |S + Sᵀ|/|Ṁx| with S = Ṁx − 2Cx: Table I {w3:.2e}, four-link {w4:.2e}");
+    }
+
+    #[test]
+    fn a_non_christoffel_c_breaks_the_skew_property() {
+        // Same C q̇ with C' = C + (C q̇ ⊗ n − ...) is a different factorisation; the simplest
+        // one: C' = (C q̇) q̇ᵀ / |q̇|². Ṁx − 2Cx' is then not skew (NOTES.md), which shows the test
+        // above can fail.
+        let chain = table1();
+        let policy = SingularityPolicy::default();
+        let q = VecN::<3>::from([0.5, 1.1, -0.7]);
+        let qd = VecN::<3>::from([0.8, -0.6, 1.3]);
+        let mut d = chain.dynamics(&q, &qd);
+        let cqd = d.coriolis * qd;
+        d.coriolis = cqd * qd.transpose() / qd.norm_squared();
+        let t = TaskSpace::new(&d, &q, &qd, &policy).expect("regular");
+        let h = 1e-6;
+        let mx_at = |q: &VecN<3>| {
+            let d = chain.dynamics(q, &VecN::zeros());
+            TaskSpace::new(&d, q, &VecN::zeros(), &policy)
+                .expect("regular")
+                .mx
+        };
+        let mx_dot = (mx_at(&(q + qd * h)) - mx_at(&(q - qd * h))) / (2.0 * h);
+        let s = mx_dot - t.c_x * 2.0;
+        let skew = max_abs(&(s + s.transpose())) / max_abs(&mx_dot);
+        assert!(skew > 1e-3, "expected a clear violation, got {skew:.3e}");
+    }
+
+    #[test]
+    fn stretched_arm_is_singular_under_stop_and_finite_under_damp() {
+        let chain = table1();
+        let q = VecN::<3>::zeros();
+        let qd = VecN::<3>::zeros();
+        let d = chain.dynamics(&q, &qd);
+        let err =
+            TaskSpace::new(&d, &q, &qd, &SingularityPolicy::default()).expect_err("stretched arm");
+        assert!(matches!(
+            err,
+            ControlError::Singular {
+                what: Singularity::Condition,
+                ..
+            }
+        ));
+        let t =
+            TaskSpace::new(&d, &q, &qd, &SingularityPolicy::Damp { lambda: 0.05 }).expect("damped");
+        assert_eq!(t.condition, f64::INFINITY);
+        assert!(t.mx.iter().all(|v| v.is_finite()) && t.j_sharp.iter().all(|v| v.is_finite()));
+    }
+}

@@ -1,0 +1,186 @@
+//! Writes a run to disk: the CSV time series, `summary.json` and the figures. Everything is
+//! written after the loop finished, from the buffers it filled.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::cosim::RunOutput;
+use crate::report::Summary;
+
+/// Why outputs could not be written; names the path.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OutputError {
+    /// Creating or writing a file or directory failed.
+    #[error("cannot write {}: {error}", .path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The OS error.
+        error: std::io::Error,
+    },
+    /// CSV serialisation failed.
+    #[error("cannot write {}: {message}", .path.display())]
+    Csv {
+        /// The path.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// A figure could not be drawn.
+    #[error("{0}")]
+    Plot(String),
+}
+
+/// What was written and how long each part took.
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct Written {
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// Time to write the CSV (s).
+    pub csv_seconds: f64,
+    /// Time to draw all figures (s).
+    pub figures_seconds: f64,
+}
+
+/// Makes sure `dir` exists and is writable, before any simulation starts.
+///
+/// # Errors
+/// [`OutputError::Io`] naming the directory.
+pub fn ensure_writable_dir(dir: &Path) -> Result<(), OutputError> {
+    let io = |error| OutputError::Io {
+        path: dir.to_path_buf(),
+        error,
+    };
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let probe = dir.join(".cosim-write-probe");
+    std::fs::write(&probe, b"probe").map_err(io)?;
+    std::fs::remove_file(&probe).map_err(io)
+}
+
+/// Writes the log as CSV (header = column names, SI units as documented in the README).
+///
+/// # Errors
+/// [`OutputError`] naming the file.
+pub fn write_csv(path: &Path, out: &RunOutput) -> Result<(), OutputError> {
+    let csv_err = |e: csv::Error| OutputError::Csv {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+    w.write_record(out.log.columns()).map_err(csv_err)?;
+    let mut buf = row_format::Buffer::new(out.log.width());
+    for row in out.log.rows() {
+        w.write_record(buf.format(row)).map_err(csv_err)?;
+    }
+    w.flush().map_err(|error| OutputError::Io {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
+mod row_format {
+    //! Shortest round-trip formatting of f64 (Rust's float formatting is shortest-exact), in
+    //! scientific notation for very small or large magnitudes, with the strings reused.
+    use std::fmt::Write;
+
+    pub(super) struct Buffer(Vec<String>);
+
+    impl Buffer {
+        pub(super) fn new(width: usize) -> Self {
+            Buffer(vec![String::with_capacity(24); width])
+        }
+        pub(super) fn format(&mut self, row: &[f64]) -> &[String] {
+            for (s, v) in self.0.iter_mut().zip(row) {
+                s.clear();
+                let a = v.abs();
+                let _ = if a != 0.0 && !(1e-4..1e15).contains(&a) {
+                    write!(s, "{v:e}")
+                } else {
+                    write!(s, "{v}")
+                };
+            }
+            &self.0
+        }
+    }
+}
+
+/// Writes `summary.json`.
+///
+/// # Errors
+/// [`OutputError::Io`] naming the file.
+pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), OutputError> {
+    let text = serde_json::to_string_pretty(summary).map_err(|e| OutputError::Csv {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(path, text + "\n").map_err(|error| OutputError::Io {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
+/// Writes the CSV, the summary and (unless `figures` is false) the run's figures into `dir`.
+///
+/// # Errors
+/// The first [`OutputError`].
+pub fn write_run(
+    dir: &Path,
+    out: &RunOutput,
+    summary: &Summary,
+    figures: bool,
+) -> Result<Written, OutputError> {
+    let mut written = Written::default();
+    let t0 = Instant::now();
+    let csv = dir.join("timeseries.csv");
+    write_csv(&csv, out)?;
+    written.csv_seconds = t0.elapsed().as_secs_f64();
+    written.files.push(csv);
+    let s = dir.join("summary.json");
+    write_summary(&s, summary)?;
+    written.files.push(s);
+    if figures && !out.log.is_empty() {
+        let t1 = Instant::now();
+        let title = if summary.description.is_empty() {
+            "cosim run".to_string()
+        } else {
+            summary.description.clone()
+        };
+        let status = if out.abort.is_some() {
+            " (ABORTED)"
+        } else {
+            ""
+        };
+        let plot = |e: crate::plot::PlotError| OutputError::Plot(e.to_string());
+        let p = dir.join("errors.png");
+        crate::plot::errors_figure(
+            &out.log,
+            &format!("Tracking error e and impedance error w{status}"),
+            &p,
+        )
+        .map_err(plot)?;
+        written.files.push(p);
+        let p = dir.join("torques.png");
+        crate::plot::torques_figure(
+            &out.log,
+            &format!("Task force τx, null-space torque τn, joint torque τ{status}"),
+            &p,
+        )
+        .map_err(plot)?;
+        written.files.push(p);
+        let p = dir.join("poses.png");
+        let x0 = summary.reproduce.scenario.controller.x0;
+        crate::plot::poses_figure(
+            &out.poses,
+            Some(x0),
+            &format!("Arm poses — {title}{status}"),
+            &p,
+        )
+        .map_err(plot)?;
+        written.files.push(p);
+        written.figures_seconds = t1.elapsed().as_secs_f64();
+    }
+    Ok(written)
+}

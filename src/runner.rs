@@ -1,0 +1,155 @@
+//! `cosim run`: scenario file → resolved runs (one, or one per variant) → loop → outputs.
+
+use std::path::{Path, PathBuf};
+
+use crate::cosim::{self, PlantKind, RunOutput, SetupError};
+use crate::output::{self, OutputError, Written};
+use crate::report::{self, Summary};
+use crate::scenario::{Scenario, ScenarioError};
+
+/// Why `cosim run` failed before producing results.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The run could not start.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// Outputs could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct RunRequest {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// Plant model replacing the scenario's.
+    pub model: Option<PathBuf>,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Plant kind.
+    pub plant: PlantKind,
+    /// Draw figures.
+    pub figures: bool,
+}
+
+/// One finished run.
+#[derive(Debug, Clone)]
+pub struct RunRecord {
+    /// Variant label, if the scenario has variants.
+    pub label: Option<String>,
+    /// Its summary.
+    pub summary: Summary,
+    /// Where it was written.
+    pub dir: PathBuf,
+    /// What was written.
+    pub written: Written,
+}
+
+/// Every run of a request.
+#[derive(Debug, Clone)]
+pub struct RunSet {
+    /// The runs, in scenario order.
+    pub runs: Vec<RunRecord>,
+    /// The force-level comparison figure, for scenarios with variants.
+    pub comparison: Option<PathBuf>,
+}
+
+impl RunSet {
+    /// Whether any run stopped early.
+    pub fn any_aborted(&self) -> bool {
+        self.runs.iter().any(|r| r.summary.abort.is_some())
+    }
+}
+
+/// Parses, validates and resolves a scenario into its runs (the variants expanded).
+///
+/// # Errors
+/// The first invalid field.
+pub fn resolve_all(
+    path: &Path,
+    model: Option<&Path>,
+) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
+    let s = Scenario::from_file(path)?;
+    if s.variants.is_empty() {
+        return Ok(vec![(None, s.resolve(path, model)?)]);
+    }
+    let mut labels = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for (i, v) in s.variants.iter().enumerate() {
+        if v.slug().is_empty() || !labels.insert(v.slug()) {
+            return Err(ScenarioError::Invalid {
+                path: path.to_path_buf(),
+                field: format!("variants[{i}].label"),
+                message: format!("'{}': labels must be non-empty and distinct", v.label),
+            });
+        }
+        let mut one = s.clone();
+        one.forces = v.forces.clone();
+        one.variants.clear();
+        let r = one.resolve(path, model).map_err(|e| match e {
+            ScenarioError::Invalid {
+                path,
+                field,
+                message,
+            } if field.starts_with("forces") => ScenarioError::Invalid {
+                path,
+                field: format!("variants[{i}].{field}"),
+                message,
+            },
+            e => e,
+        })?;
+        out.push((Some(v.label.clone()), r));
+    }
+    Ok(out)
+}
+
+/// Runs a request and writes every output; the output directory is checked before any
+/// simulation starts.
+///
+/// # Errors
+/// [`RunError`]; a run that stops early is not an error (its summary says why).
+pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
+    let resolved = resolve_all(&req.scenario, req.model.as_deref())?;
+    output::ensure_writable_dir(&req.out)?;
+    let mut runs = Vec::new();
+    let mut logs: Vec<(String, RunOutput)> = Vec::new();
+    for (label, r) in &resolved {
+        let dir = match label {
+            Some(l) => req.out.join(crate::scenario::slug(l)),
+            None => req.out.clone(),
+        };
+        output::ensure_writable_dir(&dir)?;
+        let out = cosim::run(r, req.plant)?;
+        let summary = report::summarize(r, &out, req.plant);
+        let written = output::write_run(&dir, &out, &summary, req.figures)?;
+        if let Some(l) = label {
+            logs.push((l.clone(), out));
+        }
+        runs.push(RunRecord {
+            label: label.clone(),
+            summary,
+            dir,
+            written,
+        });
+    }
+    let comparison = if logs.is_empty() || !req.figures {
+        None
+    } else {
+        let p = req.out.join("force_levels.png");
+        let refs: Vec<(String, &crate::log::TimeSeries)> =
+            logs.iter().map(|(l, o)| (l.clone(), &o.log)).collect();
+        crate::plot::force_levels_figure(
+            &refs,
+            "Force-level comparison (Figs. 6-7): e, w and tip displacement",
+            &p,
+        )
+        .map_err(|e| OutputError::Plot(e.to_string()))?;
+        Some(p)
+    };
+    Ok(RunSet { runs, comparison })
+}

@@ -1,0 +1,660 @@
+//! Scenario files: everything one co-simulation run needs, as JSON (unknown fields rejected,
+//! every field checked, errors naming the file and the field).
+//!
+//! Paths inside a scenario (the plant model, a controller parameter file) are relative to the
+//! scenario file's own directory, so a scenario runs the same from any working directory.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::analytic::ChainParams;
+use crate::control::ControllerConfig;
+use crate::forces::ForceProfile;
+use crate::mj::{Integrator, MjError, Model, ObjKind};
+use crate::mjcf::{MjcfChain, from_mjcf};
+
+/// A scenario as written in JSON. See `scenarios/paper.json` for a complete example.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free text shown in reports.
+    #[serde(default)]
+    pub description: String,
+    /// The MuJoCo plant.
+    pub plant: PlantSpec,
+    /// The controller's own model: `"from-mjcf"` (read out of the plant MJCF: a matched
+    /// model), `"table1"` (the paper's Table I preset), or a path to a parameter JSON file.
+    #[serde(default = "default_controller_model")]
+    pub controller_model: String,
+    /// Initial configuration: joint angles, or a tip position solved by inverse kinematics.
+    pub initial: InitialSpec,
+    /// Controller gains, impedance target, target position x0, posture, singularity policy.
+    pub controller: ControllerConfig,
+    /// External forces on the arm.
+    #[serde(default)]
+    pub forces: Vec<ForceSpec>,
+    /// Which measured force drives the ξ-filter (15): `"tip"` (default; the force measured at
+    /// the end-effector) or `"all"` (the paper's fe = J#ᵀ τe, which lets a push elsewhere on
+    /// the arm move the tip as if it acted there). The external torque of all forces enters
+    /// (21) in both cases.
+    #[serde(default)]
+    pub filter_force: FilterForce,
+    /// Simulated time (s), > 0.
+    pub duration: f64,
+    /// Physics time step (s); default: the model's `timestep`.
+    #[serde(default)]
+    pub physics_dt: Option<f64>,
+    /// Control period (s), a whole multiple of the physics step (zero-order hold in between);
+    /// default: the physics step.
+    #[serde(default)]
+    pub control_period: Option<f64>,
+    /// Gravity in the plane (the model's gravity, default) or none (a horizontal plane). The
+    /// controller model gets the same gravity.
+    #[serde(default = "default_true")]
+    pub gravity: bool,
+    /// Integrator override: `"euler"`, `"rk4"` or `"implicit"`; default: the model's.
+    #[serde(default)]
+    pub integrator: Option<Integrator>,
+    /// Variants of the same run with other forces (the force-level comparison of Figs. 6-7):
+    /// each is run in its own sub-directory and the runs are compared in one figure.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<Variant>,
+}
+
+/// One variant of a scenario: a label and the forces that replace the scenario's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Shown in legends and used (slugified) as the sub-directory name.
+    pub label: String,
+    /// The forces of this variant.
+    pub forces: Vec<ForceSpec>,
+}
+
+impl Variant {
+    /// File-system-safe form of the label.
+    pub fn slug(&self) -> String {
+        slug(&self.label)
+    }
+}
+
+/// File-system-safe form of a label: ASCII letters, digits, `-` and `.`; runs of anything else
+/// become one `_`.
+pub fn slug(label: &str) -> String {
+    let mut s = String::with_capacity(label.len());
+    for c in label.chars() {
+        if c.is_ascii_alphanumeric() || c == '-' || c == '.' {
+            s.push(c);
+        } else if !s.ends_with('_') {
+            s.push('_');
+        }
+    }
+    s.trim_matches('_').to_string()
+}
+
+fn default_controller_model() -> String {
+    "from-mjcf".to_string()
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_tip_site() -> String {
+    "tip".to_string()
+}
+
+/// The plant model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// MJCF file, relative to the scenario file.
+    pub model: String,
+    /// End-effector site.
+    #[serde(default = "default_tip_site")]
+    pub tip_site: String,
+}
+
+/// Elbow branch of the inverse kinematics: the sign of the angle from link 1's direction to
+/// link 2's (for Table I, the sign of q2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Elbow {
+    /// q2 > 0 (counter-clockwise bend), the notes' Section IV start.
+    #[default]
+    Positive,
+    /// q2 < 0.
+    Negative,
+}
+
+/// Initial configuration: exactly one of `q` or `tip`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Joint angles (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q: Option<Vec<f64>>,
+    /// Joint velocities (rad/s); default zero.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub qd: Option<Vec<f64>>,
+    /// Tip position (m, world), solved by IK with the absolute angles of links 3..n fixed to
+    /// `distal_angles` and the elbow branch `elbow`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<[f64; 2]>,
+    /// IK elbow branch (default `positive`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elbow: Option<Elbow>,
+    /// Absolute angles (rad, from +x) of the link frames 3..n for the IK; default all 0 (the
+    /// distal links along +x).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distal_angles: Option<Vec<f64>>,
+}
+
+/// Which measured force feeds the ξ-filter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterForce {
+    /// The force measured at the tip only.
+    #[default]
+    Tip,
+    /// The tip-equivalent of every external force, −J#ᵀ τe (the paper's fe).
+    All,
+}
+
+/// One external force.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceSpec {
+    /// Where it acts: `"tip"` (the end-effector) or the name of a body, at whose centre of mass
+    /// it acts (MuJoCo's `xfrc_applied` convention; planar3 has the marker bodies `ee` and
+    /// `elbow`).
+    #[serde(default = "default_at")]
+    pub at: String,
+    /// The force over time.
+    pub profile: ForceProfile,
+}
+
+fn default_at() -> String {
+    "tip".to_string()
+}
+
+/// Why a scenario cannot run; always names the file and the field.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The file cannot be read.
+    #[error("cannot read scenario {}: {error}", .path.display())]
+    Io {
+        /// Scenario file.
+        path: PathBuf,
+        /// OS error.
+        error: std::io::Error,
+    },
+    /// JSON syntax, a wrong type, an unknown or missing field.
+    #[error("{}: {message}", .path.display())]
+    Parse {
+        /// Scenario file.
+        path: PathBuf,
+        /// What serde said, prefixed with the field path.
+        message: String,
+    },
+    /// A value out of range or inconsistent with the model.
+    #[error("{}: {field}: {message}", .path.display())]
+    Invalid {
+        /// Scenario file.
+        path: PathBuf,
+        /// JSON path of the field.
+        field: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// The plant model failed to load or is not a planar chain.
+    #[error("{}: plant.model: {message}", .path.display())]
+    Model {
+        /// Scenario file.
+        path: PathBuf,
+        /// MuJoCo's or the adapter's message.
+        message: String,
+    },
+}
+
+/// Parses JSON text into `T`, naming the field path of any error.
+pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        if path.is_empty() || path == "." {
+            inner
+        } else {
+            format!("{path}: {inner}")
+        }
+    })
+}
+
+impl Scenario {
+    /// Reads and parses a scenario file (range checks happen in [`Scenario::resolve`]).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Io`] or [`ScenarioError::Parse`].
+    pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        Scenario::from_json(&text, path)
+    }
+
+    /// Parses scenario JSON; `path` names it in errors.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Parse`].
+    pub fn from_json(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        parse_json(text).map_err(|message| ScenarioError::Parse {
+            path: path.to_path_buf(),
+            message,
+        })
+    }
+}
+
+/// How a force reaches the plant and the analytic models.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedForce {
+    /// Scenario spec.
+    pub spec: ForceSpec,
+    /// Whether it acts at the end-effector.
+    pub at_tip: bool,
+    /// MuJoCo body it is applied to (`xfrc_applied` at its COM), if any; `None` for a tip
+    /// force on a model without a marker body at the tip (then applied with `mj_applyFT` at the
+    /// tip site, refreshed each physics step).
+    pub body: Option<usize>,
+    /// Link (0-based) and point in the link frame where it acts, for the analytic models.
+    pub link_point: (usize, [f64; 2]),
+}
+
+/// A validated scenario with its model loaded and every default filled in.
+#[derive(Debug)]
+pub struct Resolved {
+    /// The scenario as written.
+    pub scenario: Scenario,
+    /// Scenario file.
+    pub path: PathBuf,
+    /// Plant MJCF path (resolved).
+    pub model_path: PathBuf,
+    /// The plant model, with the scenario's overrides (time step, gravity, integrator) applied.
+    pub model: Model,
+    /// The plant's planar chain.
+    pub plant_chain: MjcfChain,
+    /// The controller's own model.
+    pub controller_params: ChainParams,
+    /// Initial joint angles (rad), chain order.
+    pub q0: Vec<f64>,
+    /// Initial joint velocities (rad/s).
+    pub qd0: Vec<f64>,
+    /// Physics step (s).
+    pub physics_dt: f64,
+    /// Physics steps per control period.
+    pub control_every: usize,
+    /// Number of control ticks.
+    pub ticks: usize,
+    /// Forces, resolved against the model.
+    pub forces: Vec<ResolvedForce>,
+}
+
+impl Resolved {
+    /// Number of joints.
+    pub fn n(&self) -> usize {
+        self.q0.len()
+    }
+
+    /// Control period (s).
+    pub fn control_dt(&self) -> f64 {
+        self.physics_dt * self.control_every as f64
+    }
+}
+
+/// Solves the planar IK for the tip position with the distal link angles fixed.
+///
+/// # Errors
+/// A message saying why the tip is out of reach.
+pub fn inverse_kinematics(
+    params: &ChainParams,
+    tip: [f64; 2],
+    distal_angles: &[f64],
+    elbow: Elbow,
+) -> Result<Vec<f64>, String> {
+    let n = params.n();
+    let links = &params.links;
+    let rot = |a: f64, v: [f64; 2]| {
+        let (s, c) = a.sin_cos();
+        Vector2::new(c * v[0] - s * v[1], s * v[0] + c * v[1])
+    };
+    let mut wrist = Vector2::from(tip) - Vector2::from(params.base);
+    for (k, &a) in distal_angles.iter().enumerate() {
+        wrist -= rot(a, links[k + 2].next);
+    }
+    let (a, b) = (Vector2::from(links[0].next), Vector2::from(links[1].next));
+    let (la, lb) = (a.norm(), b.norm());
+    let d = wrist.norm();
+    let (lo, hi) = ((la - lb).abs(), la + lb);
+    if d > hi || d < lo {
+        return Err(format!(
+            "tip [{}, {}] is out of reach with these distal angles: the wrist (joint 3) would be {:.4} m from the base, but links 1-2 reach only [{:.4}, {:.4}] m",
+            tip[0], tip[1], d, lo, hi
+        ));
+    }
+    let cos_d = ((d * d - la * la - lb * lb) / (2.0 * la * lb)).clamp(-1.0, 1.0);
+    let delta = match elbow {
+        Elbow::Positive => cos_d.acos(),
+        Elbow::Negative => -cos_d.acos(),
+    };
+    // Segment directions φ1, φ2 = φ1 + δ; link frame angles θ_i = φ_i − (angle of next_i).
+    let phi1 = wrist.y.atan2(wrist.x) - (lb * delta.sin()).atan2(la + lb * delta.cos());
+    let theta1 = phi1 - a.y.atan2(a.x);
+    let theta2 = phi1 + delta - b.y.atan2(b.x);
+    let mut thetas = vec![theta1, theta2];
+    thetas.extend_from_slice(distal_angles);
+    let mut q = Vec::with_capacity(n);
+    let mut prev = 0.0;
+    for (i, th) in thetas.iter().enumerate() {
+        let qi = th - prev - links[i].offset;
+        // Wrap into (−π, π] so the reported angles are the natural ones.
+        q.push(
+            (qi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                - std::f64::consts::PI,
+        );
+        prev = *th;
+    }
+    Ok(q)
+}
+
+impl Scenario {
+    /// Validates every field, loads the plant, builds the controller model and the initial
+    /// state. `model_override` replaces `plant.model` (the CLI's `--model`, relative to the
+    /// working directory).
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] naming the file and the field.
+    pub fn resolve(
+        self,
+        path: &Path,
+        model_override: Option<&Path>,
+    ) -> Result<Resolved, ScenarioError> {
+        let invalid = |field: &str, message: String| ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            field: field.to_string(),
+            message,
+        };
+        let base_dir = path.parent().unwrap_or(Path::new("."));
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(invalid(
+                "duration",
+                format!("{}: expected a finite duration > 0 s", self.duration),
+            ));
+        }
+        let model_path = match model_override {
+            Some(p) => p.to_path_buf(),
+            None => base_dir.join(&self.plant.model),
+        };
+        let model_err = |e: &dyn std::fmt::Display| ScenarioError::Model {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let mut model = Model::from_xml(&model_path).map_err(|e| model_err(&e))?;
+        let physics_dt = match self.physics_dt {
+            Some(dt) if !(dt.is_finite() && dt > 0.0) => {
+                return Err(invalid(
+                    "physics_dt",
+                    format!("{dt}: expected a finite time step > 0 s"),
+                ));
+            }
+            Some(dt) => dt,
+            None => model.timestep(),
+        };
+        model.set_timestep(physics_dt);
+        let control_period = self.control_period.unwrap_or(physics_dt);
+        if !(control_period.is_finite() && control_period > 0.0) {
+            return Err(invalid(
+                "control_period",
+                format!("{control_period}: expected a finite period > 0 s"),
+            ));
+        }
+        let ratio = control_period / physics_dt;
+        let control_every = ratio.round();
+        if control_every < 1.0 || (ratio - control_every).abs() > 1e-9 * ratio.max(1.0) {
+            return Err(invalid(
+                "control_period",
+                format!(
+                    "{control_period} s is not a whole multiple of the physics step {physics_dt} s (ratio {ratio})"
+                ),
+            ));
+        }
+        let control_every = control_every as usize;
+        let ticks = (self.duration / control_period).round() as usize;
+        if ticks == 0 {
+            return Err(invalid(
+                "duration",
+                format!(
+                    "{} s is shorter than one control period ({control_period} s)",
+                    self.duration
+                ),
+            ));
+        }
+        if !self.gravity {
+            model.set_gravity([0.0; 3]);
+        }
+        if let Some(i) = self.integrator {
+            model.set_integrator(i);
+        }
+        let plant_chain = from_mjcf(&model, &self.plant.tip_site).map_err(|e| model_err(&e))?;
+        let n = plant_chain.params.n();
+        for (l, a) in plant_chain.actuators.iter().enumerate() {
+            match a {
+                Some((_, g)) if *g != 0.0 => {}
+                _ => {
+                    return Err(model_err(&format!(
+                        "joint '{}' has no <motor> actuator with a non-zero gear; the controller drives every joint through one",
+                        plant_chain.joints[l]
+                    )));
+                }
+            }
+        }
+
+        let mut controller_params = match self.controller_model.as_str() {
+            "from-mjcf" => plant_chain.params.clone(),
+            "table1" => ChainParams::table1(),
+            file => {
+                let p = base_dir.join(file);
+                ChainParams::from_json_file(&p)
+                    .map_err(|e| invalid("controller_model", e.to_string()))?
+            }
+        };
+        if controller_params.n() != n {
+            return Err(invalid(
+                "controller_model",
+                format!(
+                    "the controller model has {} joints but the plant {} has {n}; they must match",
+                    controller_params.n(),
+                    model_path.display()
+                ),
+            ));
+        }
+        controller_params.gravity = [plant_chain.params.gravity[0], plant_chain.params.gravity[1]];
+        if !self.gravity {
+            controller_params.gravity = [0.0, 0.0];
+        }
+
+        let init = &self.initial;
+        let q0 = match (&init.q, &init.tip) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "initial",
+                    "give either q or tip, not both".to_string(),
+                ));
+            }
+            (None, None) => {
+                return Err(invalid(
+                    "initial",
+                    "expected q (joint angles) or tip (a position for IK)".to_string(),
+                ));
+            }
+            (Some(q), None) => {
+                if q.len() != n {
+                    return Err(invalid(
+                        "initial.q",
+                        format!(
+                            "expected {n} joint angles (rad) for this {n}-joint arm, got {}",
+                            q.len()
+                        ),
+                    ));
+                }
+                if let Some((i, v)) = q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                    return Err(invalid(
+                        &format!("initial.q[{i}]"),
+                        format!("{v}: expected a finite angle (rad)"),
+                    ));
+                }
+                if init.elbow.is_some() || init.distal_angles.is_some() {
+                    return Err(invalid(
+                        "initial",
+                        "elbow and distal_angles only apply with tip".to_string(),
+                    ));
+                }
+                q.clone()
+            }
+            (None, Some(tip)) => {
+                if !tip.iter().all(|v| v.is_finite()) {
+                    return Err(invalid(
+                        "initial.tip",
+                        format!("{tip:?}: expected a finite position (m)"),
+                    ));
+                }
+                let distal = init
+                    .distal_angles
+                    .clone()
+                    .unwrap_or_else(|| vec![0.0; n - 2]);
+                if distal.len() != n - 2 {
+                    return Err(invalid(
+                        "initial.distal_angles",
+                        format!(
+                            "expected {} angles (links 3..{n}), got {}",
+                            n - 2,
+                            distal.len()
+                        ),
+                    ));
+                }
+                inverse_kinematics(
+                    &plant_chain.params,
+                    *tip,
+                    &distal,
+                    init.elbow.unwrap_or_default(),
+                )
+                .map_err(|m| invalid("initial.tip", m))?
+            }
+        };
+        let qd0 = match &init.qd {
+            None => vec![0.0; n],
+            Some(qd) if qd.len() != n => {
+                return Err(invalid(
+                    "initial.qd",
+                    format!("expected {n} joint velocities (rad/s), got {}", qd.len()),
+                ));
+            }
+            Some(qd) => {
+                if let Some((i, v)) = qd.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                    return Err(invalid(
+                        &format!("initial.qd[{i}]"),
+                        format!("{v}: expected a finite velocity (rad/s)"),
+                    ));
+                }
+                qd.clone()
+            }
+        };
+
+        let x0 = self.controller.x0;
+        if !x0.iter().all(|v| v.is_finite()) {
+            return Err(invalid(
+                "controller.x0",
+                format!("{x0:?}: expected a finite position (m)"),
+            ));
+        }
+        let reach: f64 = plant_chain
+            .params
+            .links
+            .iter()
+            .map(|l| Vector2::from(l.next).norm())
+            .sum();
+        let r0 = (Vector2::from(x0) - Vector2::from(plant_chain.params.base)).norm();
+        if r0 >= reach {
+            return Err(invalid(
+                "controller.x0",
+                format!(
+                    "target [{}, {}] is {r0:.4} m from the base, out of the arm's reach ({reach:.4} m)",
+                    x0[0], x0[1]
+                ),
+            ));
+        }
+
+        let mut forces = Vec::with_capacity(self.forces.len());
+        for (i, f) in self.forces.iter().enumerate() {
+            let field = format!("forces[{i}]");
+            f.profile
+                .validate()
+                .map_err(|m| invalid(&format!("{field}.profile"), m))?;
+            forces.push(
+                resolve_force(&model, &plant_chain, f)
+                    .map_err(|m| invalid(&format!("{field}.at"), m))?,
+            );
+        }
+
+        Ok(Resolved {
+            scenario: self,
+            path: path.to_path_buf(),
+            model_path,
+            model,
+            plant_chain,
+            controller_params,
+            q0,
+            qd0,
+            physics_dt,
+            control_every,
+            ticks,
+            forces,
+        })
+    }
+}
+
+fn resolve_force(
+    model: &Model,
+    chain: &MjcfChain,
+    spec: &ForceSpec,
+) -> Result<ResolvedForce, String> {
+    let n = chain.params.n();
+    if spec.at == "tip" {
+        let body = crate::mjcf::tip_marker_body(model, chain);
+        let tip = chain.params.links[n - 1].next;
+        return Ok(ResolvedForce {
+            spec: spec.clone(),
+            at_tip: true,
+            body,
+            link_point: (n - 1, tip),
+        });
+    }
+    let id = model
+        .id(ObjKind::Body, &spec.at)
+        .map_err(|e: MjError| format!("'{}': {e}", spec.at))?;
+    match chain.body_com_in_link(id) {
+        Some((link, p)) => Ok(ResolvedForce {
+            spec: spec.clone(),
+            at_tip: false,
+            body: Some(id),
+            link_point: (link, p),
+        }),
+        None => Err(format!(
+            "body '{}' is not part of the arm (it does not move with any link)",
+            spec.at
+        )),
+    }
+}
