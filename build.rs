@@ -36,7 +36,10 @@ fn main() {
     }
 
     if let Some(lib_dir) = env::var_os("MUJOCO_LIB_DIR") {
-        println!("cargo:rustc-link-search=native={}", Path::new(&lib_dir).display());
+        println!(
+            "cargo:rustc-link-search=native={}",
+            Path::new(&lib_dir).display()
+        );
     } else if !Path::new("/usr/lib/x86_64-linux-gnu/libmujoco.so").exists()
         && !Path::new("/usr/lib/libmujoco.so").exists()
         && !Path::new("/usr/lib/aarch64-linux-gnu/libmujoco.so").exists()
@@ -70,7 +73,10 @@ fn main() {
     let _ = std::panic::take_hook();
     let bindings = match generated {
         Ok(Ok(b)) => b,
-        Ok(Err(e)) => fail(&format!("bindgen could not parse {}: {e}", header.display())),
+        Ok(Err(e)) => fail(&format!(
+            "bindgen could not parse {}: {e}",
+            header.display()
+        )),
         Err(_) => fail("libclang could not be loaded by bindgen"),
     };
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
