@@ -143,11 +143,13 @@ pub fn write_run(
     written.files.push(s);
     if figures && !out.log.is_empty() {
         let t1 = Instant::now();
-        let title = if summary.description.is_empty() {
-            "cosim run".to_string()
-        } else {
-            summary.description.clone()
-        };
+        // The description can be a paragraph; the scenario's file name fits a figure title.
+        let title = Path::new(&summary.reproduce.scenario_file)
+            .file_name()
+            .map_or_else(
+                || "cosim run".to_string(),
+                |f| f.to_string_lossy().into_owned(),
+            );
         let status = if out.abort.is_some() {
             " (ABORTED)"
         } else {
@@ -157,7 +159,7 @@ pub fn write_run(
         let p = dir.join("errors.png");
         crate::plot::errors_figure(
             &out.log,
-            &format!("Tracking error e and impedance error w{status}"),
+            &format!("{title}: tracking error e and impedance error w{status}"),
             &p,
         )
         .map_err(plot)?;
@@ -165,7 +167,7 @@ pub fn write_run(
         let p = dir.join("torques.png");
         crate::plot::torques_figure(
             &out.log,
-            &format!("Task force τx, null-space torque τn, joint torque τ{status}"),
+            &format!("{title}: task force τx, null-space torque τn, joint torque τ{status}"),
             &p,
         )
         .map_err(plot)?;
@@ -175,7 +177,7 @@ pub fn write_run(
         crate::plot::poses_figure(
             &out.poses,
             Some(x0),
-            &format!("Arm poses — {title}{status}"),
+            &format!("{title}: arm poses{status}"),
             &p,
         )
         .map_err(plot)?;

@@ -29,6 +29,9 @@ pub struct RunRequest {
     pub scenario: PathBuf,
     /// Plant model replacing the scenario's.
     pub model: Option<PathBuf>,
+    /// Controller model replacing the scenario's `controller_model` (`from-mjcf`, `table1` or a
+    /// parameter file relative to the working directory).
+    pub controller_model: Option<String>,
     /// Output directory.
     pub out: PathBuf,
     /// Plant kind.
@@ -74,7 +77,27 @@ pub fn resolve_all(
     path: &Path,
     model: Option<&Path>,
 ) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
-    let s = Scenario::from_file(path)?;
+    resolve_all_with(path, model, None)
+}
+
+/// [`resolve_all`] with the controller model overridden (see [`RunRequest::controller_model`]).
+///
+/// # Errors
+/// The first invalid field.
+pub fn resolve_all_with(
+    path: &Path,
+    model: Option<&Path>,
+    controller_model: Option<&str>,
+) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
+    let mut s = Scenario::from_file(path)?;
+    if let Some(cm) = controller_model {
+        s.controller_model = match cm {
+            "from-mjcf" | "table1" => cm.to_string(),
+            // Given on the command line: relative to the working directory, not the scenario.
+            file => std::path::absolute(file)
+                .map_or_else(|_| file.to_string(), |p| p.display().to_string()),
+        };
+    }
     if s.variants.is_empty() {
         return Ok(vec![(None, s.resolve(path, model)?)]);
     }
@@ -114,7 +137,11 @@ pub fn resolve_all(
 /// # Errors
 /// [`RunError`]; a run that stops early is not an error (its summary says why).
 pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
-    let resolved = resolve_all(&req.scenario, req.model.as_deref())?;
+    let resolved = resolve_all_with(
+        &req.scenario,
+        req.model.as_deref(),
+        req.controller_model.as_deref(),
+    )?;
     output::ensure_writable_dir(&req.out)?;
     let mut runs = Vec::new();
     let mut logs: Vec<(String, RunOutput)> = Vec::new();

@@ -44,6 +44,10 @@ enum Command {
         /// Plant MJCF replacing the scenario's `plant.model`.
         #[arg(long)]
         model: Option<PathBuf>,
+        /// The controller's model: `from-mjcf` (read out of the plant), `table1`, or a parameter
+        /// JSON file; replaces the scenario's `controller_model`.
+        #[arg(long)]
+        controller_model: Option<String>,
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -128,19 +132,37 @@ fn run(cli: Cli) -> Result<ExitCode> {
         None => run_scenario(
             PathBuf::from("scenarios/paper.json"),
             None,
-            None,
-            PlantKind::Mujoco,
-            true,
+            RunRequest {
+                scenario: PathBuf::new(),
+                model: None,
+                controller_model: None,
+                out: PathBuf::new(),
+                plant: PlantKind::Mujoco,
+                figures: true,
+            },
             false,
         ),
         Some(Command::Run {
             scenario,
             model,
+            controller_model,
             out,
             plant,
             no_figures,
             json,
-        }) => run_scenario(scenario, model, out, plant, !no_figures, json),
+        }) => run_scenario(
+            scenario,
+            out,
+            RunRequest {
+                scenario: PathBuf::new(),
+                model,
+                controller_model,
+                out: PathBuf::new(),
+                plant,
+                figures: !no_figures,
+            },
+            json,
+        ),
         Some(Command::Verify {
             model,
             states,
@@ -290,14 +312,15 @@ fn print_verify(r: &VerifyReport) {
     );
 }
 
+/// Runs `scenario` with the options in `req` (whose `scenario` and `out` are filled in here:
+/// the default output directory is `out/<scenario stem>`).
 fn run_scenario(
     scenario: PathBuf,
-    model: Option<PathBuf>,
     out: Option<PathBuf>,
-    plant: PlantKind,
-    figures: bool,
+    mut req: RunRequest,
     json: bool,
 ) -> Result<ExitCode> {
+    let plant = req.plant;
     let out = out.unwrap_or_else(|| {
         let stem = scenario
             .file_stem()
@@ -309,13 +332,8 @@ fn run_scenario(
         };
         PathBuf::from("out").join(format!("{stem}{suffix}"))
     });
-    let req = RunRequest {
-        scenario,
-        model,
-        out,
-        plant,
-        figures,
-    };
+    req.scenario = scenario;
+    req.out = out;
     let set = runner::execute(&req)?;
     if json {
         let summaries: Vec<&Summary> = set.runs.iter().map(|r| &r.summary).collect();

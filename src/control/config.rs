@@ -447,7 +447,7 @@ impl ControllerConfig {
     }
 
     /// Parses a JSON configuration; serde's message (with line and column) names the problem.
-    /// Sizes are checked later, against the arm, by [`ControllerConfig::validate`].
+    /// Sizes are checked against the arm later, by [`super::ImpedanceController::new`].
     pub fn from_json_str(text: &str) -> Result<Self, serde_json::Error> {
         serde_json::from_str(text)
     }
@@ -538,7 +538,8 @@ mod tests {
           "kq": 100,
           "x0": [0.4, 2.0],
           "posture": [1.022148, 1.609267, -2.631415],
-          "singularity": { "policy": "stop", "max_condition": 1e6, "min_abs_det_jm": 1e-6 }
+          "singularity": { "policy": "stop", "max_condition": 1e6, "min_abs_det_jm": 1e-6 },
+          "discretisation": "sampled"
         }"#;
         let c = ControllerConfig::from_json_str(text).expect("documented example");
         let v = c.validate::<3, 1>().expect("valid for N = 3");

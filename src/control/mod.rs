@@ -34,6 +34,19 @@
 //! - For a push away from the tip, feed the ξ-filter with the tip force only (`f_filter`) while
 //!   `τ̂e` carries all external torque: the tip then holds and the arm yields in the null space.
 //!
+//! # Singularities and sampling
+//! - Under the default [`SingularityPolicy::Stop`] the controller returns
+//!   [`ControlError::Singular`] (and no torque) when `cond(J M⁻¹ Jᵀ) > max_condition`, when
+//!   `|det Jm| < min_abs_det_jm`, or when det Jm changed sign since the previous tick. The last
+//!   test exists because a fast arm crosses det Jm = 0 within one 1 ms tick, which a sampled
+//!   threshold misses: the literal Section IV set does so at t ≈ 0.876 s (det Jm = 3.6e-3, then
+//!   −3.4e-3 m²) and, unstopped, reaches |τ| > 1e100 N m and NaN by 0.954 s without any sample
+//!   ever exceeding cond = 1e4.
+//! - [`SingularityPolicy::Damp`] uses damped inverses instead and never stops (bounded torques,
+//!   approximate decoupling).
+//! - [`Discretisation::Sampled`] (default) is the paper's law at the sample, O(dt)-accurate;
+//!   [`Discretisation::StepAverage`] uses the mean of ẍr over the held period instead.
+//!
 //! # Modules
 //! - [`target`]: the impedance target, its factorisation into Υ, Ψ (15) and the ideal response.
 //! - [`task`]: task-space quantities Mx, J#, µx, gx, Cx ((20)–(23)).

@@ -200,9 +200,9 @@ mod tests {
 
     #[test]
     fn a_non_christoffel_c_breaks_the_skew_property() {
-        // Same C q̇ with C' = C + (C q̇ ⊗ n − ...) is a different factorisation; the simplest
-        // one: C' = (C q̇) q̇ᵀ / |q̇|². Ṁx − 2Cx' is then not skew (NOTES.md), which shows the test
-        // above can fail.
+        // C' = (C q̇) q̇ᵀ / |q̇|² gives the same C' q̇ = C q̇ (so the same dynamics) but is not the
+        // Christoffel matrix: Ṁx − 2Cx' is then clearly not skew (NOTES.md), which shows that
+        // the test above can fail.
         let chain = table1();
         let policy = SingularityPolicy::default();
         let q = VecN::<3>::from([0.5, 1.1, -0.7]);

@@ -94,6 +94,44 @@ data_arrays! {
     xipos, xipos_mut: [f64; 3], nbody;
     /// Site positions (m, world).
     site_xpos, site_xpos_mut: [f64; 3], nsite;
+    /// Site orientations: rotation from the site frame to the world, row-major 3 × 3
+    /// (`world = R · site`).
+    site_xmat, site_xmat_mut: [f64; 9], nsite;
+}
+
+impl Data<'_> {
+    /// The outputs of sensor `sensor` (its `sensor_dim` values of `sensordata`, in the units and
+    /// frame of its type: a force sensor gives the force the parent body exerts on the site's
+    /// body, in the site frame, N). Valid after the stage that computes the sensor (a force
+    /// sensor: the acceleration stage of [`Data::forward`] or [`Data::step`], which leaves the
+    /// value of the state before the step).
+    ///
+    /// # Errors
+    /// [`MjError::IdOutOfRange`].
+    pub fn sensor(&self, sensor: usize) -> Result<&[f64], MjError> {
+        self.model.check_id(ObjKind::Sensor, sensor)?;
+        // The compiler lays sensors out back to back, so adr + dim <= nsensordata; `get` keeps
+        // that an invariant checked here rather than a panic.
+        let adr = self.model.sensor_adr()[sensor] as usize;
+        let dim = self.model.sensor_dim()[sensor] as usize;
+        let n = self.model.nsensordata();
+        self.sensordata()
+            .get(adr..adr + dim)
+            .ok_or(MjError::LengthMismatch {
+                what: "sensordata (sensor_adr + sensor_dim beyond nsensordata)",
+                expected: adr + dim,
+                got: n,
+            })
+    }
+
+    /// [`Data::sensor`] by name.
+    ///
+    /// # Errors
+    /// [`MjError::NameNotFound`] listing the model's sensors.
+    pub fn sensor_by_name(&self, name: &str) -> Result<&[f64], MjError> {
+        let id = self.model.id(ObjKind::Sensor, name)?;
+        self.sensor(id)
+    }
 }
 
 impl<'m> Data<'m> {
