@@ -15,10 +15,14 @@ use serde::Serialize;
 
 use crate::analytic::{PlanarChain, VecN};
 use crate::control::controller::ImpedanceController;
+use crate::control::observer::MomentumObserver;
 use crate::control::{ControlError, IdealImpedance, ImpedanceTarget};
 use crate::log::TimeSeries;
 use crate::plant::{AnalyticPlant, MujocoPlant, Plant};
-use crate::scenario::{FilterForce, Resolved, ResolvedForce};
+use crate::scenario::{FilterForce, Measurement, Resolved, ResolvedForce};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 
 /// Which plant the loop drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -91,6 +95,7 @@ pub fn columns(n: usize) -> Vec<String> {
     c.push("taux_y".into());
     c.extend((1..=n).map(|i| format!("taun{i}")));
     c.extend((1..=n).map(|i| format!("tau{i}")));
+    c.extend((1..=n).map(|i| format!("tauapp{i}")));
     for s in [
         "f_x", "f_y", "fo_x", "fo_y", "ffilt_x", "ffilt_y", "cond", "det_jm",
     ] {
@@ -227,6 +232,39 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
     );
     let mut fvals = [Vector2::zeros(); MAX_FORCES];
     let mut abort = None;
+
+    // Knobs. The delay line and the noise source are built here, before the first step.
+    let sc = &resolved.scenario;
+    let delay = sc.delay_ticks;
+    let mut delay_line: Vec<VecN<N>> = vec![VecN::<N>::zeros(); delay + 1];
+    let limit: Option<VecN<N>> = resolved
+        .torque_limit
+        .as_ref()
+        .map(|l| VecN::<N>::from_column_slice(l));
+    let mut rng = ChaCha8Rng::seed_from_u64(sc.noise.seed);
+    let noisy = !sc.noise.is_none();
+    let mut observer = match sc.measurement {
+        Measurement::Observer { gain } => {
+            match MomentumObserver::new(ctrl_chain.clone(), gain, &q0, &plant.qd()) {
+                Ok(o) => Some(o),
+                Err(e) => {
+                    return RunOutput {
+                        log,
+                        poses,
+                        abort: Some(Abort {
+                            time: 0.0,
+                            reason: format!("observer: {e}"),
+                            q: q0.as_slice().to_vec(),
+                            qd: plant.qd().as_slice().to_vec(),
+                        }),
+                        n: N,
+                    };
+                }
+            }
+        }
+        _ => None,
+    };
+    let mut tau_applied = VecN::<N>::zeros();
     let stop = |t: f64, reason: String, q: &VecN<N>, qd: &VecN<N>| Abort {
         time: t,
         reason,
@@ -258,9 +296,53 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
                 f_other += v;
             }
         }
+        // What the controller sees: the state with noise, and the force from the chosen source.
+        let (mut q_m, mut qd_m) = (q, qd);
+        let mut n_f = Vector2::zeros();
+        if noisy {
+            for i in 0..N {
+                q_m[i] += sc.noise.q * rng.sample::<f64, _>(StandardNormal);
+                qd_m[i] += sc.noise.qd * rng.sample::<f64, _>(StandardNormal);
+            }
+            n_f = Vector2::new(
+                sc.noise.force * rng.sample::<f64, _>(StandardNormal),
+                sc.noise.force * rng.sample::<f64, _>(StandardNormal),
+            );
+        }
+        let (f_tip_m, tau_e_m) = match (&sc.measurement, resolved.sensor) {
+            (Measurement::Sensor { .. }, Some(sensor)) => match plant.tip_force_sensor(sensor) {
+                Ok(f) => {
+                    let f = f + n_f;
+                    (f, -(kin.jacobian.transpose() * f))
+                }
+                Err(e) => {
+                    abort = Some(stop(t, format!("force sensor: {e}"), &q, &qd));
+                    break;
+                }
+            },
+            (Measurement::Observer { .. }, _) => {
+                let obs = observer.as_mut().expect("built above for this measurement");
+                let r = match obs.update(&q_m, &qd_m, &tau_applied, dtc) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        abort = Some(stop(t, format!("observer: {e}"), &q, &qd));
+                        break;
+                    }
+                };
+                let f = match obs.tip_force_estimate(&q_m) {
+                    Ok(f) => f,
+                    Err(e) => {
+                        abort = Some(stop(t, format!("observer: {e}"), &q, &qd));
+                        break;
+                    }
+                };
+                (f, -r)
+            }
+            _ => (f_tip + n_f, tau_e - kin.jacobian.transpose() * n_f),
+        };
         let f_filter = match filter {
-            FilterForce::Tip => f_tip,
-            FilterForce::All => match tip_equivalent(ctrl_chain, &q, &tau_e) {
+            FilterForce::Tip => f_tip_m,
+            FilterForce::All => match tip_equivalent(ctrl_chain, &q_m, &tau_e_m) {
                 Some(f) => f,
                 None => {
                     abort = Some(stop(
@@ -273,7 +355,7 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
                 }
             },
         };
-        let out = match controller.tick(&q, &qd, &f_filter, &tau_e, dtc) {
+        let out = match controller.tick(&q_m, &qd_m, &f_filter, &tau_e_m, dtc) {
             Ok(o) => o,
             Err(e) => {
                 // A target beyond reach drags the arm into its workspace boundary, where the
@@ -307,7 +389,22 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
             ));
             break;
         }
-        plant.set_torque(&out.tau);
+        // Actuation: delayed by `delay` ticks (the first torque is held until then), saturated.
+        if k == 0 {
+            delay_line.iter_mut().for_each(|d| *d = out.tau);
+        }
+        delay_line[k % (delay + 1)] = out.tau;
+        let mut applied = delay_line[(k + 1) % (delay + 1)];
+        if delay == 0 {
+            applied = out.tau;
+        }
+        if let Some(l) = &limit {
+            for i in 0..N {
+                applied[i] = applied[i].clamp(-l[i], l[i]);
+            }
+        }
+        plant.set_torque(&applied);
+        tau_applied = applied;
 
         let mut c = 0;
         let mut put = |v: f64| {
@@ -340,6 +437,7 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         put(out.tau_x.y);
         out.tau_n.iter().for_each(|v| put(*v));
         out.tau.iter().for_each(|v| put(*v));
+        applied.iter().for_each(|v| put(*v));
         for v in [
             f_tip.x,
             f_tip.y,

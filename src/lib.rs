@@ -10,7 +10,9 @@
 //! - [`analytic`] is the controller's own rigid-body model; it never touches MuJoCo.
 #![deny(unsafe_code)]
 
+pub mod analysis;
 pub mod analytic;
+pub mod bench;
 pub mod control;
 pub mod cosim;
 pub mod forces;
@@ -18,11 +20,13 @@ pub mod log;
 pub mod mj;
 pub mod mjcf;
 pub mod output;
+pub mod perturb;
 pub mod plant;
 pub mod plot;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod sweep;
 
 pub mod verify;
 

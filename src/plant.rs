@@ -7,7 +7,7 @@ use nalgebra::Vector2;
 use crate::analytic::{PlanarChain, State, VecN, rk4_step};
 use crate::mj::{Data, MjError, Model};
 use crate::mjcf::MjcfChain;
-use crate::scenario::ResolvedForce;
+use crate::scenario::{ForceSensor, ResolvedForce};
 
 /// Why a plant step failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -43,6 +43,13 @@ pub trait Plant<const N: usize> {
     /// # Errors
     /// See [`PlantError`].
     fn step(&mut self) -> Result<(), PlantError>;
+
+    /// The tip force on the robot (N, world frame) as a force sensor at the tip measures it at
+    /// the current state.
+    ///
+    /// # Errors
+    /// A MuJoCo error while refreshing the sensor.
+    fn tip_force_sensor(&mut self, sensor: ForceSensor) -> Result<Vector2<f64>, PlantError>;
 }
 
 /// MuJoCo as the plant.
@@ -167,6 +174,21 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
     fn step(&mut self) -> Result<(), PlantError> {
         Ok(self.data.step()?)
     }
+
+    fn tip_force_sensor(&mut self, sensor: ForceSensor) -> Result<Vector2<f64>, PlantError> {
+        // After mj_step the sensors describe the state before the step (or the last RK4 stage):
+        // recompute everything at the current state, with the torques of the previous tick, the
+        // way a real sensor samples. This does not change the integrator `step` uses.
+        self.data.forward()?;
+        let s = &self.data.sensordata()[sensor.adr..sensor.adr + 3];
+        let r = self.data.site_xmat()[sensor.site];
+        // Force of the parent on the sensor body, in the site frame (row-major R: world ← site).
+        let fx = r[0] * s[0] + r[1] * s[1] + r[2] * s[2];
+        let fy = r[3] * s[0] + r[4] * s[1] + r[5] * s[2];
+        // The sensor body is a massless marker in static balance, so the contact force on the
+        // robot is the opposite of what its parent holds it with.
+        Ok(-Vector2::new(fx, fy))
+    }
 }
 
 /// The analytic model as the plant (RK4 at the physics step). Forces at the tip act at every
@@ -228,6 +250,11 @@ impl<const N: usize> Plant<N> for AnalyticPlant<N> {
             }
         }
         Ok(())
+    }
+
+    fn tip_force_sensor(&mut self, _sensor: ForceSensor) -> Result<Vector2<f64>, PlantError> {
+        // No contacts on the analytic plant: the only tip force is the applied one.
+        Ok(self.f_tip)
     }
 
     fn step(&mut self) -> Result<(), PlantError> {

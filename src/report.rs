@@ -105,6 +105,8 @@ pub struct Summary {
     pub description: String,
     /// The numbers.
     pub metrics: Metrics,
+    /// Realized impedance and null-space audit (extra experiments on the same configuration).
+    pub analysis: Option<crate::analysis::AnalysisReport>,
     /// How to run it again.
     pub reproduce: Reproduce,
 }
@@ -262,6 +264,7 @@ pub fn summarize(resolved: &Resolved, out: &RunOutput, plant: PlantKind) -> Summ
         abort: out.abort.clone(),
         description: resolved.scenario.description.clone(),
         metrics,
+        analysis: None,
         reproduce: Reproduce {
             scenario_file: resolved.path.display().to_string(),
             scenario: resolved.scenario.clone(),

@@ -152,7 +152,12 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
         };
         output::ensure_writable_dir(&dir)?;
         let out = cosim::run(r, req.plant)?;
-        let summary = report::summarize(r, &out, req.plant);
+        let mut summary = report::summarize(r, &out, req.plant);
+        if out.abort.is_none()
+            && (r.scenario.analysis.realized_impedance || r.scenario.analysis.null_space_audit)
+        {
+            summary.analysis = Some(crate::analysis::analyse(r, req.plant, None));
+        }
         let written = output::write_run(&dir, &out, &summary, req.figures)?;
         if let Some(l) = label {
             logs.push((l.clone(), out));

@@ -4,7 +4,9 @@
 //! Paths inside a scenario (the plant model, a controller parameter file) are relative to the
 //! scenario file's own directory, so a scenario runs the same from any working directory.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -14,6 +16,7 @@ use crate::control::ControllerConfig;
 use crate::forces::ForceProfile;
 use crate::mj::{Integrator, MjError, Model, ObjKind};
 use crate::mjcf::{MjcfChain, from_mjcf};
+use crate::perturb::Perturbation;
 
 /// A scenario as written in JSON. See `scenarios/paper.json` for a complete example.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,10 +60,117 @@ pub struct Scenario {
     /// Integrator override: `"euler"`, `"rk4"` or `"implicit"`; default: the model's.
     #[serde(default)]
     pub integrator: Option<Integrator>,
+    /// Plant parameters changed in memory after loading the MJCF (the plant changed).
+    #[serde(default, skip_serializing_if = "Perturbation::is_identity")]
+    pub plant_perturbation: Perturbation,
+    /// The same changes applied to the controller's own model (the model is wrong).
+    #[serde(default, skip_serializing_if = "Perturbation::is_identity")]
+    pub controller_perturbation: Perturbation,
+    /// Actuation delay: the torque computed at tick k is applied from tick k + delay_ticks on
+    /// (before that, the first computed torque is held).
+    #[serde(default)]
+    pub delay_ticks: usize,
+    /// Actuator saturation |τ_i| <= limit (N m): one value for every joint or one per joint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_limit: Option<Vec<f64>>,
+    /// Seeded Gaussian measurement noise on what the controller sees.
+    #[serde(default, skip_serializing_if = "Noise::is_none")]
+    pub noise: Noise,
+    /// Where the controller's force measurement comes from.
+    #[serde(default)]
+    pub measurement: Measurement,
+    /// The extra experiments run after the scenario (realized impedance, null-space audit).
+    #[serde(default)]
+    pub analysis: Analysis,
     /// Variants of the same run with other forces (the force-level comparison of Figs. 6-7):
     /// each is run in its own sub-directory and the runs are compared in one figure.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub variants: Vec<Variant>,
+}
+
+/// Seeded Gaussian noise (standard deviations) added to the controller's measurements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Noise {
+    /// PRNG seed (ChaCha8): the same seed gives the same run.
+    #[serde(default)]
+    pub seed: u64,
+    /// On each joint angle (rad).
+    #[serde(default)]
+    pub q: f64,
+    /// On each joint velocity (rad/s).
+    #[serde(default)]
+    pub qd: f64,
+    /// On each component of the measured force (N) and, through Jᵀ, the external torque.
+    #[serde(default)]
+    pub force: f64,
+}
+
+impl Noise {
+    /// Whether no noise is added.
+    pub fn is_none(&self) -> bool {
+        self.q == 0.0 && self.qd == 0.0 && self.force == 0.0
+    }
+}
+
+/// The force the controller sees.
+///
+/// JSON: `{"kind": "exact"}` (default: the applied forces, exactly), `{"kind": "sensor",
+/// "sensor": "tip_force"}` (a MuJoCo `<force>` sensor on a body at the tip: the contact force of
+/// a wall, for example), `{"kind": "observer", "gain": 50}` (a generalized-momentum observer on
+/// the controller's analytic model, gain in 1/s: no force sensor at all).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Measurement {
+    /// The applied forces, exactly.
+    #[default]
+    Exact,
+    /// A MuJoCo force sensor: the force the tip body's parent exerts on it, in the sensor site's
+    /// frame; its negative, rotated to the world, is the force on the robot (the sensor body is
+    /// a massless marker).
+    Sensor {
+        /// Sensor name in the MJCF.
+        sensor: String,
+    },
+    /// A generalized-momentum observer on the controller's model.
+    Observer {
+        /// Observer bandwidth (1/s), > 0.
+        gain: f64,
+    },
+}
+
+fn default_true_bool() -> bool {
+    true
+}
+
+fn default_probe_force() -> f64 {
+    10.0
+}
+
+/// The extra experiments of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Analysis {
+    /// Identify the stiffness and damping the arm shows under force steps at the tip.
+    #[serde(default = "default_true_bool")]
+    pub realized_impedance: bool,
+    /// Push the elbow and measure how far the tip drifts while the null space moves, and how far
+    /// the posture drifts without any force.
+    #[serde(default = "default_true_bool")]
+    pub null_space_audit: bool,
+    /// Magnitude of the probe forces (N).
+    #[serde(default = "default_probe_force")]
+    pub probe_force: f64,
+}
+
+impl Default for Analysis {
+    fn default() -> Self {
+        Analysis {
+            realized_impedance: true,
+            null_space_audit: true,
+            probe_force: default_probe_force(),
+        }
+    }
 }
 
 /// One variant of a scenario: a label and the forces that replace the scenario's.
@@ -274,8 +384,46 @@ pub struct ResolvedForce {
     pub link_point: (usize, [f64; 2]),
 }
 
+/// Plant models shared between the cases of a sweep, keyed by everything that changes a model
+/// (file, time step, gravity, integrator, plant perturbation). Models are read-only once built.
+#[derive(Debug, Default)]
+pub struct PlantCache {
+    models: Mutex<HashMap<String, (Arc<Model>, MjcfChain, MjcfChain)>>,
+}
+
+impl PlantCache {
+    fn get(&self, key: &str) -> Option<(Arc<Model>, MjcfChain, MjcfChain)> {
+        self.models.lock().ok()?.get(key).cloned()
+    }
+
+    fn insert(&self, key: String, v: (Arc<Model>, MjcfChain, MjcfChain)) {
+        if let Ok(mut m) = self.models.lock() {
+            m.insert(key, v);
+        }
+    }
+
+    /// Number of distinct plant models built.
+    pub fn len(&self) -> usize {
+        self.models.lock().map_or(0, |m| m.len())
+    }
+
+    /// Whether no model was built yet.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A MuJoCo `<force>` sensor resolved against the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ForceSensor {
+    /// Address of its 3 values in `sensordata`.
+    pub adr: usize,
+    /// Its site (the values are in this site's frame).
+    pub site: usize,
+}
+
 /// A validated scenario with its model loaded and every default filled in.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Resolved {
     /// The scenario as written.
     pub scenario: Scenario,
@@ -283,8 +431,9 @@ pub struct Resolved {
     pub path: PathBuf,
     /// Plant MJCF path (resolved).
     pub model_path: PathBuf,
-    /// The plant model, with the scenario's overrides (time step, gravity, integrator) applied.
-    pub model: Model,
+    /// The plant model, with the scenario's overrides (time step, gravity, integrator) and its
+    /// plant perturbation applied; shared read-only.
+    pub model: Arc<Model>,
     /// The plant's planar chain.
     pub plant_chain: MjcfChain,
     /// The controller's own model.
@@ -301,6 +450,10 @@ pub struct Resolved {
     pub ticks: usize,
     /// Forces, resolved against the model.
     pub forces: Vec<ResolvedForce>,
+    /// Torque limit per joint (N m), if any.
+    pub torque_limit: Option<Vec<f64>>,
+    /// The force sensor, for `measurement: sensor`.
+    pub sensor: Option<ForceSensor>,
 }
 
 impl Resolved {
@@ -382,6 +535,60 @@ impl Scenario {
         path: &Path,
         model_override: Option<&Path>,
     ) -> Result<Resolved, ScenarioError> {
+        self.resolve_cached(path, model_override, None)
+    }
+
+    /// Loads the plant model with the scenario's overrides (time step, gravity, integrator) and
+    /// its plant perturbation applied, through `cache` when given. Returns the model, the
+    /// nominal chain (as the MJCF file describes it) and the perturbed plant chain.
+    fn load_plant(
+        &self,
+        model_path: &Path,
+        cache: Option<&PlantCache>,
+    ) -> Result<(Arc<Model>, MjcfChain, MjcfChain), String> {
+        let key = serde_json::json!({
+            "model": model_path,
+            "physics_dt": self.physics_dt,
+            "gravity": self.gravity,
+            "integrator": self.integrator,
+            "perturbation": self.plant_perturbation,
+            "tip_site": self.plant.tip_site,
+        })
+        .to_string();
+        if let Some(hit) = cache.and_then(|c| c.get(&key)) {
+            return Ok(hit);
+        }
+        let mut model = Model::from_xml(model_path).map_err(|e| e.to_string())?;
+        if let Some(dt) = self.physics_dt {
+            model.set_timestep(dt);
+        }
+        if !self.gravity {
+            model.set_gravity([0.0; 3]);
+        }
+        if let Some(i) = self.integrator {
+            model.set_integrator(i);
+        }
+        let nominal = from_mjcf(&model, &self.plant.tip_site).map_err(|e| e.to_string())?;
+        self.plant_perturbation.apply_to_model(&mut model, &nominal);
+        let plant = from_mjcf(&model, &self.plant.tip_site).map_err(|e| e.to_string())?;
+        let entry = (Arc::new(model), nominal, plant);
+        if let Some(c) = cache {
+            c.insert(key, entry.clone());
+        }
+        Ok(entry)
+    }
+
+    /// [`Scenario::resolve`] sharing plant models through `cache`: cases of a sweep that only
+    /// differ in what the controller or the forces do share one read-only model.
+    ///
+    /// # Errors
+    /// As [`Scenario::resolve`].
+    pub fn resolve_cached(
+        self,
+        path: &Path,
+        model_override: Option<&Path>,
+        cache: Option<&PlantCache>,
+    ) -> Result<Resolved, ScenarioError> {
         let invalid = |field: &str, message: String| ScenarioError::Invalid {
             path: path.to_path_buf(),
             field: field.to_string(),
@@ -402,18 +609,27 @@ impl Scenario {
             path: path.to_path_buf(),
             message: e.to_string(),
         };
-        let mut model = Model::from_xml(&model_path).map_err(|e| model_err(&e))?;
-        let physics_dt = match self.physics_dt {
-            Some(dt) if !(dt.is_finite() && dt > 0.0) => {
+        let physics_dt_spec = self.physics_dt;
+        if let Some(dt) = physics_dt_spec {
+            if !(dt.is_finite() && dt > 0.0) {
                 return Err(invalid(
                     "physics_dt",
                     format!("{dt}: expected a finite time step > 0 s"),
                 ));
             }
-            Some(dt) => dt,
-            None => model.timestep(),
-        };
-        model.set_timestep(physics_dt);
+        }
+        self.plant_perturbation
+            .validate()
+            .map_err(|m| invalid("plant_perturbation", m))?;
+        self.controller_perturbation
+            .validate()
+            .map_err(|m| invalid("controller_perturbation", m))?;
+
+        // The nominal chain (before any perturbation) is what "from-mjcf" gives the controller.
+        let (model, nominal, plant_chain) = self
+            .load_plant(&model_path, cache)
+            .map_err(|e| model_err(&e))?;
+        let physics_dt = model.timestep();
         let control_period = self.control_period.unwrap_or(physics_dt);
         if !(control_period.is_finite() && control_period > 0.0) {
             return Err(invalid(
@@ -442,13 +658,6 @@ impl Scenario {
                 ),
             ));
         }
-        if !self.gravity {
-            model.set_gravity([0.0; 3]);
-        }
-        if let Some(i) = self.integrator {
-            model.set_integrator(i);
-        }
-        let plant_chain = from_mjcf(&model, &self.plant.tip_site).map_err(|e| model_err(&e))?;
         let n = plant_chain.params.n();
         for (l, a) in plant_chain.actuators.iter().enumerate() {
             match a {
@@ -463,7 +672,7 @@ impl Scenario {
         }
 
         let mut controller_params = match self.controller_model.as_str() {
-            "from-mjcf" => plant_chain.params.clone(),
+            "from-mjcf" => nominal.params.clone(),
             "table1" => ChainParams::table1(),
             file => {
                 let p = base_dir.join(file);
@@ -481,10 +690,92 @@ impl Scenario {
                 ),
             ));
         }
-        controller_params.gravity = [plant_chain.params.gravity[0], plant_chain.params.gravity[1]];
-        if !self.gravity {
-            controller_params.gravity = [0.0, 0.0];
+        // The controller knows the nominal gravity of the plant (none in a horizontal plane).
+        controller_params.gravity = nominal.params.gravity;
+        self.controller_perturbation
+            .apply_to_params(&mut controller_params)
+            .map_err(|m| invalid("controller_perturbation", m))?;
+        controller_params
+            .validate()
+            .map_err(|e| invalid("controller_perturbation", e.to_string()))?;
+
+        let torque_limit = match &self.torque_limit {
+            None => None,
+            Some(v) => {
+                let lim = match v.len() {
+                    1 => vec![v[0]; n],
+                    k if k == n => v.clone(),
+                    k => {
+                        return Err(invalid(
+                            "torque_limit",
+                            format!(
+                                "expected 1 value (every joint) or {n} (one per joint), got {k}"
+                            ),
+                        ));
+                    }
+                };
+                if let Some((i, x)) = lim
+                    .iter()
+                    .enumerate()
+                    .find(|(_, x)| !(x.is_finite() && **x > 0.0))
+                {
+                    return Err(invalid(
+                        &format!("torque_limit[{i}]"),
+                        format!("{x}: expected a finite limit > 0 N m"),
+                    ));
+                }
+                Some(lim)
+            }
+        };
+        for (name, v) in [
+            ("noise.q", self.noise.q),
+            ("noise.qd", self.noise.qd),
+            ("noise.force", self.noise.force),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(
+                    name,
+                    format!("{v}: expected a finite standard deviation >= 0"),
+                ));
+            }
         }
+        if !(self.analysis.probe_force.is_finite() && self.analysis.probe_force > 0.0) {
+            return Err(invalid(
+                "analysis.probe_force",
+                format!(
+                    "{}: expected a finite force > 0 N",
+                    self.analysis.probe_force
+                ),
+            ));
+        }
+        let sensor = match &self.measurement {
+            Measurement::Exact => None,
+            Measurement::Observer { gain } => {
+                if !(gain.is_finite() && *gain > 0.0) {
+                    return Err(invalid(
+                        "measurement.gain",
+                        format!("{gain}: expected an observer bandwidth > 0 1/s"),
+                    ));
+                }
+                None
+            }
+            Measurement::Sensor { sensor } => {
+                let id = model
+                    .id(ObjKind::Sensor, sensor)
+                    .map_err(|e| invalid("measurement.sensor", e.to_string()))?;
+                if model.sensor_type()[id] != Model::SENSOR_FORCE {
+                    return Err(invalid(
+                        "measurement.sensor",
+                        format!("'{sensor}' is not a <force> sensor"),
+                    ));
+                }
+                let site = model.sensor_objid()[id] as usize;
+                Some(ForceSensor {
+                    adr: model.sensor_adr()[id] as usize,
+                    site,
+                })
+            }
+        };
 
         let init = &self.initial;
         let q0 = match (&init.q, &init.tip) {
@@ -622,6 +913,8 @@ impl Scenario {
             control_every,
             ticks,
             forces,
+            torque_limit,
+            sensor,
         })
     }
 }

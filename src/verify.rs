@@ -20,12 +20,14 @@ pub enum VerifyError {
     #[error(transparent)]
     Mj(#[from] MjError),
     /// The model is not a planar chain.
-    #[error("{path}: {source}")]
+    // Not named `source`: thiserror would make it the error's source as well, and `{:#}`
+    // (anyhow's chain) would then print the reason twice.
+    #[error("{path}: {error}")]
     Chain {
         /// Model file.
         path: String,
         /// Why.
-        source: MjcfError,
+        error: MjcfError,
     },
     /// Something about the request is wrong (chain size, state length, actuators).
     #[error("{0}")]
@@ -171,9 +173,9 @@ impl Acc {
 
 fn load_chain(path: &Path, tip_site: &str) -> Result<(Model, MjcfChain), VerifyError> {
     let model = Model::from_xml(path)?;
-    let chain = from_mjcf(&model, tip_site).map_err(|source| VerifyError::Chain {
+    let chain = from_mjcf(&model, tip_site).map_err(|error| VerifyError::Chain {
         path: path.display().to_string(),
-        source,
+        error,
     })?;
     Ok((model, chain))
 }
@@ -224,11 +226,28 @@ pub fn verify_model(
     path: &Path,
     opts: &VerifyOptions,
 ) -> Result<VerifyReport, VerifyError> {
-    let chain = from_mjcf(&model, &opts.tip_site).map_err(|source| VerifyError::Chain {
+    if opts.states == 0 {
+        return Err(VerifyError::Invalid(
+            "--states 0: expected at least 1 random state (with none, the per-state checks \
+             would pass without comparing anything)"
+                .to_string(),
+        ));
+    }
+    let chain = from_mjcf(&model, &opts.tip_site).map_err(|error| VerifyError::Chain {
         path: path.display().to_string(),
-        source,
+        error,
     })?;
     let n = chain.params.n();
+    if let Some((name, p)) = &opts.controller_params
+        && p.n() != n
+    {
+        return Err(VerifyError::Invalid(format!(
+            "controller model {name} has {} links but the plant {} has {n} joints; expected one \
+             link per joint (the controller drives every joint of the plant)",
+            p.n(),
+            path.display()
+        )));
+    }
     crate::with_chain_size!(n, N => verify_n::<N>(path, model, chain, opts), _ => Err(VerifyError::Invalid(format!(
         "{}: the chain has {n} joints; verify supports 2 to 6", path.display()))))
 }

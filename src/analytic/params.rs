@@ -86,6 +86,28 @@ pub enum ParamError {
     },
 }
 
+/// A hint for serde_json's bare "expected value" / "invalid number" when the offending token is `NaN` or
+/// `Infinity`: JSON has no literal for them, and users write them expecting one.
+pub(crate) fn json_number_hint(text: &str, e: &serde_json::Error) -> Option<&'static str> {
+    let text_of = e.to_string();
+    if !e.is_syntax()
+        || !(text_of.starts_with("expected value") || text_of.starts_with("invalid number"))
+    {
+        return None;
+    }
+    let line = text.lines().nth(e.line().checked_sub(1)?)?;
+    // serde_json's column is 1-based and points at the token's first character, or one past it.
+    let starts_non_finite = |skip: usize| {
+        let rest: String = line.chars().skip(skip).take(9).collect();
+        let rest = rest.trim_start().trim_start_matches(['-', '+']);
+        let lower = rest.to_ascii_lowercase();
+        lower.starts_with("nan") || lower.starts_with("inf")
+    };
+    let col = e.column();
+    (starts_non_finite(col.saturating_sub(1)) || starts_non_finite(col.saturating_sub(2)))
+        .then_some("JSON has no NaN or Infinity: expected a finite number")
+}
+
 /// Label used by [`ChainParams::validate`], which does not know where the parameters came from.
 const UNNAMED_SOURCE: &str = "chain parameters";
 
@@ -210,12 +232,31 @@ impl ChainParams {
         Ok(())
     }
 
-    /// Parses and validates a JSON parameter set; `source` names the text in error messages.
+    /// Parses and validates a JSON parameter set; `source` names the text in error messages,
+    /// and a parse error names the field path (e.g. `links[1].mass: ...`).
     pub fn from_json_str(text: &str, source: &str) -> Result<Self, ParamError> {
-        let params: Self = serde_json::from_str(text).map_err(|e| ParamError::Json {
-            source_name: source.to_owned(),
-            message: e.to_string(),
+        let json_err = |e: serde_json::Error, path: String| {
+            let mut message = if path.is_empty() || path == "." {
+                e.to_string()
+            } else {
+                format!("{path}: {e}")
+            };
+            if let Some(hint) = json_number_hint(text, &e) {
+                message.push_str("; ");
+                message.push_str(hint);
+            }
+            ParamError::Json {
+                source_name: source.to_owned(),
+                message,
+            }
+        };
+        let mut de = serde_json::Deserializer::from_str(text);
+        let params: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            json_err(e.into_inner(), path)
         })?;
+        // Trailing text after the object (what `serde_json::from_str` rejects).
+        de.end().map_err(|e| json_err(e, String::new()))?;
         params.validate_as(source)?;
         Ok(params)
     }
@@ -336,6 +377,37 @@ mod tests {
         assert!(msg.contains("unknown field `masss`"), "{msg}");
         assert!(msg.contains("line 3"), "{msg}");
         assert!(!msg.contains('\n'), "one line: {msg}");
+    }
+
+    #[test]
+    fn nan_literal_names_the_field_and_says_json_has_no_nan() {
+        let text = "{\"links\": [\n  {\"mass\": 1, \"inertia\": 1, \"com\": [0.5, 0], \"next\": [1, 0]},\n  {\"mass\": NaN, \"inertia\": 1, \"com\": [0.5, 0], \"next\": [1, 0]}]}";
+        let msg = ChainParams::from_json_str(text, "arm.json")
+            .expect_err("NaN is not JSON")
+            .to_string();
+        assert!(
+            msg.starts_with("arm.json: cannot parse chain parameters: links[1].mass: "),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("line 3") && msg.contains("JSON has no NaN"),
+            "{msg}"
+        );
+        let msg = ChainParams::from_json_str(&text.replace("NaN", "-Infinity"), "arm.json")
+            .expect_err("Infinity is not JSON")
+            .to_string();
+        assert!(msg.contains("JSON has no NaN or Infinity"), "{msg}");
+        // A different syntax error gets no such hint.
+        let msg = ChainParams::from_json_str(&text.replace("NaN", "}"), "arm.json")
+            .expect_err("syntax")
+            .to_string();
+        assert!(!msg.contains("NaN"), "{msg}");
+        ChainParams::from_json_str(&text.replace("NaN", "1"), "arm.json").expect("valid");
+        let msg =
+            ChainParams::from_json_str(&format!("{} x", text.replace("NaN", "1")), "arm.json")
+                .expect_err("trailing text")
+                .to_string();
+        assert!(msg.contains("trailing characters"), "{msg}");
     }
 
     #[test]

@@ -37,6 +37,43 @@ struct Cli {
 enum Command {
     /// Run a scenario: the paper's controller against MuJoCo (or the analytic plant), writing
     /// the time series, summary.json and figures. Plain `cosim` runs scenarios/paper.json.
+    /// Run a grid of variations of a scenario in parallel (plant perturbations, force level,
+    /// gains, control period, noise, delay) and write the table, a figure and a report.
+    Sweep {
+        /// Base scenario JSON file.
+        #[arg(long, default_value = "scenarios/paper.json")]
+        scenario: PathBuf,
+        /// A varied parameter, NAME=LO:HI:N (repeat for a grid); see `cosim sweep --list`.
+        #[arg(long = "vary", value_name = "NAME=LO:HI:N")]
+        vary: Vec<String>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run only the K-th of N interleaved slices of the grid, K/N.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output directory (default: out/sweep).
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Skip the cases already finished in --out and run the rest.
+        #[arg(long)]
+        resume: bool,
+        /// Steady-state error tolerance of the report (m).
+        #[arg(long, default_value_t = 1e-3)]
+        tolerance: f64,
+        /// List the parameters that can be varied and exit.
+        #[arg(long)]
+        list: bool,
+    },
+    /// Join the output directories of a sharded sweep into the table the unsharded sweep writes.
+    Merge {
+        /// Shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory of the merged table.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+    },
     Run {
         /// Scenario JSON file.
         #[arg(long, default_value = "scenarios/paper.json")]
@@ -114,6 +151,25 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Measure the harness against bare `mj_step` (Euler and RK4), the analytic model, the
+    /// controller tick, a parallel sweep, set-up and output costs; prints a table with units.
+    Bench {
+        /// Print one JSON object instead (keys name the quantity and its unit).
+        #[arg(long)]
+        json: bool,
+        /// Physics steps of each bare and full loop.
+        #[arg(long, default_value_t = cosim::bench::BenchOptions::default().steps)]
+        steps: usize,
+        /// Interleaved repetitions of each bare and full loop.
+        #[arg(long, default_value_t = cosim::bench::BenchOptions::default().reps)]
+        reps: usize,
+        /// Physics steps of each of the 64 sweep cases.
+        #[arg(long, default_value_t = cosim::bench::BenchOptions::default().sweep_steps)]
+        sweep_steps: usize,
+        /// The scenario of the full loop and the sweep.
+        #[arg(long, default_value = "scenarios/paper.json")]
+        scenario: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -163,6 +219,53 @@ fn run(cli: Cli) -> Result<ExitCode> {
             },
             json,
         ),
+        Some(Command::Sweep {
+            scenario,
+            vary,
+            threads,
+            shard,
+            out,
+            resume,
+            tolerance,
+            list,
+        }) => {
+            if list {
+                for (n, u, d) in cosim::sweep::PARAMETERS {
+                    outln!("{n:<20} {u:<10} {d}");
+                }
+                return Ok(ExitCode::SUCCESS);
+            }
+            let vary = vary
+                .iter()
+                .map(|v| v.parse::<cosim::sweep::Vary>())
+                .collect::<std::result::Result<Vec<_>, String>>()
+                .map_err(anyhow::Error::msg)?;
+            let shard = shard
+                .map(|s| s.parse::<cosim::sweep::Shard>())
+                .transpose()
+                .map_err(anyhow::Error::msg)?;
+            if !(tolerance.is_finite() && tolerance > 0.0) {
+                anyhow::bail!("--tolerance {tolerance}: expected a finite error > 0 m");
+            }
+            let req = cosim::sweep::SweepRequest {
+                scenario,
+                vary,
+                threads,
+                shard,
+                out,
+                resume,
+                progress: true,
+                tolerance,
+            };
+            let o = cosim::sweep::run_sweep(&req)?;
+            print_sweep(&o);
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Merge { dirs, out }) => {
+            let o = cosim::sweep::merge(&dirs, &out)?;
+            print_sweep(&o);
+            Ok(ExitCode::SUCCESS)
+        }
         Some(Command::Verify {
             model,
             states,
@@ -217,6 +320,28 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     outln!("  mujoco   {}", fmt_vec(&row.mujoco));
                     outln!("  analytic {}", fmt_vec(&row.analytic));
                 }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Bench {
+            json,
+            steps,
+            reps,
+            sweep_steps,
+            scenario,
+        }) => {
+            let opts = cosim::bench::BenchOptions {
+                scenario,
+                steps,
+                reps,
+                sweep_steps,
+                ..cosim::bench::BenchOptions::default()
+            };
+            let r = cosim::bench::run(&opts)?;
+            if json {
+                outln!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                outln!("{}", r.table());
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -448,6 +573,49 @@ fn print_runs(set: &RunSet) {
             list(&m.final_posture_error, |x| format!("{x:.2e}")),
         );
         row("max cond(J M⁻¹ Jᵀ)", format!("{:.1}", m.max_condition));
+        if let Some(a) = &s.analysis {
+            if let Some(ri) = &a.realized_impedance {
+                row(
+                    &format!("realized stiffness x, y (N/m) [Gd]"),
+                    format!(
+                        "{:.2}, {:.2} [{}, {}]",
+                        ri.stiffness[0],
+                        ri.stiffness[1],
+                        ri.commanded_stiffness[0],
+                        ri.commanded_stiffness[1]
+                    ),
+                );
+                row(
+                    "realized damping x, y (N s/m) [Cd]",
+                    format!(
+                        "{:.2}, {:.2} [{}, {}]",
+                        ri.damping[0],
+                        ri.damping[1],
+                        ri.commanded_damping[0],
+                        ri.commanded_damping[1]
+                    ),
+                );
+            }
+            if let Some(au) = &a.null_space_audit {
+                row(
+                    "null-space audit: posture drift, no force (rad)",
+                    format!("{:.3e}", au.posture_drift),
+                );
+                row(
+                    &format!(
+                        "null-space audit: tip drift under a {} N push on '{}' (m)",
+                        au.push, au.body
+                    ),
+                    format!(
+                        "{:.3e} (null-space motion {:.3e} rad)",
+                        au.tip_drift, au.null_motion
+                    ),
+                );
+            }
+            for n in &a.notes {
+                row("analysis note", n.clone());
+            }
+        }
         outln!(
             "  wrote {} (CSV {:.3} s, figures {:.3} s)",
             r.dir.display(),
@@ -457,5 +625,24 @@ fn print_runs(set: &RunSet) {
     }
     if let Some(c) = &set.comparison {
         outln!("\nforce-level comparison: {}", c.display());
+    }
+}
+
+fn print_sweep(o: &cosim::sweep::SweepOutcome) {
+    let count = |st: &str| o.rows.iter().filter(|r| r.status == st).count();
+    outln!(
+        "{} cases: {} ok, {} diverged, {} could not run{}",
+        o.rows.len(),
+        count("ok"),
+        count("diverged"),
+        count("error"),
+        if o.resumed > 0 {
+            format!(" ({} resumed from an earlier run)", o.resumed)
+        } else {
+            String::new()
+        }
+    );
+    for f in &o.files {
+        outln!("  wrote {}", f.display());
     }
 }

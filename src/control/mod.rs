@@ -53,10 +53,13 @@
 //! - [`null_space`]: the null-space basis L, L#, Mv, Cv, ϑ and their derivatives ((3)–(6), (25)).
 //! - [`config`]: the serde-friendly [`ControllerConfig`] and its validation.
 //! - [`controller`]: [`ImpedanceController`], whose `tick` evaluates (11), (17), (21), (25).
+//! - [`observer`]: [`MomentumObserver`], a generalized-momentum estimate of the external torque
+//!   for a robot without a force sensor.
 
 pub mod config;
 pub mod controller;
 pub mod null_space;
+pub mod observer;
 pub mod target;
 pub mod task;
 
@@ -66,6 +69,7 @@ mod test_util;
 pub use config::{ControllerConfig, Discretisation, Gain, SingularityPolicy};
 pub use controller::{ControlOutput, ImpedanceController};
 pub use null_space::NullSpace;
+pub use observer::{MomentumObserver, ObserverGains};
 pub use target::{AxisFactors, IdealImpedance, ImpedanceTarget, TargetFactorisation};
 pub use task::TaskSpace;
 

@@ -76,8 +76,6 @@ pub struct MomentumObserver<const N: usize> {
     beta_prev: VecN<N>,
     /// The residual r_k ≈ τ_ext, N m.
     r: VecN<N>,
-    /// The configuration of the last update, rad (for error messages).
-    q_prev: VecN<N>,
 }
 
 fn check_finite<const N: usize>(
@@ -136,7 +134,6 @@ impl<const N: usize> MomentumObserver<N> {
             integral: VecN::zeros(),
             beta_prev: beta0,
             r: VecN::zeros(),
-            q_prev: *q0,
         })
     }
 
@@ -179,7 +176,6 @@ impl<const N: usize> MomentumObserver<N> {
         self.integral += model_increment + r * dt;
         self.beta_prev = beta;
         self.r = r;
-        self.q_prev = *q;
         Ok(r)
     }
 
@@ -213,7 +209,6 @@ impl<const N: usize> MomentumObserver<N> {
         let m = self.chain.mass_matrix(q);
         let j = self.chain.jacobian(q);
         let chol_m = Cholesky::new(m).ok_or_else(|| not_pd("M(q)"))?;
-        // M⁻¹ Jᵀ (N × 2), then Λ⁻¹ = J M⁻¹ Jᵀ; J#ᵀ r = Λ J M⁻¹ r = (M⁻¹ Jᵀ)ᵀ … solved via Λ⁻¹.
         let minv_jt = chol_m.solve(&j.transpose());
         let lambda_inv: Matrix2<f64> = j * minv_jt;
         let chol_l = Cholesky::new(lambda_inv).ok_or_else(|| not_pd("J M⁻¹ Jᵀ"))?;
@@ -237,5 +232,308 @@ impl<const N: usize> MomentumObserver<N> {
     /// The analytic model the observer uses.
     pub fn chain(&self) -> &PlanarChain<N> {
         &self.chain
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analytic::{ChainParams, State, rk4_step};
+    use crate::control::test_util::{four_link, table1};
+
+    /// The control period of the harness, s.
+    const DT: f64 = 1e-3;
+    /// The Section IV start (tip at [0.4, 2], link 3 along +x).
+    const Q0_TABLE1: [f64; 3] = [1.022148, 1.609267, -2.631415];
+    /// The paper's Section IV force, N (ON the robot at the tip).
+    const F: [f64; 2] = [20.0, 10.0];
+
+    /// The torque profile: gravity compensation with the plant's g, a PD hold of the start
+    /// posture (so the tip force does not run the arm away) and, if `moving`, a sinusoid per
+    /// joint that keeps the arm swinging by ~0.1 rad. Computed at the tick, held over the period.
+    fn torque<const N: usize>(
+        plant: &PlanarChain<N>,
+        s: &State<N>,
+        q_hold: &VecN<N>,
+        t: f64,
+        moving: bool,
+    ) -> VecN<N> {
+        // Stiffness and damping of the hold: M ~ 1..300 kg m², so 400 N m/rad and 200 N m s/rad
+        // keep the arm within ~0.1 rad of q_hold under the tip force (J ᵀ f ~ 50 N m).
+        let (kp, kd) = (400.0, 200.0);
+        let wiggle = VecN::<N>::from_fn(|i, _| {
+            let k = i as f64 + 1.0;
+            if moving {
+                (30.0 / k) * (2.0 * k * t).sin()
+            } else {
+                0.0
+            }
+        });
+        plant.gravity_torque(&s.q) + (q_hold - s.q) * kp - s.qd * kd + wiggle
+    }
+
+    struct Trace<const N: usize> {
+        /// (t, r, true τ_ext = Jᵀ(q) f, f̂) after every update.
+        rows: Vec<(f64, VecN<N>, VecN<N>, Vector2<f64>)>,
+        /// The final state.
+        last: State<N>,
+    }
+
+    impl<const N: usize> Trace<N> {
+        /// Largest |r − τ_ext|∞ relative to the largest |τ_ext|∞, and largest |f̂ − f| over
+        /// t >= `from`.
+        fn errors_after(&self, from: f64, f: &Vector2<f64>) -> (f64, f64) {
+            let scale = self.rows.iter().fold(0.0f64, |a, r| a.max(r.2.amax()));
+            let mut e_tau = 0.0f64;
+            let mut e_f = 0.0f64;
+            for (t, r, ext, fh) in &self.rows {
+                if *t >= from {
+                    e_tau = e_tau.max((r - ext).amax() / scale);
+                    e_f = e_f.max((fh - f).norm());
+                }
+            }
+            (e_tau, e_f)
+        }
+    }
+
+    /// Simulates `plant` (analytic RK4, the torque and tip force held over each 1 ms period)
+    /// with the observer on `model`, starting at rest at `q0` with r(0) = 0; the force acts from
+    /// t = 0 (a step).
+    fn run<const N: usize>(
+        plant: &PlanarChain<N>,
+        model: PlanarChain<N>,
+        gains: impl Into<ObserverGains<N>>,
+        q0: VecN<N>,
+        f: Vector2<f64>,
+        seconds: f64,
+        moving: bool,
+    ) -> Trace<N> {
+        let mut s = State {
+            q: q0,
+            qd: VecN::zeros(),
+        };
+        let mut obs = MomentumObserver::new(model, gains, &s.q, &s.qd).expect("valid observer");
+        let steps = (seconds / DT).round() as usize;
+        let mut rows = Vec::with_capacity(steps);
+        for k in 0..steps {
+            let tau = torque(plant, &s, &q0, k as f64 * DT, moving);
+            s = rk4_step(plant, &s, DT, &tau, &f).expect("M is SPD");
+            let r = obs.update(&s.q, &s.qd, &tau, DT).expect("finite");
+            let ext = plant.jacobian(&s.q).transpose() * f;
+            let fh = obs.tip_force_estimate(&s.q).expect("away from singularities");
+            rows.push(((k + 1) as f64 * DT, r, ext, fh));
+        }
+        Trace { rows, last: s }
+    }
+
+    #[test]
+    fn converges_to_the_tip_force_on_the_exact_model() {
+        let k = 50.0;
+        let f = Vector2::from(F);
+        let q0 = VecN::<3>::from(Q0_TABLE1);
+        let settle = 5.0 / k;
+        for moving in [false, true] {
+            let trace = run(&table1(), table1(), k, q0, f, 3.0, moving);
+            let (e_tau, e_f) = trace.errors_after(settle, &f);
+            let (late_tau, late_f) = trace.errors_after(1.0, &f);
+            println!(
+                "Table I, K_O = {k}/s, {}: after 5/K_O = {settle} s max |r − Jᵀf|/max|Jᵀf| = \
+                 {e_tau:.2e}, max |f̂ − f| = {e_f:.3e} N; after 1 s {late_tau:.2e}, {late_f:.3e} N",
+                if moving { "swinging arm" } else { "held arm" }
+            );
+            // After 5 time constants the step response is within e⁻⁵ ≈ 0.7 % (backward Euler at
+            // K dt = 0.05: (1 + K dt)^−100 = 0.76 %); a swinging arm adds the lag of a
+            // first-order filter, |d(Jᵀf)/dt| / K_O (printed). 1 % / 2 % bound both.
+            let bound = if moving { 2e-2 } else { 1e-2 };
+            assert!(e_tau < bound, "moving = {moving}: {e_tau}");
+            // |f| = 22.4 N; the same bounds in force terms (J#ᵀ has gain ~1/|J| ~ 0.4 /m).
+            assert!(e_f < bound * 22.4 * 2.0, "moving = {moving}: {e_f}");
+            if !moving {
+                // Held still, r converges to Jᵀf to the discretisation error of (O2).
+                assert!(late_tau < 1e-6, "{late_tau}");
+                assert!(late_f < 1e-5, "{late_f}");
+            }
+        }
+    }
+
+    #[test]
+    fn converges_on_a_four_link_chain_with_damping_and_armature() {
+        // four_link has damping b, armature and off-axis COMs: every term of β = Cᵀq̇ − g − b∘q̇.
+        let k = [40.0, 50.0, 60.0, 80.0];
+        let f = Vector2::from(F);
+        let q0 = VecN::<4>::from([0.3, 0.8, -0.6, 0.9]);
+        let trace = run(&four_link(), four_link(), k, q0, f, 3.0, true);
+        let (e_tau, e_f) = trace.errors_after(5.0 / 40.0, &f);
+        println!(
+            "four-link, K_O = {k:?}/s, swinging arm: after 5/min K_O max |r − Jᵀf|/max|Jᵀf| = \
+             {e_tau:.2e}, max |f̂ − f| = {e_f:.3e} N"
+        );
+        // As above: the first-order lag of a swinging arm, e⁻⁵ transient; 2 % has margin.
+        assert!(e_tau < 2e-2, "{e_tau}");
+    }
+
+    #[test]
+    fn residual_stays_near_zero_without_external_force() {
+        // A swinging arm with no external force: r measures only the discretisation error of
+        // (O2). A sign error in Cᵀq̇ (or C in place of Cᵀ) shows here as an O(|C q̇|) residual.
+        let q0 = VecN::<3>::from(Q0_TABLE1);
+        let trace = run(&table1(), table1(), 50.0, q0, Vector2::zeros(), 3.0, true);
+        let worst = trace.rows.iter().fold(0.0f64, |a, r| a.max(r.1.amax()));
+        let tau_scale = {
+            let s = State {
+                q: q0,
+                qd: VecN::zeros(),
+            };
+            torque(&table1(), &s, &q0, 0.0, true).amax()
+        };
+        println!("no external force, swinging arm: max |r| = {worst:.3e} N m (|τ| ~ {tau_scale:.0} N m)");
+        // Trapezoidal β over a 1 ms period: O(dt² |β̈|) per step, filtered by K_O; measured
+        // ~1e-4 N m against torques of ~1e3 N m. 1e-2 N m is far below an O(|C q̇|) ~ 1 N m
+        // error and well above round-off.
+        assert!(worst < 1e-2, "{worst}");
+    }
+
+    #[test]
+    fn step_response_is_first_order_with_bandwidth_k() {
+        let k = 20.0;
+        let f = Vector2::from(F);
+        let q0 = VecN::<3>::from(Q0_TABLE1);
+        let trace = run(&table1(), table1(), k, q0, f, 0.3, false);
+        // At t = 1/K_O the continuous response is 1 − e⁻¹ = 63.2 %; backward Euler at K dt = 0.02
+        // gives 1 − (1 + K dt)^−50 = 62.8 %.
+        let (_, r, ext, _) = trace.rows[(1.0 / k / DT).round() as usize - 1];
+        let ratio = r.dot(&ext) / ext.norm_squared();
+        let discrete = 1.0 - (1.0 + k * DT).powi(-50);
+        println!("step response at t = 1/K_O: r/τ_ext = {ratio:.4} (discrete {discrete:.4}, continuous 0.6321)");
+        // The held arm moves by ~1e-3 rad under the step, so τ_ext changes by ~0.1 %: 5e-3.
+        assert!((ratio - discrete).abs() < 5e-3, "{ratio}");
+    }
+
+    #[test]
+    fn a_wrong_model_shows_as_a_bias() {
+        // Plant: Table I. Observer model: every mass × 1.2 (COMs and inertias as Table I).
+        let mut wrong = ChainParams::table1();
+        for l in &mut wrong.links {
+            l.mass *= 1.2;
+        }
+        let wrong = PlanarChain::<3>::new(&wrong).expect("valid");
+        let plant = table1();
+        let f = Vector2::from(F);
+        let q0 = VecN::<3>::from(Q0_TABLE1);
+        let k = 50.0;
+        for moving in [false, true] {
+            let trace = run(&plant, wrong.clone(), k, q0, f, 3.0, moving);
+            let (e_tau, e_f) = trace.errors_after(1.0, &f);
+            let (_, r, ext, fh) = trace.rows[trace.rows.len() - 1];
+            println!(
+                "masses × 1.2 in the observer, {}: after 1 s max |r − Jᵀf|/max|Jᵀf| = {e_tau:.3}, \
+                 max |f̂ − f| = {e_f:.2} N; at 3 s r − Jᵀf = {:?} N m, f̂ = {:?} N (true {:?})",
+                if moving { "swinging arm" } else { "held arm" },
+                (r - ext).as_slice(),
+                fh.as_slice(),
+                f.as_slice()
+            );
+            if !moving {
+                // At rest ṗ = 0, so r → τ_ext + g_model − g_plant = Jᵀf + 0.2 g_plant(q): the
+                // model expects 20 % more weight and explains the missing load as a lift.
+                let predicted = plant.gravity_torque(&trace.last.q) * 0.2;
+                let fh_pred = {
+                    let obs = MomentumObserver::new(wrong.clone(), k, &trace.last.q, &VecN::zeros())
+                        .expect("valid");
+                    let mut o = obs;
+                    o.r = predicted;
+                    o.tip_force_estimate(&trace.last.q).expect("regular")
+                };
+                println!(
+                    "  predicted bias 0.2 g_plant(q) = {:?} N m, J#ᵀ of it (wrong model's M) = \
+                     {:?} N; measured f̂ − f = {:?} N",
+                    predicted.as_slice(),
+                    fh_pred.as_slice(),
+                    (fh - f).as_slice()
+                );
+                // The arm is at rest after 3 s (PD hold, ~1e-6 rad/s): the remaining difference is
+                // the observer's discretisation, far below 1e-4 of the bias.
+                assert!(
+                    (r - ext - predicted).amax() < 1e-4 * predicted.amax(),
+                    "{} vs {predicted}",
+                    r - ext
+                );
+            }
+            // The bias is the point: a 20 % mass error is not small against a 22 N force.
+            assert!(e_f > 1.0, "a 20 % mass error must show in the estimate: {e_f}");
+        }
+    }
+
+    #[test]
+    fn large_gains_stay_stable() {
+        // K dt = 10: an explicit update would diverge (|1 − K dt| > 1); backward Euler is a
+        // well-damped filter with r_k = (r_{k−1} + K dt τ_ext)/(1 + K dt).
+        let f = Vector2::from(F);
+        let q0 = VecN::<3>::from(Q0_TABLE1);
+        let trace = run(&table1(), table1(), 1e4, q0, f, 0.5, true);
+        let (e_tau, _) = trace.errors_after(0.01, &f);
+        println!("K_O = 1e4/s (K dt = 10), swinging arm: max |r − Jᵀf|/max|Jᵀf| after 10 ms = {e_tau:.2e}");
+        // Nearly no lag (1/K_O + dt ≈ 1.1 ms): the error is the discretisation of (O2), ~1e-4.
+        assert!(e_tau < 1e-3, "{e_tau}");
+    }
+
+    #[test]
+    fn invalid_gains_and_inputs_are_rejected() {
+        let q0 = VecN::<3>::from(Q0_TABLE1);
+        let z = VecN::<3>::zeros();
+        for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            let e = MomentumObserver::new(table1(), [50.0, bad, 50.0], &q0, &z)
+                .expect_err("bad gain");
+            assert!(
+                e.to_string().starts_with(&format!(
+                    "observer.gains: gain 2 of 3 is {bad}: expected a finite observer bandwidth > 0"
+                )),
+                "{e}"
+            );
+        }
+        let e = MomentumObserver::new(table1(), -1.0, &q0, &z).expect_err("scalar");
+        assert!(matches!(e, ControlError::Config { .. }), "{e:?}");
+        let mut obs = MomentumObserver::new(table1(), 50.0, &q0, &z).expect("valid");
+        for dt in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+            let e = obs.update(&q0, &z, &z, dt).expect_err("bad dt");
+            assert!(matches!(e, ControlError::InvalidPeriod { .. }), "{e:?}");
+        }
+        let nan = VecN::<3>::from([0.0, f64::NAN, 0.0]);
+        let e = obs.update(&q0, &nan, &z, DT).expect_err("NaN q̇");
+        assert!(e.to_string().starts_with("non-finite input q̇"), "{e}");
+        let e = obs.update(&q0, &z, &nan, DT).expect_err("NaN τ");
+        assert!(e.to_string().starts_with("non-finite applied torque τ"), "{e}");
+        // Nothing advanced on error.
+        assert_eq!(obs.tau_ext_estimate(), VecN::<3>::zeros());
+        let e = MomentumObserver::new(table1(), 50.0, &nan, &z).expect_err("NaN q0");
+        assert!(matches!(e, ControlError::NonFinite { .. }), "{e:?}");
+    }
+
+    #[test]
+    fn conventions_of_the_estimates() {
+        let q0 = VecN::<3>::from(Q0_TABLE1);
+        let f = Vector2::from(F);
+        let (obs, s) = {
+            let mut s = State {
+                q: q0,
+                qd: VecN::zeros(),
+            };
+            let plant = table1();
+            let mut obs = MomentumObserver::new(table1(), 200.0, &s.q, &s.qd).expect("valid");
+            for k in 0..500 {
+                let tau = torque(&plant, &s, &q0, k as f64 * DT, false);
+                s = rk4_step(&plant, &s, DT, &tau, &f).expect("SPD");
+                obs.update(&s.q, &s.qd, &tau, DT).expect("finite");
+            }
+            (obs, s)
+        };
+        // τe (the paper's load torque) is −τ_ext; for a tip force τe = −Jᵀ f.
+        assert_eq!(obs.tau_e_estimate(), -obs.tau_ext_estimate());
+        let jt_f = table1().jacobian(&s.q).transpose() * f;
+        assert!((obs.tau_ext_estimate() - jt_f).amax() < 1e-6 * jt_f.amax());
+        // The tip force estimate is J#ᵀ r = f (force ON the robot, world frame).
+        let fh = obs.tip_force_estimate(&s.q).expect("regular");
+        assert!((fh - f).norm() < 1e-5, "{fh}");
+        assert_eq!(obs.gains(), VecN::<3>::from([200.0; 3]));
     }
 }

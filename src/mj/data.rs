@@ -167,6 +167,11 @@ impl<'m> Data<'m> {
         unsafe { self.raw.as_mut() }
     }
 
+    /// Number of contacts MuJoCo detected in the last position stage (`ncon`).
+    pub fn ncon(&self) -> usize {
+        usize::try_from(self.d().ncon).unwrap_or(0)
+    }
+
     /// Simulation time (s).
     pub fn time(&self) -> f64 {
         self.d().time

@@ -159,9 +159,26 @@ fn load(path: &CStr, vfs: *const sys::mjVFS, source_name: &str) -> Result<Model,
             message: if text.is_empty() {
                 "MuJoCo returned no model and no message".to_string()
             } else {
-                text
+                match load_hint(&text) {
+                    Some(hint) => format!("{text}; {hint}"),
+                    None => text,
+                }
             },
         }),
+    }
+}
+
+/// What MuJoCo expected, for loader messages that only say what went wrong: its XML-level
+/// errors name the TinyXML error code and line but not what a valid file looks like.
+fn load_hint(text: &str) -> Option<&'static str> {
+    if text.contains("XML_ERROR_EMPTY_DOCUMENT") {
+        Some("expected an MJCF document (XML with a <mujoco> root element), found no XML element")
+    } else if text.starts_with("XML parse error") {
+        Some("expected well-formed XML (an MJCF document with a <mujoco> root element)")
+    } else if text.contains("Unrecognized XML model type") {
+        Some("expected a <mujoco> (MJCF) or <robot> (URDF) root element")
+    } else {
+        None
     }
 }
 
@@ -178,6 +195,15 @@ impl Model {
             return Err(MjError::Load {
                 source_name: shown,
                 message: "file not found (or not a regular file)".to_string(),
+            });
+        }
+        // MuJoCo reports an empty file as a TinyXML error code on "line 0"; say it plainly.
+        if std::fs::read(path).is_ok_and(|b| b.iter().all(u8::is_ascii_whitespace)) {
+            return Err(MjError::Load {
+                source_name: shown,
+                message: "the file is empty; expected an MJCF document (XML with a <mujoco> root \
+                          element)"
+                    .to_string(),
             });
         }
         let c = CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MjError::Load {

@@ -1,0 +1,1303 @@
+//! Bad-input corpus: every input a user touches (MJCF files, controller-model JSON, scenario
+//! JSON, command-line arguments), each wrong in one way, fed to the real `cosim` binary.
+//!
+//! Every case runs in its own temporary working directory (so a `MUJOCO_LOG.TXT` that MuJoCo's
+//! default handlers would write there is visible) with absolute paths to inputs written into it,
+//! and asserts through [`Run::rejects`]:
+//! - exit code 2 (the README's "bad input, nothing is simulated"; clap uses 2 as well);
+//! - stderr names the file, the field or value, and what was expected (per-case substrings,
+//!   picked from the real messages);
+//! - no panic text and no backtrace hint on stdout or stderr;
+//! - the message does not repeat itself (an error chain printing the same cause twice);
+//! - no `MUJOCO_LOG.TXT` in the working directory;
+//! - no `summary.json` / `timeseries.csv` anywhere under it, and nothing on stdout that looks
+//!   like a successful run.
+//!
+//! Groups: MJCF files, controller-model JSON, scenario JSON, command line, and (ignored until
+//! `cosim sweep` lands) the sweep's own arguments.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::{Value, json};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn planar3_text() -> String {
+    std::fs::read_to_string(Path::new(ROOT).join("models/planar3.xml")).expect("planar3.xml")
+}
+
+/// A temporary working directory for one case, removed when the case passes (kept on failure
+/// for inspection).
+struct Case {
+    dir: PathBuf,
+}
+
+impl Case {
+    fn new(name: &str) -> Case {
+        let dir = std::env::temp_dir().join(format!("cosim-bad-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        Case { dir }
+    }
+
+    /// Absolute path (as a string) of `name` inside the case directory.
+    fn path(&self, name: &str) -> String {
+        self.dir.join(name).display().to_string()
+    }
+
+    /// Writes `text` to `name`; returns its absolute path.
+    fn write(&self, name: &str, text: &str) -> String {
+        std::fs::write(self.dir.join(name), text).expect("write input");
+        self.path(name)
+    }
+
+    /// planar3.xml with `from` replaced by `to` (which must occur), written to `name`.
+    fn planar3_with(&self, name: &str, from: &str, to: &str) -> String {
+        let text = planar3_text();
+        assert!(text.contains(from), "planar3.xml has no {from:?}");
+        self.write(name, &text.replacen(from, to, 1))
+    }
+
+    /// scenarios/paper.json with the model path made absolute and a 0.05 s duration (so that
+    /// a case the harness wrongly accepted would finish quickly), mutated by `f`.
+    fn scenario(&self, name: &str, f: impl FnOnce(&mut Value)) -> String {
+        let text =
+            std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper.json")).expect("paper");
+        let mut v: Value = serde_json::from_str(&text).expect("paper.json parses");
+        v["plant"]["model"] = json!(format!("{ROOT}/models/planar3.xml"));
+        v["duration"] = json!(0.05);
+        f(&mut v);
+        self.write(name, &serde_json::to_string_pretty(&v).expect("serialise"))
+    }
+
+    /// The Table I parameter set as JSON, mutated by `f`, written to `name`.
+    fn params(&self, name: &str, f: impl FnOnce(&mut Value)) -> String {
+        let mut v = serde_json::to_value(cosim::analytic::ChainParams::table1()).expect("table1");
+        f(&mut v);
+        self.write(name, &serde_json::to_string_pretty(&v).expect("serialise"))
+    }
+
+    /// `cosim run --scenario <file> --out <case>/out --no-figures`.
+    fn run_scenario(&self, scenario: &str) -> Run {
+        let out = self.path("out");
+        self.cosim(&["run", "--scenario", scenario, "--out", &out, "--no-figures"])
+    }
+
+    fn cosim(&self, args: &[&str]) -> Run {
+        let output = Command::new(env!("CARGO_BIN_EXE_cosim"))
+            .args(args)
+            .current_dir(&self.dir)
+            .env_remove("RUST_BACKTRACE")
+            .output()
+            .expect("cosim runs");
+        Run {
+            dir: self.dir.clone(),
+            args: args.iter().map(|s| s.to_string()).collect(),
+            output,
+            repeat_ok: false,
+        }
+    }
+}
+
+impl Drop for Case {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
+/// One finished invocation of the binary.
+struct Run {
+    dir: PathBuf,
+    args: Vec<String>,
+    output: Output,
+    repeat_ok: bool,
+}
+
+/// The first substring of at least `min` characters that occurs twice (non-overlapping) in `s`.
+fn repeated_clause(s: &str, min: usize) -> Option<String> {
+    let chars: Vec<char> = s.chars().collect();
+    for i in 0..chars.len().saturating_sub(min) {
+        let needle: String = chars[i..i + min].iter().collect();
+        let rest: String = chars[i + min..].iter().collect();
+        if rest.contains(&needle) {
+            return Some(needle);
+        }
+    }
+    None
+}
+
+fn files_named(dir: &Path, names: &[&str], found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            files_named(&p, names, found);
+        } else if p.file_name().is_some_and(|n| names.iter().any(|m| n == *m)) {
+            found.push(p);
+        }
+    }
+}
+
+impl Run {
+    /// The error chain currently prints one cause twice: skip only that check, with the reason
+    /// (the lead's fix pending). Every other assertion still applies.
+    fn repeat_pending(mut self, _reason: &str) -> Run {
+        self.repeat_ok = true;
+        self
+    }
+
+    /// Asserts everything the corpus demands of a rejected input (module docs) and that stderr
+    /// contains each of `needles`.
+    fn rejects(self, needles: &[&str]) {
+        let stdout = String::from_utf8_lossy(&self.output.stdout).into_owned();
+        let stderr = String::from_utf8_lossy(&self.output.stderr).into_owned();
+        let ctx = format!(
+            "cosim {}\n--- exit {:?}\n--- stderr:\n{stderr}\n--- stdout:\n{stdout}",
+            self.args.join(" "),
+            self.output.status.code()
+        );
+        assert_eq!(self.output.status.code(), Some(2), "exit code\n{ctx}");
+        assert!(
+            stderr.starts_with("error: "),
+            "stderr starts with error:\n{ctx}"
+        );
+        for n in needles {
+            assert!(stderr.contains(n), "stderr lacks {n:?}\n{ctx}");
+        }
+        for bad in ["panicked", "RUST_BACKTRACE", "stack backtrace"] {
+            assert!(
+                !stderr.contains(bad) && !stdout.contains(bad),
+                "{bad:?} in output\n{ctx}"
+            );
+        }
+        for success in ["completed", "STOPPED", "wrote ", "all checks passed"] {
+            assert!(
+                !stdout.contains(success),
+                "stdout looks like a run ({success:?})\n{ctx}"
+            );
+        }
+        if !self.repeat_ok {
+            // The case directory is shortened first: a message may name two files in it. Then
+            // 40 characters: longer than any phrase a good message repeats (unit names,
+            // "expected a finite"), shorter than any clause an error chain would duplicate.
+            let first = stderr.lines().next().unwrap_or_default();
+            let first = first.replace(&self.dir.display().to_string(), "<dir>");
+            if let Some(c) = repeated_clause(&first, 40) {
+                panic!("message repeats {c:?}\n{ctx}");
+            }
+        }
+        assert!(
+            !self.dir.join("MUJOCO_LOG.TXT").exists(),
+            "MuJoCo wrote MUJOCO_LOG.TXT\n{ctx}"
+        );
+        let mut found = Vec::new();
+        files_named(&self.dir, &["summary.json", "timeseries.csv"], &mut found);
+        assert!(found.is_empty(), "outputs written: {found:?}\n{ctx}");
+    }
+}
+
+// =============================================================================================
+// MJCF files (through `cosim verify --model`, which names the MJCF file itself, and through a
+// scenario's plant.model for what only `run` checks).
+
+#[test]
+fn mjcf_missing_file() {
+    let c = Case::new("mjcf_missing");
+    let m = c.path("nope.xml");
+    c.cosim(&["verify", "--model", &m])
+        .rejects(&["nope.xml", "file not found"]);
+}
+
+#[test]
+fn mjcf_empty_file() {
+    let c = Case::new("mjcf_empty");
+    let m = c.write("empty.xml", "\n");
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "empty.xml",
+        "the file is empty",
+        "expected an MJCF document",
+    ]);
+}
+
+#[test]
+fn mjcf_malformed_xml() {
+    let c = Case::new("mjcf_malformed");
+    let m = c.write("broken.xml", "<mujoco>\n<worldbody>\n<body>\n</mujoco>\n");
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "broken.xml",
+        "XML_ERROR",
+        "Line number=3",
+        "expected well-formed XML",
+    ]);
+}
+
+#[test]
+fn mjcf_binary_garbage() {
+    let c = Case::new("mjcf_binary");
+    std::fs::write(c.dir.join("garbage.xml"), [0u8, 159, 146, 150, 1, 2]).expect("write");
+    let m = c.path("garbage.xml");
+    c.cosim(&["verify", "--model", &m])
+        .rejects(&["garbage.xml", "expected an MJCF document"]);
+}
+
+#[test]
+fn mjcf_wrong_root_element() {
+    let c = Case::new("mjcf_root");
+    let m = c.write("scene.xml", "<scene><worldbody/></scene>\n");
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "scene.xml",
+        "'scene'",
+        "expected a <mujoco> (MJCF) or <robot> (URDF) root element",
+    ]);
+}
+
+#[test]
+fn mjcf_model_without_joints() {
+    let c = Case::new("mjcf_nojoints");
+    let m = c.write("nothing.xml", "<mujoco/>\n");
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "nothing.xml",
+        "the model has 0 joint(s)",
+        "needs at least 2 hinges",
+    ]);
+}
+
+#[test]
+fn mjcf_inertia_mujoco_rejects() {
+    let c = Case::new("mjcf_inertia");
+    let m = c.planar3_with(
+        "inertia.xml",
+        "diaginertia=\"25 25 50\"",
+        "diaginertia=\"1 1 50\"",
+    );
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "inertia.xml",
+        "inertia must satisfy A + B >= C",
+        "Object name = link1",
+        "line = ",
+    ]);
+}
+
+#[test]
+fn mjcf_range_without_limited() {
+    let c = Case::new("mjcf_range");
+    // planar3's default class says limited="false"; drop it so the range stands alone.
+    let text = planar3_text()
+        .replacen(" limited=\"false\"", "", 1)
+        .replacen(
+            "<joint name=\"joint2\"/>",
+            "<joint name=\"joint2\" range=\"-1 1\"/>",
+            1,
+        );
+    let m = c.write("range.xml", &text);
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "range.xml",
+        "joint has `range` but not `limited`",
+        "Object name = joint2",
+        "specify `limited` explicitly",
+    ]);
+}
+
+#[test]
+fn mjcf_no_end_effector_site() {
+    let c = Case::new("mjcf_nosite");
+    let m = c.planar3_with("nosite.xml", "<site name=\"tip\"", "<site name=\"marker\"");
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "nosite.xml",
+        "no site named 'tip'",
+        "the model has: marker",
+    ]);
+}
+
+#[test]
+fn mjcf_free_joint() {
+    let c = Case::new("mjcf_free");
+    let m = c.planar3_with(
+        "free.xml",
+        "<joint name=\"joint1\"/>",
+        "<freejoint name=\"joint1\"/>",
+    );
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "free.xml",
+        "joint 'joint1' on body 'link1' is a free joint",
+        "only hinges about z are supported",
+    ]);
+}
+
+#[test]
+fn mjcf_slide_joint() {
+    let c = Case::new("mjcf_slide");
+    let m = c.planar3_with(
+        "slide.xml",
+        "<joint name=\"joint2\"/>",
+        "<joint name=\"joint2\" type=\"slide\" axis=\"1 0 0\"/>",
+    );
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "slide.xml",
+        "joint 'joint2' on body 'link2' is a slide joint",
+        "only hinges about z are supported",
+    ]);
+}
+
+#[test]
+fn mjcf_non_planar_axis() {
+    let c = Case::new("mjcf_axis");
+    let m = c.planar3_with(
+        "axis.xml",
+        "<joint name=\"joint2\"/>",
+        "<joint name=\"joint2\" axis=\"0 1 0\"/>",
+    );
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "axis.xml",
+        "joint 'joint2' on body 'link2' has axis [0, 1, 0]",
+        "expected +z (0 0 1)",
+    ]);
+}
+
+#[test]
+fn mjcf_tilted_body() {
+    let c = Case::new("mjcf_tilt");
+    let m = c.planar3_with(
+        "tilt.xml",
+        "<body name=\"link2\" pos=\"1.6 0 0\">",
+        "<body name=\"link2\" pos=\"1.6 0 0\" quat=\"0.9 0.1 0 0\">",
+    );
+    c.cosim(&["verify", "--model", &m]).rejects(&[
+        "tilt.xml",
+        "body 'link2' has orientation quat",
+        "the chain must stay in the x-y plane",
+    ]);
+}
+
+/// A two-joint arm (MJCF with the first two links of planar3 and a tip site at link 2's end).
+const TWO_LINKS: &str = r#"<mujoco model="two">
+  <compiler angle="radian" autolimits="false"/>
+  <option timestep="0.001" gravity="0 -9.81 0"><flag contact="disable"/></option>
+  <worldbody>
+    <body name="link1">
+      <joint name="joint1" type="hinge" axis="0 0 1"/>
+      <inertial pos="0.8 0 0" mass="10" diaginertia="25 25 50"/>
+      <body name="link2" pos="1.6 0 0">
+        <joint name="joint2" type="hinge" axis="0 0 1"/>
+        <inertial pos="0.65 0 0" mass="8" diaginertia="25 25 50"/>
+        <site name="tip" pos="1.3 0 0"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="joint1"/><motor joint="joint2"/></actuator>
+</mujoco>
+"#;
+
+#[test]
+fn mjcf_fewer_joints_than_the_controller_model() {
+    let c = Case::new("mjcf_fewer");
+    let m = c.write("two.xml", TWO_LINKS);
+    let s = c.scenario("scenario.json", |v| v["plant"]["model"] = json!(m));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller_model",
+        "the controller model has 3 joints",
+        "two.xml has 2; they must match",
+    ]);
+}
+
+#[test]
+fn mjcf_more_joints_than_the_controller_model() {
+    let c = Case::new("mjcf_more");
+    // planar3 with a fourth link between link 3 and the tip site.
+    let text = planar3_text()
+        .replacen(
+            "<site name=\"tip\" pos=\"0.7 0 0\" size=\"0.05\"/>",
+            "<body name=\"link4\" pos=\"0.7 0 0\"><joint name=\"joint4\"/>\
+             <inertial pos=\"0.25 0 0\" mass=\"1\" diaginertia=\"1 1 1\"/>\
+             <site name=\"tip\" pos=\"0.5 0 0\" size=\"0.05\"/></body>",
+            1,
+        )
+        .replacen(
+            "<motor name=\"motor3\" joint=\"joint3\"/>",
+            "<motor name=\"motor3\" joint=\"joint3\"/><motor name=\"motor4\" joint=\"joint4\"/>",
+            1,
+        );
+    let m = c.write("four.xml", &text);
+    let s = c.scenario("scenario.json", |v| v["plant"]["model"] = json!(m));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller_model",
+        "the controller model has 3 joints",
+        "four.xml has 4; they must match",
+    ]);
+}
+
+#[test]
+fn mjcf_joint_without_motor() {
+    let c = Case::new("mjcf_nomotor");
+    let m = c.planar3_with(
+        "nomotor.xml",
+        "<motor name=\"motor3\" joint=\"joint3\"/>",
+        "",
+    );
+    let s = c.scenario("scenario.json", |v| v["plant"]["model"] = json!(m));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "plant.model",
+        "joint 'joint3' has no <motor> actuator",
+        "the controller drives every joint through one",
+    ]);
+}
+
+#[test]
+fn mjcf_non_redundant_arm() {
+    let c = Case::new("mjcf_two_from_mjcf");
+    let m = c.write("two.xml", TWO_LINKS);
+    let s = c.scenario("scenario.json", |v| {
+        v["plant"]["model"] = json!(m);
+        v["controller_model"] = json!("from-mjcf");
+        v["initial"] = json!({"q": [0.5, 0.5]});
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "the arm has 2 joints",
+        "the controller needs a redundant arm with 3 to 6 joints",
+    ]);
+}
+
+#[test]
+fn mjcf_plant_model_missing_relative_to_the_scenario() {
+    let c = Case::new("mjcf_plant_missing");
+    let s = c.scenario("scenario.json", |v| {
+        v["plant"]["model"] = json!("missing.xml")
+    });
+    let shown = c.path("missing.xml");
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "plant.model", &shown, "file not found"]);
+}
+
+#[test]
+fn mjcf_model_flag_with_a_malformed_file() {
+    let c = Case::new("mjcf_model_flag");
+    let m = c.write("broken.xml", "<mujoco><worldbody>");
+    let s = c.scenario("scenario.json", |_| {});
+    let out = c.path("out");
+    c.cosim(&["run", "--scenario", &s, "--model", &m, "--out", &out])
+        .rejects(&["broken.xml", "XML_ERROR", "expected well-formed XML"]);
+}
+
+// =============================================================================================
+// Controller-model JSON (`cosim verify --controller-model`, and a scenario's controller_model).
+
+fn verify_controller(c: &Case, params: &str) -> Run {
+    let model = format!("{ROOT}/models/planar3.xml");
+    c.cosim(&[
+        "verify",
+        "--model",
+        &model,
+        "--states",
+        "2",
+        "--controller-model",
+        params,
+    ])
+}
+
+#[test]
+fn controller_model_negative_mass() {
+    let c = Case::new("cm_negmass");
+    let p = c.params("arm.json", |v| v["links"][1]["mass"] = json!(-8.0));
+    verify_controller(&c, &p).rejects(&[
+        "--controller-model",
+        "arm.json",
+        "links[1].mass = -8",
+        "expected a finite mass > 0 kg",
+    ]);
+}
+
+#[test]
+fn controller_model_nan_mass() {
+    let c = Case::new("cm_nanmass");
+    let text = serde_json::to_string_pretty(&cosim::analytic::ChainParams::table1())
+        .expect("serialise")
+        .replacen("\"mass\": 8.0", "\"mass\": NaN", 1);
+    assert!(text.contains("NaN"));
+    let p = c.write("arm.json", &text);
+    verify_controller(&c, &p).rejects(&[
+        "arm.json",
+        "links[1].mass",
+        "JSON has no NaN or Infinity: expected a finite number",
+        "line ",
+    ]);
+}
+
+#[test]
+fn controller_model_zero_length_link() {
+    let c = Case::new("cm_zerolen");
+    let p = c.params("arm.json", |v| v["links"][2]["next"] = json!([0.0, 0.0]));
+    verify_controller(&c, &p).rejects(&[
+        "arm.json",
+        "links[2].next = [0, 0]",
+        "length must be > 0",
+    ]);
+}
+
+#[test]
+fn controller_model_missing_link_in_verify() {
+    let c = Case::new("cm_missinglink_verify");
+    let p = c.params("arm.json", |v| {
+        v["links"].as_array_mut().expect("links").pop();
+    });
+    verify_controller(&c, &p).rejects(&[
+        "arm.json has 2 links",
+        "planar3.xml has 3 joints",
+        "expected one link per joint",
+    ]);
+}
+
+#[test]
+fn controller_model_missing_link_in_a_scenario() {
+    let c = Case::new("cm_missinglink_run");
+    let p = c.params("arm.json", |v| {
+        v["links"].as_array_mut().expect("links").pop();
+    });
+    let s = c.scenario("scenario.json", |v| v["controller_model"] = json!(p));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller_model",
+        "the controller model has 2 joints",
+        "has 3; they must match",
+    ]);
+}
+
+#[test]
+fn controller_model_single_link() {
+    let c = Case::new("cm_onelink");
+    let p = c.params("arm.json", |v| {
+        v["links"].as_array_mut().expect("links").truncate(1);
+    });
+    verify_controller(&c, &p).rejects(&["arm.json", "links: expected at least 2 links, got 1"]);
+}
+
+#[test]
+fn controller_model_unknown_field() {
+    let c = Case::new("cm_unknown");
+    let p = c.params("arm.json", |v| v["links"][0]["lenght"] = json!(1.6));
+    verify_controller(&c, &p).rejects(&[
+        "arm.json",
+        "links[0].lenght",
+        "unknown field `lenght`",
+        "expected one of `mass`",
+    ]);
+}
+
+#[test]
+fn controller_model_missing_field() {
+    let c = Case::new("cm_missingfield");
+    let p = c.params("arm.json", |v| {
+        v["links"][0]
+            .as_object_mut()
+            .expect("link")
+            .remove("inertia");
+    });
+    verify_controller(&c, &p).rejects(&["arm.json", "links[0]", "missing field `inertia`"]);
+}
+
+#[test]
+fn controller_model_wrong_type() {
+    let c = Case::new("cm_wrongtype");
+    let p = c.params("arm.json", |v| v["links"][1]["mass"] = json!("8"));
+    verify_controller(&c, &p).rejects(&[
+        "arm.json",
+        "links[1].mass",
+        "invalid type: string \"8\", expected f64",
+    ]);
+}
+
+#[test]
+fn controller_model_missing_file() {
+    let c = Case::new("cm_missingfile");
+    let p = c.path("nope.json");
+    verify_controller(&c, &p).rejects(&[
+        "--controller-model",
+        "cannot read chain parameters from",
+        "nope.json",
+        "No such file",
+    ]);
+}
+
+#[test]
+fn controller_model_negative_inertia_in_a_scenario() {
+    let c = Case::new("cm_neginertia_run");
+    let p = c.params("arm.json", |v| v["links"][0]["inertia"] = json!(-1.0));
+    let s = c.scenario("scenario.json", |v| v["controller_model"] = json!(p));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller_model",
+        "arm.json: links[0].inertia = -1",
+        "expected a finite inertia about the COM > 0 kg m²",
+    ]);
+}
+
+// =============================================================================================
+// Scenario JSON.
+
+#[test]
+fn scenario_missing_file() {
+    let c = Case::new("sc_missing");
+    let s = c.path("nope.json");
+    c.run_scenario(&s)
+        .rejects(&["cannot read scenario", "nope.json", "No such file"]);
+}
+
+#[test]
+fn scenario_empty_file() {
+    let c = Case::new("sc_empty");
+    let s = c.write("scenario.json", "");
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "EOF while parsing a value"]);
+}
+
+#[test]
+fn scenario_syntax_error() {
+    let c = Case::new("sc_syntax");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper.json")).unwrap();
+    let s = c.write(
+        "scenario.json",
+        &text.replacen("\"duration\": 12,", "\"duration\" 12,", 1),
+    );
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "expected `:`", "line "]);
+}
+
+#[test]
+fn scenario_unknown_field() {
+    let c = Case::new("sc_unknown");
+    let s = c.scenario("scenario.json", |v| v["durration"] = json!(1.0));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "durration",
+        "unknown field `durration`",
+        "expected one of `description`",
+    ]);
+}
+
+#[test]
+fn scenario_unknown_nested_field() {
+    let c = Case::new("sc_unknown_nested");
+    let s = c.scenario("scenario.json", |v| v["controller"]["kp"] = json!(100));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller.kp",
+        "unknown field `kp`",
+        "expected one of",
+    ]);
+}
+
+#[test]
+fn scenario_missing_field() {
+    let c = Case::new("sc_missingfield");
+    let s = c.scenario("scenario.json", |v| {
+        v.as_object_mut().expect("object").remove("controller");
+    });
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "missing field `controller`"]);
+}
+
+#[test]
+fn scenario_wrong_type() {
+    let c = Case::new("sc_wrongtype");
+    let s = c.scenario("scenario.json", |v| v["duration"] = json!("12"));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "duration",
+        "invalid type: string \"12\", expected f64",
+    ]);
+}
+
+#[test]
+fn scenario_negative_duration() {
+    let c = Case::new("sc_negdur");
+    let s = c.scenario("scenario.json", |v| v["duration"] = json!(-1.0));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "duration",
+        "-1: expected a finite duration > 0 s",
+    ]);
+}
+
+#[test]
+fn scenario_duration_shorter_than_one_period() {
+    let c = Case::new("sc_shortdur");
+    let s = c.scenario("scenario.json", |v| v["duration"] = json!(0.0004));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "duration",
+        "0.0004 s is shorter than one control period (0.001 s)",
+    ]);
+}
+
+#[test]
+#[ignore = "lead: src/scenario.rs resolve() needs an upper bound on the tick count (now a capacity-overflow panic in TimeSeries::with_capacity)"]
+fn scenario_absurd_duration() {
+    let c = Case::new("sc_hugedur");
+    let s = c.scenario("scenario.json", |v| v["duration"] = json!(1e300));
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "duration", "1e300"]);
+}
+
+#[test]
+fn scenario_negative_physics_step() {
+    let c = Case::new("sc_negdt");
+    let s = c.scenario("scenario.json", |v| v["physics_dt"] = json!(-0.001));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "physics_dt",
+        "-0.001: expected a finite time step > 0 s",
+    ]);
+}
+
+#[test]
+fn scenario_negative_control_period() {
+    let c = Case::new("sc_negperiod");
+    let s = c.scenario("scenario.json", |v| v["control_period"] = json!(-0.002));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "control_period",
+        "-0.002: expected a finite period > 0 s",
+    ]);
+}
+
+#[test]
+fn scenario_control_period_not_a_multiple_of_the_physics_step() {
+    let c = Case::new("sc_notmultiple");
+    let s = c.scenario("scenario.json", |v| v["control_period"] = json!(0.0025));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "control_period",
+        "0.0025 s is not a whole multiple of the physics step 0.001 s",
+    ]);
+}
+
+#[test]
+fn scenario_under_damped_impedance() {
+    let c = Case::new("sc_underdamped");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["target"]["cd"] = json!(1)
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller.target",
+        "the target is under-damped",
+        "raise Cd to at least 2·sqrt(Gd·Md) = 8.944",
+    ]);
+}
+
+#[test]
+fn scenario_zero_target_inertia() {
+    let c = Case::new("sc_md0");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["target"]["md"] = json!(0)
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "target.md",
+        "0: expected a finite gain > 0",
+    ]);
+}
+
+#[test]
+fn scenario_negative_target_stiffness() {
+    let c = Case::new("sc_gdneg");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["target"]["gd"] = json!(-200)
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "target.gd",
+        "-200: expected a finite gain > 0",
+    ]);
+}
+
+const REPEAT: &str = "src/cosim.rs SetupError::Controller names its field `source`";
+
+#[test]
+fn scenario_zero_task_gain() {
+    let c = Case::new("sc_kp0");
+    let s = c.scenario("scenario.json", |v| v["controller"]["kp_ctrl"] = json!(0));
+    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+        "scenario.json",
+        "kp_ctrl",
+        "0: expected a finite gain > 0",
+    ]);
+}
+
+#[test]
+fn scenario_negative_null_space_damping() {
+    let c = Case::new("sc_kvneg");
+    let s = c.scenario("scenario.json", |v| v["controller"]["kv"] = json!(-344));
+    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+        "scenario.json",
+        "kv",
+        "-344: expected a finite gain > 0",
+    ]);
+}
+
+#[test]
+fn scenario_negative_posture_stiffness_entry() {
+    let c = Case::new("sc_kqneg");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["kq"] = json!([100, -1, 100]);
+    });
+    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+        "scenario.json",
+        "kq",
+        "diagonal entry 1 = -1",
+        "the matrix must be positive semi-definite",
+    ]);
+}
+
+#[test]
+fn scenario_zero_damping_factor() {
+    let c = Case::new("sc_lambda0");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["singularity"] = json!({"policy": "damp", "lambda": 0});
+    });
+    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+        "scenario.json",
+        "singularity.lambda",
+        "0: expected a finite damping factor > 0",
+    ]);
+}
+
+#[test]
+fn scenario_posture_of_the_wrong_length() {
+    let c = Case::new("sc_posture");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["posture"] = json!([0, 0])
+    });
+    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+        "scenario.json",
+        "posture",
+        "expected 3 joint angles for a 3-joint arm, got 2",
+    ]);
+}
+
+#[test]
+fn scenario_singular_initial_configuration() {
+    let c = Case::new("sc_stretched");
+    let s = c.scenario("scenario.json", |v| v["initial"] = json!({"q": [0, 0, 0]}));
+    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+        "scenario.json",
+        "controller",
+        "singular configuration at q = [0, 0, 0] rad",
+        "exceeds singularity.max_condition = 1e6",
+    ]);
+}
+
+#[test]
+fn scenario_force_times_out_of_order() {
+    let c = Case::new("sc_times");
+    let s = c.scenario("scenario.json", |v| {
+        v["forces"] = json!([{"at": "tip", "profile": {"kind": "on_off", "value": [1, 0], "times": [2.0, 1.0]}}]);
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "forces[0].profile",
+        "times[1] = 1",
+        "switching times must be strictly increasing",
+    ]);
+}
+
+#[test]
+fn scenario_negative_force_rise_time() {
+    let c = Case::new("sc_rise");
+    let s = c.scenario("scenario.json", |v| {
+        v["forces"][0]["profile"]["rise"] = json!(-1)
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "forces[0].profile",
+        "rise = -1: expected a finite time >= 0 s",
+    ]);
+}
+
+#[test]
+fn scenario_unknown_force_kind() {
+    let c = Case::new("sc_kind");
+    let s = c.scenario("scenario.json", |v| {
+        v["forces"][0]["profile"]["kind"] = json!("square")
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "forces[0].profile.kind",
+        "unknown variant `square`",
+        "expected one of `constant`",
+    ]);
+}
+
+#[test]
+fn scenario_force_on_an_unknown_body() {
+    let c = Case::new("sc_atbody");
+    let s = c.scenario("scenario.json", |v| v["forces"][0]["at"] = json!("nowhere"));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "forces[0].at",
+        "no body named 'nowhere'",
+        "the model has: world, link1, elbow",
+    ]);
+}
+
+#[test]
+fn scenario_target_out_of_reach() {
+    let c = Case::new("sc_reach");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["x0"] = json!([5.0, 0.0])
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller.x0",
+        "target [5, 0] is 5.0000 m from the base",
+        "out of the arm's reach (3.6000 m)",
+    ]);
+}
+
+#[test]
+fn scenario_initial_tip_out_of_reach() {
+    let c = Case::new("sc_tipreach");
+    let s = c.scenario("scenario.json", |v| v["initial"]["tip"] = json!([5.0, 0.0]));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "initial.tip",
+        "tip [5, 0] is out of reach",
+        "links 1-2 reach only [0.3000, 2.9000] m",
+    ]);
+}
+
+#[test]
+fn scenario_initial_q_of_the_wrong_length() {
+    let c = Case::new("sc_qlen");
+    let s = c.scenario("scenario.json", |v| v["initial"] = json!({"q": [0.1, 0.2]}));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "initial.q",
+        "expected 3 joint angles (rad) for this 3-joint arm, got 2",
+    ]);
+}
+
+#[test]
+fn scenario_initial_q_and_tip_both_given() {
+    let c = Case::new("sc_qtip");
+    let s = c.scenario("scenario.json", |v| {
+        v["initial"]["q"] = json!([0.1, 0.2, 0.3])
+    });
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "initial", "give either q or tip, not both"]);
+}
+
+#[test]
+fn scenario_nan_literal_duration() {
+    let c = Case::new("sc_nan_dur");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper.json")).unwrap();
+    let s = c.write(
+        "scenario.json",
+        &text.replacen("\"duration\": 12", "\"duration\": NaN", 1),
+    );
+    // serde's "expected value" at the field and line; see the report for the NaN hint.
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "duration: expected value at line "]);
+}
+
+#[test]
+fn scenario_nan_literal_gain() {
+    let c = Case::new("sc_nan_gain");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper.json")).unwrap();
+    let s = c.write(
+        "scenario.json",
+        &text.replacen("\"kq\": 100", "\"kq\": NaN", 1),
+    );
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "controller.kq: expected value at line "]);
+}
+
+#[test]
+fn scenario_nan_string_gain() {
+    let c = Case::new("sc_nan_str");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["kp_ctrl"] = json!("NaN")
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller.kp_ctrl",
+        "invalid type: string \"NaN\"",
+        "expected a gain: a number, a list of numbers (the diagonal) or a list of rows",
+    ]);
+}
+
+#[test]
+fn scenario_number_out_of_range() {
+    let c = Case::new("sc_inf");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper.json")).unwrap();
+    let s = c.write(
+        "scenario.json",
+        &text.replacen("\"physics_dt\": 0.001", "\"physics_dt\": 1e999", 1),
+    );
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "physics_dt: number out of range"]);
+}
+
+#[test]
+fn scenario_unknown_integrator() {
+    let c = Case::new("sc_integrator");
+    let s = c.scenario("scenario.json", |v| v["integrator"] = json!("leapfrog"));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "integrator",
+        "unknown variant `leapfrog`",
+        "expected one of `euler`, `rk4`, `implicit`",
+    ]);
+}
+
+#[test]
+fn scenario_unknown_tip_site() {
+    let c = Case::new("sc_tipsite");
+    let s = c.scenario("scenario.json", |v| {
+        v["plant"]["tip_site"] = json!("ee_site")
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "no site named 'ee_site'",
+        "the model has: tip",
+    ]);
+}
+
+#[test]
+fn scenario_controller_model_file_missing() {
+    let c = Case::new("sc_cm_missing");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller_model"] = json!("nope.json")
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller_model",
+        "cannot read chain parameters from",
+        "nope.json",
+    ]);
+}
+
+#[test]
+fn scenario_duplicate_variant_labels() {
+    let c = Case::new("sc_variants");
+    let s = c.scenario("scenario.json", |v| {
+        v["variants"] = json!([{"label": "a", "forces": []}, {"label": "a", "forces": []}]);
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "variants[1].label",
+        "labels must be non-empty and distinct",
+    ]);
+}
+
+#[test]
+#[ignore = "lead: src/scenario.rs parse_json() accepts trailing text after the object (call de.end())"]
+fn scenario_trailing_text() {
+    let c = Case::new("sc_trailing");
+    let text = std::fs::read_to_string(c.scenario("base.json", |_| {})).unwrap();
+    let s = c.write("scenario.json", &format!("{text}\n{{\"duration\": 1}}\n"));
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "trailing characters"]);
+}
+
+// =============================================================================================
+// Command line.
+
+#[test]
+fn cli_unknown_subcommand() {
+    let c = Case::new("cli_subcommand");
+    c.cosim(&["frobnicate"])
+        .rejects(&["unrecognized subcommand 'frobnicate'"]);
+}
+
+#[test]
+fn cli_unknown_flag() {
+    let c = Case::new("cli_flag");
+    c.cosim(&["run", "--scenaro", "x.json"]).rejects(&[
+        "unexpected argument '--scenaro'",
+        "a similar argument exists: '--scenario'",
+    ]);
+}
+
+#[test]
+fn cli_non_numeric_states() {
+    let c = Case::new("cli_states");
+    c.cosim(&["verify", "--states", "abc"])
+        .rejects(&["invalid value 'abc' for '--states <STATES>'"]);
+}
+
+#[test]
+fn cli_zero_states() {
+    let c = Case::new("cli_states0");
+    let m = format!("{ROOT}/models/planar3.xml");
+    c.cosim(&["verify", "--model", &m, "--states", "0"])
+        .rejects(&["--states 0", "expected at least 1 random state"]);
+}
+
+#[test]
+fn cli_unknown_plant() {
+    let c = Case::new("cli_plant");
+    c.cosim(&["run", "--plant", "quantum"]).rejects(&[
+        "invalid value 'quantum' for '--plant <PLANT>'",
+        "possible values: mujoco, analytic",
+    ]);
+}
+
+#[test]
+fn cli_output_directory_under_a_regular_file() {
+    let c = Case::new("cli_out");
+    let file = c.write("afile", "not a directory\n");
+    let s = c.scenario("scenario.json", |_| {});
+    let out = format!("{file}/out");
+    c.cosim(&["run", "--scenario", &s, "--out", &out, "--no-figures"])
+        .rejects(&[&format!("cannot write {out}"), "Not a directory"]);
+}
+
+#[test]
+fn cli_scenario_is_a_directory() {
+    let c = Case::new("cli_scdir");
+    let d = c.path("");
+    c.run_scenario(&d)
+        .rejects(&["cannot read scenario", "Is a directory"]);
+}
+
+#[test]
+fn cli_inspect_wrong_number_of_angles() {
+    let c = Case::new("cli_inspect_q");
+    let m = format!("{ROOT}/models/planar3.xml");
+    c.cosim(&["inspect", "--model", &m, "--q", "1,2", "--qd", "0,0,0"])
+        .rejects(&[
+            "--q: expected 3 comma-separated values",
+            "planar3.xml",
+            "got 2",
+        ]);
+}
+
+#[test]
+fn cli_inspect_nan_angle() {
+    let c = Case::new("cli_inspect_nan");
+    let m = format!("{ROOT}/models/planar3.xml");
+    c.cosim(&["inspect", "--model", &m, "--q", "1,nan,2", "--qd", "0,0,0"])
+        .rejects(&["--q: value NaN is not a finite number"]);
+}
+
+#[test]
+fn cli_inspect_one_force_component() {
+    let c = Case::new("cli_inspect_force");
+    let m = format!("{ROOT}/models/planar3.xml");
+    c.cosim(&[
+        "inspect", "--model", &m, "--q", "1,2,3", "--qd", "0,0,0", "--force", "1",
+    ])
+    .rejects(&["--force: expected 2 comma-separated values (fx,fy in N), got 1"]);
+}
+
+#[test]
+fn cli_verify_unknown_tip_site() {
+    let c = Case::new("cli_tipsite");
+    let m = format!("{ROOT}/models/planar3.xml");
+    c.cosim(&["verify", "--model", &m, "--tip-site", "nope"])
+        .rejects(&["planar3.xml", "no site named 'nope'", "the model has: tip"]);
+}
+
+// =============================================================================================
+// `cosim sweep` arguments: ignored until the sweep lands (the lead un-ignores them). Written
+// against the documented syntax
+// `cosim sweep --scenario scenarios/paper.json --vary payload=0:2:9 --shard 1/2 --out DIR`.
+
+fn sweep(c: &Case, extra: &[&str]) -> Run {
+    let s = format!("{ROOT}/scenarios/paper.json");
+    let out = c.path("out");
+    let mut args = vec!["sweep", "--scenario", &s, "--out", &out];
+    args.extend_from_slice(extra);
+    c.cosim(&args)
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_vary_without_equals() {
+    let c = Case::new("sw_vary_noeq");
+    sweep(&c, &["--vary", "payload"]).rejects(&["--vary", "payload", "NAME=LO:HI:N"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_vary_with_two_fields() {
+    let c = Case::new("sw_vary_fields");
+    sweep(&c, &["--vary", "payload=0:2"]).rejects(&["--vary", "payload=0:2", "LO:HI:N"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_vary_non_numeric_bound() {
+    let c = Case::new("sw_vary_nan");
+    sweep(&c, &["--vary", "payload=zero:2:9"]).rejects(&["--vary", "zero"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_vary_zero_points() {
+    let c = Case::new("sw_vary_n0");
+    sweep(&c, &["--vary", "payload=0:2:0"]).rejects(&["--vary", "payload=0:2:0"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_vary_unknown_parameter() {
+    let c = Case::new("sw_vary_name");
+    sweep(&c, &["--vary", "bogus=0:2:9"]).rejects(&["--vary", "bogus"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_shard_beyond_count() {
+    let c = Case::new("sw_shard32");
+    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "3/2"]).rejects(&["--shard", "3/2"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_shard_zero() {
+    let c = Case::new("sw_shard02");
+    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "0/2"]).rejects(&["--shard", "0/2"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_shard_syntax() {
+    let c = Case::new("sw_shard_syntax");
+    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "half"]).rejects(&["--shard", "half"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_zero_threads() {
+    let c = Case::new("sw_threads0");
+    sweep(&c, &["--vary", "payload=0:2:9", "--threads", "0"]).rejects(&["--threads", "0"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_output_directory_under_a_regular_file() {
+    let c = Case::new("sw_out");
+    let file = c.write("afile", "x\n");
+    let s = format!("{ROOT}/scenarios/paper.json");
+    let out = format!("{file}/out");
+    c.cosim(&[
+        "sweep",
+        "--scenario",
+        &s,
+        "--vary",
+        "payload=0:2:3",
+        "--out",
+        &out,
+    ])
+    .rejects(&[&out, "Not a directory"]);
+}
