@@ -96,6 +96,8 @@ pub fn columns(n: usize) -> Vec<String> {
     c.extend((1..=n).map(|i| format!("taun{i}")));
     c.extend((1..=n).map(|i| format!("tau{i}")));
     c.extend((1..=n).map(|i| format!("tauapp{i}")));
+    c.extend((1..=n).map(|i| format!("taue{i}")));
+    c.extend((1..=n).map(|i| format!("tauem{i}")));
     for s in [
         "f_x", "f_y", "fo_x", "fo_y", "ffilt_x", "ffilt_y", "cond", "det_jm",
     ] {
@@ -438,6 +440,8 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         out.tau_n.iter().for_each(|v| put(*v));
         out.tau.iter().for_each(|v| put(*v));
         applied.iter().for_each(|v| put(*v));
+        tau_e.iter().for_each(|v| put(*v));
+        tau_e_m.iter().for_each(|v| put(*v));
         for v in [
             f_tip.x,
             f_tip.y,

@@ -126,9 +126,8 @@ impl Perturbation {
     /// `ee`, whose COM is the tip: an exact point mass), otherwise it is folded into the last
     /// link's body (mass, COM and inertia combined).
     pub fn apply_to_model(&self, model: &mut Model, chain: &MjcfChain) {
-        if self.is_identity() {
-            return;
-        }
+        // No shortcut for the identity: × 1.0 and + 0.0 are exact in IEEE arithmetic, so a zero
+        // perturbation goes through this code and still reproduces the nominal run bit for bit.
         let g = model.gravity();
         model.set_gravity(g.map(|v| v * self.gravity_scale));
         for &b in &chain.link_bodies {

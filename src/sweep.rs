@@ -614,11 +614,16 @@ pub fn run_sweep(req: &SweepRequest) -> Result<SweepOutcome, SweepError> {
         .enumerate()
         .filter(|(i, _)| req.shard.is_none_or(|s| s.owns(*i)) && !done_ids.contains(i))
         .collect();
+    // Start the stream afresh with only the complete rows: a line cut short by an interruption
+    // would otherwise swallow the next row appended after it.
+    let mut clean = String::new();
+    for r in &done {
+        clean.push_str(&serde_json::to_string(r).unwrap_or_default());
+        clean.push('\n');
+    }
+    std::fs::write(&stream_path, clean).map_err(|e| io_err(&stream_path, e))?;
     let file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(req.resume)
-        .write(true)
-        .truncate(!req.resume)
+        .append(true)
         .open(&stream_path)
         .map_err(|e| io_err(&stream_path, e))?;
     let writer = Mutex::new(std::io::BufWriter::new(file));

@@ -486,7 +486,10 @@ fn wall_force_sensor_measures_the_contact_force() {
         if r.phi.abs() > 0.3 {
             // The rotation is exercised: the raw (site-frame) reading is far from the world force.
             let raw = Vector2::new(-r.sensor_site.x, -r.sensor_site.y);
-            assert!((raw - expected).norm() > 0.1 * expected.norm(), "{what}: {raw}");
+            assert!(
+                (raw - expected).norm() > 0.1 * expected.norm(),
+                "{what}: {raw}"
+            );
         }
         // Sign and frame, tightly: against the contact force that balances the final state of
         // the rigid-body dynamics, the sensor differs only by the 1e-6 kg marker's m (a − g)
@@ -517,4 +520,46 @@ fn wall_force_sensor_measures_the_contact_force() {
             "{what}: penetration {penetration}"
         );
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The momentum observer on a MuJoCo plant: the unmodelled payload is what it measures.
+
+#[test]
+fn observer_with_the_table1_model_measures_the_payload_weight() {
+    use cosim::control::MomentumObserver;
+    let model = Model::from_xml(model_path("planar3_payload.xml")).expect("load");
+    let table1 = PlanarChain::<3>::new(&ChainParams::table1()).expect("valid");
+    let mut d = Data::new(&model).expect("data");
+    let q0 = VecN::<3>::from([1.022148, 1.609267, -2.631415]);
+    d.qpos_mut().copy_from_slice(q0.as_slice());
+    let mut obs = MomentumObserver::new(table1.clone(), 50.0, &q0, &VecN::zeros()).expect("valid");
+    let dt = model.timestep();
+    let m = table1.mass_matrix(&q0);
+    // A critically damped PD hold (ω = 10 rad/s per joint) on Table I gravity compensation: the
+    // payload's weight deflects the arm a little and the hold settles within ~2 s.
+    let omega = 10.0;
+    for _ in 0..3000 {
+        let q = VecN::<3>::from_column_slice(d.qpos());
+        let qd = VecN::<3>::from_column_slice(d.qvel());
+        let tau = table1.gravity_torque(&q)
+            + VecN::<3>::from_fn(|i, _| {
+                m[(i, i)] * (omega * omega * (q0[i] - q[i]) - 2.0 * omega * qd[i])
+            });
+        d.ctrl_mut().copy_from_slice(tau.as_slice());
+        d.step().expect("step");
+        let q = VecN::<3>::from_column_slice(d.qpos());
+        let qd = VecN::<3>::from_column_slice(d.qvel());
+        obs.update(&q, &qd, &tau, dt).expect("finite");
+    }
+    let q = VecN::<3>::from_column_slice(d.qpos());
+    let f = obs.tip_force_estimate(&q).expect("regular");
+    println!(
+        "observer (Table I model) on planar3_payload at rest: f̂ = {:?} N (payload weight [0, -9.81])",
+        f.as_slice()
+    );
+    // At rest r = g_plant − g_model = Jᵀ (m_p g) exactly for a payload at the tip, plus the
+    // markers' 2e-6 kg (2e-5 N) that Table I also lacks; the hold's residual motion after 3 s
+    // is ~1e-9 rad/s. 1e-3 N bounds both.
+    assert!((f - Vector2::new(0.0, -9.81)).norm() < 1e-3, "{f}");
 }

@@ -16,9 +16,10 @@
 //!
 //! Everything here works on stack-allocated nalgebra types; no evaluation method allocates.
 
-use nalgebra::{Cholesky, SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector, Vector2};
 
 use super::params::{ChainParams, ParamError};
+use super::spd::SpdFactor;
 
 /// Joint-space vector (q, q̇, τ, …).
 pub type VecN<const N: usize> = SVector<f64, N>;
@@ -317,8 +318,26 @@ impl<const N: usize> PlanarChain<N> {
     /// # Panics
     /// If `link >= N`; callers validate user-given link indices first.
     pub fn point_jacobian(&self, link: usize, local: Vector2<f64>, q: &VecN<N>) -> Mat2N<N> {
-        let x = self.point_position(link, local, q);
-        let joints = self.joint_positions(q);
+        assert!(
+            link < N,
+            "link index {link} out of range for a chain of {N} links"
+        );
+        // One pass over links 0..=link for both the joint axes and the point: the loop runs
+        // this every tick, and a second pass would repeat every sin_cos.
+        let mut theta = 0.0;
+        let mut p = self.base;
+        let mut joints = [Vector2::zeros(); N];
+        let mut x = p;
+        for i in 0..=link {
+            theta += q[i] + self.offset[i];
+            let (sin, cos) = theta.sin_cos();
+            joints[i] = p;
+            if i == link {
+                x = p + rotate(cos, sin, &local);
+            } else {
+                p += rotate(cos, sin, &self.next[i]);
+            }
+        }
         Self::point_columns(x, &joints, link)
     }
 
@@ -377,7 +396,7 @@ impl<const N: usize> PlanarChain<N> {
         let d = self.dynamics(q, qd);
         let rhs = tau - d.coriolis * qd - d.gravity - d.damping.component_mul(qd)
             + d.kin.jacobian.transpose() * f_tip;
-        Cholesky::new(d.mass_matrix).map(|chol| chol.solve(&rhs))
+        SpdFactor::new(&d.mass_matrix).map(|chol| chol.solve(&rhs))
     }
 
     /// Inverse dynamics of (7) without external force: τ = M q̈ + C q̇ + g + b∘q̇.
@@ -391,6 +410,7 @@ impl<const N: usize> PlanarChain<N> {
 mod tests {
     use super::*;
     use crate::analytic::params::LinkParams;
+    use nalgebra::Cholesky;
     use std::f64::consts::FRAC_PI_2;
 
     /// xorshift64*: deterministic test states without a dependency.

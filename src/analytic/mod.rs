@@ -6,6 +6,7 @@
 //!   dynamics (7), `M(q) q̈ + C(q, q̇) q̇ + g(q) + b∘q̇ = τ + Jᵀ f`, with `f` the force applied ON
 //!   the robot at the tip and C in Christoffel form so that `Ṁ − 2C` is skew-symmetric.
 //! - [`sim`]: an analytic RK4 forward simulation of the same model, for checks against MuJoCo.
+//! - [`spd`]: a fixed-size Cholesky factorisation for M and the controller's small SPD matrices.
 //!
 //! Units are SI, angles in rad; `N` (the number of joints) is a compile-time constant so every
 //! evaluation uses stack-allocated nalgebra types.
@@ -13,7 +14,9 @@
 pub mod chain;
 pub mod params;
 pub mod sim;
+pub mod spd;
 
 pub use chain::{Dynamics, Kinematics, Mat2N, MatN, PlanarChain, VecN};
 pub use params::{ChainParams, LinkParams, ParamError};
 pub use sim::{State, rk4_step};
+pub use spd::SpdFactor;

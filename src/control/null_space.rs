@@ -5,11 +5,11 @@
 //! full column rank thanks to its identity block, but it degenerates where `det Jm → 0` (for
 //! N = 3: the tip on the line through the base and joint 2), even if J itself has full rank.
 
-use nalgebra::{Cholesky, Matrix2, SMatrix, SVector};
+use nalgebra::{Matrix2, SMatrix, SVector};
 
 use super::task::to_vec;
 use super::{ControlError, Singularity, SingularityPolicy, check_dimensions};
-use crate::analytic::{Dynamics, MatN, VecN};
+use crate::analytic::{Dynamics, MatN, SpdFactor, VecN};
 
 /// The null-space quantities at one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,7 +125,7 @@ impl<const N: usize, const R: usize> NullSpace<N, R> {
         let mv = (mv_raw + mv_raw.transpose()) * 0.5;
         let lt_m_ldot = lt_m * l_dot;
         let mv_dot = lt_m_ldot.transpose() + lt_m_ldot + lt * m_dot * l;
-        let chol = Cholesky::new(mv).ok_or_else(|| ControlError::NotPositiveDefinite {
+        let chol = SpdFactor::new(&mv).ok_or_else(|| ControlError::NotPositiveDefinite {
             what: "Mv = Lᵀ M L",
             q: to_vec(q),
         })?;

@@ -251,6 +251,10 @@ mod tests {
     /// The torque profile: gravity compensation with the plant's g, a PD hold of the start
     /// posture (so the tip force does not run the arm away) and, if `moving`, a sinusoid per
     /// joint that keeps the arm swinging by ~0.1 rad. Computed at the tick, held over the period.
+    ///
+    /// The hold is scaled to the chain: per joint kp = ω² M_ii(q_hold), kd = 2 ω M_ii with
+    /// ω = 10 rad/s (critically damped per joint, settles in ~1 s; kd dt / M_ii = 0.02 keeps
+    /// the sampled PD far from its stability limit of 2).
     fn torque<const N: usize>(
         plant: &PlanarChain<N>,
         s: &State<N>,
@@ -258,18 +262,18 @@ mod tests {
         t: f64,
         moving: bool,
     ) -> VecN<N> {
-        // Stiffness and damping of the hold: M ~ 1..300 kg m², so 400 N m/rad and 200 N m s/rad
-        // keep the arm within ~0.1 rad of q_hold under the tip force (J ᵀ f ~ 50 N m).
-        let (kp, kd) = (400.0, 200.0);
-        let wiggle = VecN::<N>::from_fn(|i, _| {
+        let omega = 10.0;
+        let m = plant.mass_matrix(q_hold);
+        VecN::<N>::from_fn(|i, _| {
+            let (kp, kd) = (omega * omega * m[(i, i)], 2.0 * omega * m[(i, i)]);
             let k = i as f64 + 1.0;
-            if moving {
-                (30.0 / k) * (2.0 * k * t).sin()
+            let wiggle = if moving {
+                0.1 * kp * (2.0 * k * t).sin()
             } else {
                 0.0
-            }
-        });
-        plant.gravity_torque(&s.q) + (q_hold - s.q) * kp - s.qd * kd + wiggle
+            };
+            kp * (q_hold[i] - s.q[i]) - kd * s.qd[i] + wiggle
+        }) + plant.gravity_torque(&s.q)
     }
 
     struct Trace<const N: usize> {
@@ -320,7 +324,9 @@ mod tests {
             s = rk4_step(plant, &s, DT, &tau, &f).expect("M is SPD");
             let r = obs.update(&s.q, &s.qd, &tau, DT).expect("finite");
             let ext = plant.jacobian(&s.q).transpose() * f;
-            let fh = obs.tip_force_estimate(&s.q).expect("away from singularities");
+            let fh = obs
+                .tip_force_estimate(&s.q)
+                .expect("away from singularities");
             rows.push(((k + 1) as f64 * DT, r, ext, fh));
         }
         Trace { rows, last: s }
@@ -335,10 +341,10 @@ mod tests {
         for moving in [false, true] {
             let trace = run(&table1(), table1(), k, q0, f, 3.0, moving);
             let (e_tau, e_f) = trace.errors_after(settle, &f);
-            let (late_tau, late_f) = trace.errors_after(1.0, &f);
+            let (late_tau, late_f) = trace.errors_after(2.5, &f);
             println!(
                 "Table I, K_O = {k}/s, {}: after 5/K_O = {settle} s max |r − Jᵀf|/max|Jᵀf| = \
-                 {e_tau:.2e}, max |f̂ − f| = {e_f:.3e} N; after 1 s {late_tau:.2e}, {late_f:.3e} N",
+                 {e_tau:.2e}, max |f̂ − f| = {e_f:.3e} N; after 2.5 s {late_tau:.2e}, {late_f:.3e} N",
                 if moving { "swinging arm" } else { "held arm" }
             );
             // After 5 time constants the step response is within e⁻⁵ ≈ 0.7 % (backward Euler at
@@ -349,7 +355,8 @@ mod tests {
             // |f| = 22.4 N; the same bounds in force terms (J#ᵀ has gain ~1/|J| ~ 0.4 /m).
             assert!(e_f < bound * 22.4 * 2.0, "moving = {moving}: {e_f}");
             if !moving {
-                // Held still, r converges to Jᵀf to the discretisation error of (O2).
+                // Once the hold has settled (~1e-8 rad/s at 2.5 s), r equals Jᵀf to the
+                // discretisation error of (O2) and the residual motion.
                 assert!(late_tau < 1e-6, "{late_tau}");
                 assert!(late_f < 1e-5, "{late_f}");
             }
@@ -379,14 +386,7 @@ mod tests {
         let q0 = VecN::<3>::from(Q0_TABLE1);
         let trace = run(&table1(), table1(), 50.0, q0, Vector2::zeros(), 3.0, true);
         let worst = trace.rows.iter().fold(0.0f64, |a, r| a.max(r.1.amax()));
-        let tau_scale = {
-            let s = State {
-                q: q0,
-                qd: VecN::zeros(),
-            };
-            torque(&table1(), &s, &q0, 0.0, true).amax()
-        };
-        println!("no external force, swinging arm: max |r| = {worst:.3e} N m (|τ| ~ {tau_scale:.0} N m)");
+        println!("no external force, swinging arm: max |r| = {worst:.3e} N m");
         // Trapezoidal β over a 1 ms period: O(dt² |β̈|) per step, filtered by K_O; measured
         // ~1e-4 N m against torques of ~1e3 N m. 1e-2 N m is far below an O(|C q̇|) ~ 1 N m
         // error and well above round-off.
@@ -404,7 +404,9 @@ mod tests {
         let (_, r, ext, _) = trace.rows[(1.0 / k / DT).round() as usize - 1];
         let ratio = r.dot(&ext) / ext.norm_squared();
         let discrete = 1.0 - (1.0 + k * DT).powi(-50);
-        println!("step response at t = 1/K_O: r/τ_ext = {ratio:.4} (discrete {discrete:.4}, continuous 0.6321)");
+        println!(
+            "step response at t = 1/K_O: r/τ_ext = {ratio:.4} (discrete {discrete:.4}, continuous 0.6321)"
+        );
         // The held arm moves by ~1e-3 rad under the step, so τ_ext changes by ~0.1 %: 5e-3.
         assert!((ratio - discrete).abs() < 5e-3, "{ratio}");
     }
@@ -438,8 +440,9 @@ mod tests {
                 // model expects 20 % more weight and explains the missing load as a lift.
                 let predicted = plant.gravity_torque(&trace.last.q) * 0.2;
                 let fh_pred = {
-                    let obs = MomentumObserver::new(wrong.clone(), k, &trace.last.q, &VecN::zeros())
-                        .expect("valid");
+                    let obs =
+                        MomentumObserver::new(wrong.clone(), k, &trace.last.q, &VecN::zeros())
+                            .expect("valid");
                     let mut o = obs;
                     o.r = predicted;
                     o.tip_force_estimate(&trace.last.q).expect("regular")
@@ -460,7 +463,10 @@ mod tests {
                 );
             }
             // The bias is the point: a 20 % mass error is not small against a 22 N force.
-            assert!(e_f > 1.0, "a 20 % mass error must show in the estimate: {e_f}");
+            assert!(
+                e_f > 1.0,
+                "a 20 % mass error must show in the estimate: {e_f}"
+            );
         }
     }
 
@@ -472,7 +478,9 @@ mod tests {
         let q0 = VecN::<3>::from(Q0_TABLE1);
         let trace = run(&table1(), table1(), 1e4, q0, f, 0.5, true);
         let (e_tau, _) = trace.errors_after(0.01, &f);
-        println!("K_O = 1e4/s (K dt = 10), swinging arm: max |r − Jᵀf|/max|Jᵀf| after 10 ms = {e_tau:.2e}");
+        println!(
+            "K_O = 1e4/s (K dt = 10), swinging arm: max |r − Jᵀf|/max|Jᵀf| after 10 ms = {e_tau:.2e}"
+        );
         // Nearly no lag (1/K_O + dt ≈ 1.1 ms): the error is the discretisation of (O2), ~1e-4.
         assert!(e_tau < 1e-3, "{e_tau}");
     }
@@ -482,8 +490,8 @@ mod tests {
         let q0 = VecN::<3>::from(Q0_TABLE1);
         let z = VecN::<3>::zeros();
         for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
-            let e = MomentumObserver::new(table1(), [50.0, bad, 50.0], &q0, &z)
-                .expect_err("bad gain");
+            let e =
+                MomentumObserver::new(table1(), [50.0, bad, 50.0], &q0, &z).expect_err("bad gain");
             assert!(
                 e.to_string().starts_with(&format!(
                     "observer.gains: gain 2 of 3 is {bad}: expected a finite observer bandwidth > 0"
@@ -502,7 +510,10 @@ mod tests {
         let e = obs.update(&q0, &nan, &z, DT).expect_err("NaN q̇");
         assert!(e.to_string().starts_with("non-finite input q̇"), "{e}");
         let e = obs.update(&q0, &z, &nan, DT).expect_err("NaN τ");
-        assert!(e.to_string().starts_with("non-finite applied torque τ"), "{e}");
+        assert!(
+            e.to_string().starts_with("non-finite applied torque τ"),
+            "{e}"
+        );
         // Nothing advanced on error.
         assert_eq!(obs.tau_ext_estimate(), VecN::<3>::zeros());
         let e = MomentumObserver::new(table1(), 50.0, &nan, &z).expect_err("NaN q0");
@@ -520,7 +531,7 @@ mod tests {
             };
             let plant = table1();
             let mut obs = MomentumObserver::new(table1(), 200.0, &s.q, &s.qd).expect("valid");
-            for k in 0..500 {
+            for k in 0..2500 {
                 let tau = torque(&plant, &s, &q0, k as f64 * DT, false);
                 s = rk4_step(&plant, &s, DT, &tau, &f).expect("SPD");
                 obs.update(&s.q, &s.qd, &tau, DT).expect("finite");

@@ -395,7 +395,7 @@ impl TargetFactorisation {
 /// (coordinate y = uᵀ(x − x0)) the state [y − y_ss, ẏ], y_ss = uᵀf / gd, is multiplied by the
 /// closed-form matrix exponential [`AxisFactors::companion_exp`]. For a force held constant over
 /// the step the result is exact to round-off, whatever dt.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct IdealImpedance {
     /// Position x_imp, m.
     pub x: Vector2<f64>,
@@ -403,6 +403,18 @@ pub struct IdealImpedance {
     pub xd: Vector2<f64>,
     x0: Vector2<f64>,
     axes: [AxisFactors; 2],
+    /// The step `exp` was computed for (NaN: none yet).
+    exp_dt: f64,
+    /// `companion_exp(exp_dt)` per axis: the loop steps with one dt, so the six exp/expm1 calls
+    /// per step are made once.
+    exp: [Matrix2<f64>; 2],
+}
+
+/// Equal state and target; the cached matrix exponentials are not part of the value.
+impl PartialEq for IdealImpedance {
+    fn eq(&self, other: &Self) -> bool {
+        self.x == other.x && self.xd == other.xd && self.x0 == other.x0 && self.axes == other.axes
+    }
 }
 
 impl IdealImpedance {
@@ -418,6 +430,8 @@ impl IdealImpedance {
             xd,
             x0,
             axes: factors.axes,
+            exp_dt: f64::NAN,
+            exp: [Matrix2::zeros(); 2],
         }
     }
 
@@ -439,13 +453,20 @@ impl IdealImpedance {
         if !(f.x.is_finite() && f.y.is_finite()) {
             return Err(ControlError::NonFiniteForce { f: [f.x, f.y] });
         }
+        if self.exp_dt != dt {
+            self.exp = [
+                self.axes[0].companion_exp(dt),
+                self.axes[1].companion_exp(dt),
+            ];
+            self.exp_dt = dt;
+        }
         let gamma = self.x - self.x0;
         let mut x = self.x0;
         let mut xd = Vector2::zeros();
-        for a in &self.axes {
+        for (a, exp) in self.axes.iter().zip(&self.exp) {
             let u = a.direction;
             let y_ss = u.dot(f) / a.gd;
-            let e = a.companion_exp(dt) * Vector2::new(u.dot(&gamma) - y_ss, u.dot(&self.xd));
+            let e = exp * Vector2::new(u.dot(&gamma) - y_ss, u.dot(&self.xd));
             x += u * (y_ss + e.x);
             xd += u * e.y;
         }

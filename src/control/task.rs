@@ -1,10 +1,10 @@
 //! Task-space quantities of the tip from the analytic model, for the task dynamics (20)
 //! `τx = Mx ẍ + µx + gx + J#ᵀ τe` (sign as in NOTES.md) and the closed loop (23).
 
-use nalgebra::{Cholesky, Matrix2, SMatrix, Vector2};
+use nalgebra::{Matrix2, SMatrix, Vector2};
 
 use super::{ControlError, Singularity, SingularityPolicy};
-use crate::analytic::{Dynamics, Mat2N, MatN, VecN};
+use crate::analytic::{Dynamics, Mat2N, MatN, SpdFactor, VecN};
 
 /// The task quantities at one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,7 +32,10 @@ pub struct TaskSpace<const N: usize> {
 pub fn condition_2x2(a: &Matrix2<f64>) -> f64 {
     let (p, b, c) = (a[(0, 0)], 0.5 * (a[(0, 1)] + a[(1, 0)]), a[(1, 1)]);
     let mean = 0.5 * (p + c);
-    let radius = (0.5 * (p - c)).hypot(b);
+    let h = 0.5 * (p - c);
+    // Not `hypot`: libm's overflow-safe hypot costs ~20 ns, 5 % of a tick, and entries of
+    // J M⁻¹ Jᵀ (1/kg) are nowhere near 1e154, where squaring would overflow.
+    let radius = (h * h + b * b).sqrt();
     let max = mean + radius;
     let min = (p * c - b * b) / max;
     if max > 0.0 && min > 0.0 {
@@ -73,7 +76,7 @@ impl<const N: usize> TaskSpace<N> {
         policy: &SingularityPolicy,
     ) -> Result<Self, ControlError> {
         let chol =
-            Cholesky::new(d.mass_matrix).ok_or_else(|| ControlError::NotPositiveDefinite {
+            SpdFactor::new(&d.mass_matrix).ok_or_else(|| ControlError::NotPositiveDefinite {
                 what: "M(q)",
                 q: to_vec(q),
             })?;

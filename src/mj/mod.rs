@@ -6,6 +6,54 @@
 //! - [`Data`]: an owned `mjData` that borrows its model, so data can never outlive it.
 //! - `handlers`: MuJoCo's error and warning hooks, routed into [`MjError`].
 //!
+//! # Lifetimes
+//! A [`Data`] borrows its [`Model`], so the borrow checker rejects every program in which data
+//! could outlive its model (and with it any use-after-free or double free of the pair). This
+//! compiles:
+//!
+//! ```
+//! use cosim::mj::{Data, Model};
+//! let xml = r#"<mujoco><worldbody><body><joint type="hinge" axis="0 0 1"/>
+//!   <inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"#;
+//! let model = Model::from_xml_str(xml).unwrap();
+//! let mut data = Data::new(&model).unwrap();
+//! data.step().unwrap();
+//! drop(data);
+//! drop(model);
+//! ```
+//!
+//! and these do not: dropping (or moving) the model while data borrows it,
+//!
+//! ```compile_fail,E0505
+//! use cosim::mj::{Data, Model};
+//! let model = Model::from_xml_str("<mujoco/>").unwrap();
+//! let data = Data::new(&model).unwrap();
+//! drop(model); // error[E0505]: cannot move out of `model` because it is borrowed
+//! let _ = data.time();
+//! ```
+//!
+//! returning data made from a model that dies with the function,
+//!
+//! ```compile_fail,E0515
+//! use cosim::mj::{Data, Model};
+//! fn make() -> Data<'static> {
+//!     let model = Model::from_xml_str("<mujoco/>").unwrap();
+//!     Data::new(&model).unwrap() // error[E0515]: returns a value referencing a local
+//! }
+//! ```
+//!
+//! and keeping data in a longer-lived place than its model.
+//!
+//! ```compile_fail,E0597
+//! use cosim::mj::{Data, Model};
+//! let data;
+//! {
+//!     let model = Model::from_xml_str("<mujoco/>").unwrap();
+//!     data = Data::new(&model).unwrap(); // error[E0597]: `model` does not live long enough
+//! }
+//! let _ = data.time();
+//! ```
+//!
 //! # Threads
 //! [`Model`] is `Send + Sync`: every MuJoCo entry point takes `const mjModel*`, and the methods
 //! that change a model take `&mut self`, so a model shared between threads is read-only.

@@ -1,0 +1,127 @@
+//! [`SpdFactor`]: the Cholesky factorisation of a small symmetric positive definite matrix of
+//! compile-time size, for the mass matrix M (N × N) and the null-space inertia Mv (R × R).
+//!
+//! Why not `nalgebra::Cholesky`: its generic column-view code (axpy over dynamically ranged
+//! views, a separate adjoint solve) is a quarter of a controller tick at N = 3; the same
+//! factorisation on plain arrays with every bound a constant unrolls completely. The failure
+//! rule is nalgebra's: a pivot that is not > 0 (zero, negative or NaN) means "not positive
+//! definite".
+
+use nalgebra::SMatrix;
+
+/// `A = L Lᵀ` with L lower triangular, for a symmetric positive definite `N × N` matrix A. Only
+/// the lower triangle of A is read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpdFactor<const N: usize> {
+    /// `l[i][j]` = L_ij for j ≤ i (row-major; the strict upper part is unused).
+    l: [[f64; N]; N],
+    /// 1 / L_ii: each solve then multiplies instead of dividing.
+    inv_diag: [f64; N],
+}
+
+impl<const N: usize> SpdFactor<N> {
+    /// Factorises `a`; `None` unless every pivot is > 0 (so also for NaN entries).
+    #[inline]
+    pub fn new(a: &SMatrix<f64, N, N>) -> Option<Self> {
+        let mut l = [[0.0; N]; N];
+        let mut inv_diag = [0.0; N];
+        for j in 0..N {
+            let mut d = a[(j, j)];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            // `!(d > 0)` rather than `d <= 0`: NaN must fail too.
+            if !(d > 0.0) {
+                return None;
+            }
+            let s = d.sqrt();
+            l[j][j] = s;
+            let inv = 1.0 / s;
+            inv_diag[j] = inv;
+            for i in j + 1..N {
+                let mut v = a[(i, j)];
+                for k in 0..j {
+                    v -= l[i][k] * l[j][k];
+                }
+                l[i][j] = v * inv;
+            }
+        }
+        Some(Self { l, inv_diag })
+    }
+
+    /// L.
+    pub fn l(&self) -> SMatrix<f64, N, N> {
+        SMatrix::from_fn(|i, j| if j <= i { self.l[i][j] } else { 0.0 })
+    }
+
+    /// `X = A⁻¹ B`, by forward then back substitution on each column.
+    #[inline]
+    pub fn solve<const C: usize>(&self, b: &SMatrix<f64, N, C>) -> SMatrix<f64, N, C> {
+        let mut x = *b;
+        for c in 0..C {
+            for i in 0..N {
+                let mut v = x[(i, c)];
+                for k in 0..i {
+                    v -= self.l[i][k] * x[(k, c)];
+                }
+                x[(i, c)] = v * self.inv_diag[i];
+            }
+            for i in (0..N).rev() {
+                let mut v = x[(i, c)];
+                for k in i + 1..N {
+                    v -= self.l[k][i] * x[(k, c)];
+                }
+                x[(i, c)] = v * self.inv_diag[i];
+            }
+        }
+        x
+    }
+
+    /// `A⁻¹`.
+    #[inline]
+    pub fn inverse(&self) -> SMatrix<f64, N, N> {
+        self.solve(&SMatrix::<f64, N, N>::identity())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Cholesky, Matrix3, SMatrix};
+
+    fn spd4() -> SMatrix<f64, 4, 4> {
+        let b = SMatrix::<f64, 4, 4>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 1.7);
+        b * b.transpose() + SMatrix::<f64, 4, 4>::identity() * 0.5
+    }
+
+    #[test]
+    fn agrees_with_nalgebra() {
+        let a = spd4();
+        let ours = SpdFactor::new(&a).expect("SPD");
+        let theirs = Cholesky::new(a).expect("SPD");
+        // Same algorithm, other summation order: round-off of entries ~10.
+        assert!((ours.l() - theirs.l()).amax() < 1e-13);
+        let b = SMatrix::<f64, 4, 2>::from_fn(|i, j| i as f64 - 2.0 * j as f64 + 0.3);
+        assert!((ours.solve(&b) - theirs.solve(&b)).amax() < 1e-12);
+        assert!((a * ours.inverse() - SMatrix::<f64, 4, 4>::identity()).amax() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_what_nalgebra_rejects() {
+        let indefinite = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(SpdFactor::new(&indefinite).is_none());
+        assert!(Cholesky::new(indefinite).is_none());
+        let mut nan = Matrix3::identity();
+        nan[(1, 1)] = f64::NAN;
+        assert!(SpdFactor::new(&nan).is_none());
+        assert!(Cholesky::new(nan).is_none());
+        assert!(SpdFactor::new(&Matrix3::zeros()).is_none());
+        let one = SMatrix::<f64, 1, 1>::new(4.0);
+        let f = SpdFactor::new(&one).expect("4 > 0");
+        assert_eq!(
+            f.solve(&SMatrix::<f64, 1, 3>::new(2.0, 4.0, -8.0))
+                .as_slice(),
+            &[0.5, 1.0, -2.0]
+        );
+    }
+}

@@ -1,0 +1,133 @@
+//! Determinism: the same scenario gives bit-identical outputs run to run (and, once `cosim
+//! sweep` lands, across thread counts). Nothing in a run is random or time-dependent: the
+//! controller and MuJoCo are deterministic for a given build, and `summary.json` holds no
+//! timestamps, durations or output paths (the CSV-writing and figure timings are printed, not
+//! stored), so whole files are compared byte for byte, nothing removed.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cosim-determinism-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn cosim(cwd: &Path, args: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("cosim runs");
+    assert!(
+        o.status.success(),
+        "cosim {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Every file under `dir` (relative path, bytes), sorted by path.
+fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    fn walk(base: &Path, dir: &Path, out: &mut Vec<(PathBuf, Vec<u8>)>) {
+        for e in std::fs::read_dir(dir).expect("read_dir").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                let rel = p.strip_prefix(base).expect("under base").to_path_buf();
+                out.push((rel, std::fs::read(&p).expect("read")));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+fn assert_same_tree(a: &Path, b: &Path) {
+    let (ta, tb) = (tree(a), tree(b));
+    let names = |t: &[(PathBuf, Vec<u8>)]| t.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&ta), names(&tb), "different files");
+    for ((p, x), (_, y)) in ta.iter().zip(&tb) {
+        if x != y {
+            let line = String::from_utf8_lossy(x)
+                .lines()
+                .zip(String::from_utf8_lossy(y).lines())
+                .position(|(l, m)| l != m);
+            panic!("{} differs (first differing line: {line:?})", p.display());
+        }
+    }
+}
+
+fn run_twice(name: &str, extra: &[&str]) {
+    let dir = temp_dir(name);
+    let scenario = format!("{ROOT}/scenarios/paper.json");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for out in [&a, &b] {
+        let out = out.display().to_string();
+        let mut args = vec![
+            "run",
+            "--scenario",
+            &scenario,
+            "--out",
+            &out,
+            "--no-figures",
+        ];
+        args.extend_from_slice(extra);
+        cosim(&dir, &args);
+    }
+    let files = tree(&a);
+    assert!(
+        files
+            .iter()
+            .any(|(p, x)| p == Path::new("timeseries.csv") && x.len() > 100_000),
+        "a full 12 s log was written"
+    );
+    assert!(files.iter().any(|(p, _)| p == Path::new("summary.json")));
+    assert_same_tree(&a, &b);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn paper_scenario_is_bit_identical_run_to_run() {
+    run_twice("mujoco", &[]);
+}
+
+#[test]
+fn analytic_plant_is_bit_identical_run_to_run() {
+    run_twice("analytic", &["--plant", "analytic"]);
+}
+
+#[test]
+#[ignore = "needs cosim sweep"]
+fn sweep_is_bit_identical_across_thread_counts() {
+    let dir = temp_dir("sweep");
+    let scenario = format!("{ROOT}/scenarios/paper.json");
+    let mut outs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("threads-{threads}"));
+        let o = out.display().to_string();
+        cosim(
+            &dir,
+            &[
+                "sweep",
+                "--scenario",
+                &scenario,
+                "--vary",
+                "payload=0:2:3",
+                "--threads",
+                threads,
+                "--out",
+                &o,
+            ],
+        );
+        outs.push(out);
+    }
+    assert!(!tree(&outs[0]).is_empty());
+    assert_same_tree(&outs[0], &outs[1]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
