@@ -267,6 +267,14 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         _ => None,
     };
     let mut tau_applied = VecN::<N>::zeros();
+    // First-order low-pass of the sensor reading, exact for a reading held over the tick.
+    let lp_alpha = match sc.measurement {
+        Measurement::Sensor {
+            cutoff: Some(c), ..
+        } => 1.0 - (-2.0 * std::f64::consts::PI * c * dtc).exp(),
+        _ => 1.0,
+    };
+    let mut f_lp: Option<Vector2<f64>> = None;
     let stop = |t: f64, reason: String, q: &VecN<N>, qd: &VecN<N>| Abort {
         time: t,
         reason,
@@ -314,7 +322,12 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         let (f_tip_m, tau_e_m) = match (&sc.measurement, resolved.sensor) {
             (Measurement::Sensor { .. }, Some(sensor)) => match plant.tip_force_sensor(sensor) {
                 Ok(f) => {
-                    let f = f + n_f;
+                    let raw = f + n_f;
+                    let f = match f_lp {
+                        Some(prev) => prev + (raw - prev) * lp_alpha,
+                        None => raw,
+                    };
+                    f_lp = Some(f);
                     (f, -(kin.jacobian.transpose() * f))
                 }
                 Err(e) => {

@@ -131,6 +131,12 @@ pub enum Measurement {
     Sensor {
         /// Sensor name in the MJCF.
         sensor: String,
+        /// Cut-off of a first-order low-pass filter on the reading (Hz); none by default. In
+        /// contact with a stiff environment the force the controller cancels through (21) closes
+        /// a loop of gain one around the contact stiffness, delayed by a tick: unfiltered, that
+        /// loop chatters; a low-pass is what real force-controlled arms do.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        cutoff: Option<f64>,
     },
     /// A generalized-momentum observer on the controller's model.
     Observer {
@@ -759,7 +765,15 @@ impl Scenario {
                 }
                 None
             }
-            Measurement::Sensor { sensor } => {
+            Measurement::Sensor { sensor, cutoff } => {
+                if let Some(c) = cutoff {
+                    if !(c.is_finite() && *c > 0.0) {
+                        return Err(invalid(
+                            "measurement.cutoff",
+                            format!("{c}: expected a cut-off frequency > 0 Hz"),
+                        ));
+                    }
+                }
                 let id = model
                     .id(ObjKind::Sensor, sensor)
                     .map_err(|e| invalid("measurement.sensor", e.to_string()))?;

@@ -340,3 +340,29 @@ fn delay_and_torque_limits_act_on_the_applied_torque() {
         "the limit is active in this run"
     );
 }
+
+#[test]
+fn wall_contact_settles_at_the_force_balance_of_the_target_impedance() {
+    let p = root().join("scenarios/wall.json");
+    let r = Scenario::from_file(&p).unwrap().resolve(&p, None).unwrap();
+    let out = run(&r, PlantKind::Mujoco).unwrap();
+    assert!(out.abort.is_none(), "{:?}", out.abort);
+    let x = *out.log.column("x").unwrap().last().unwrap();
+    let fx = *out.log.column("ffilt_x").unwrap().last().unwrap();
+    let fy = *out.log.column("ffilt_y").unwrap().last().unwrap();
+    let x0 = r.scenario.controller.x0[0];
+    // The wall's contact plane for the tip is x = 0.45 m (models/planar3_wall.xml); the target
+    // impedance then balances Gd (x − x0) = f with f the sensed contact force.
+    let predicted = 200.0 * (x - x0);
+    println!(
+        "wall: tip x = {x:.6} m, sensed force [{fx:.4}, {fy:.4}] N, Gd (x − x0) = {predicted:.4} N"
+    );
+    // Tip at the wall within the contact's penetration (~1e-5 m for 10 N, the model's header).
+    assert!((x - 0.45).abs() < 1e-4, "{x}");
+    // Force balance to 0.1 %: measured 2e-4 N of 10 N (the low-pass has settled).
+    assert!(
+        (fx - predicted).abs() < 1e-3 * predicted.abs(),
+        "{fx} vs {predicted}"
+    );
+    assert!((fx + 10.0).abs() < 0.05, "{fx}");
+}

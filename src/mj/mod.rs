@@ -8,31 +8,46 @@
 //!
 //! # Lifetimes
 //! A [`Data`] borrows its [`Model`], so the borrow checker rejects every program in which data
-//! could outlive its model (and with it any use-after-free or double free of the pair). This
-//! compiles:
+//! could outlive its model (and with it any use-after-free or double free of the pair). Each
+//! `compile_fail` example below is a line-for-line copy of its part of this compiling program
+//! with one line changed, so it fails for that line (stable rustdoc does not check the error
+//! codes given):
 //!
 //! ```
 //! use cosim::mj::{Data, Model};
-//! let xml = r#"<mujoco><worldbody><body><joint type="hinge" axis="0 0 1"/>
-//!   <inertial pos="0.5 0 0" mass="1" diaginertia="1 1 1"/></body></worldbody></mujoco>"#;
-//! let model = Model::from_xml_str(xml).unwrap();
-//! let mut data = Data::new(&model).unwrap();
-//! data.step().unwrap();
+//! // 1. Drop the data, then the model.
+//! let model = Model::from_xml_str("<mujoco/>").unwrap();
+//! let data = Data::new(&model).unwrap();
+//! let _ = data.time();
 //! drop(data);
 //! drop(model);
+//! // 2. Return data that borrows a model the caller owns.
+//! fn make(model: &Model) -> Data<'_> {
+//!     Data::new(model).unwrap()
+//! }
+//! let model = Model::from_xml_str("<mujoco/>").unwrap();
+//! let _ = make(&model).time();
+//! // 3. Keep data in an outer variable while its model lives in the same scope.
+//! let data;
+//! let model = Model::from_xml_str("<mujoco/>").unwrap();
+//! {
+//!     data = Data::new(&model).unwrap();
+//! }
+//! let _ = data.time();
 //! ```
 //!
-//! and these do not: dropping (or moving) the model while data borrows it,
+//! 1. Dropping (or moving) the model while data still borrows it:
 //!
 //! ```compile_fail,E0505
 //! use cosim::mj::{Data, Model};
 //! let model = Model::from_xml_str("<mujoco/>").unwrap();
 //! let data = Data::new(&model).unwrap();
-//! drop(model); // error[E0505]: cannot move out of `model` because it is borrowed
 //! let _ = data.time();
+//! drop(model); // error[E0505]: cannot move out of `model` because it is borrowed
+//! drop(data);
 //! ```
 //!
-//! returning data made from a model that dies with the function,
+//! 2. Returning data made from a model that dies with the function:
 //!
 //! ```compile_fail,E0515
 //! use cosim::mj::{Data, Model};
@@ -40,9 +55,10 @@
 //!     let model = Model::from_xml_str("<mujoco/>").unwrap();
 //!     Data::new(&model).unwrap() // error[E0515]: returns a value referencing a local
 //! }
+//! let _ = make().time();
 //! ```
 //!
-//! and keeping data in a longer-lived place than its model.
+//! 3. Keeping data in a longer-lived place than its model:
 //!
 //! ```compile_fail,E0597
 //! use cosim::mj::{Data, Model};
