@@ -10,8 +10,8 @@
 //! A [`Data`] borrows its [`Model`], so the borrow checker rejects every program in which data
 //! could outlive its model (and with it any use-after-free or double free of the pair). Each
 //! `compile_fail` example below is a line-for-line copy of its part of this compiling program
-//! with one line changed, so it fails for that line (stable rustdoc does not check the error
-//! codes given):
+//! with one line changed or moved, so it fails for that line (stable rustdoc does not check
+//! the error codes given):
 //!
 //! ```
 //! use cosim::mj::{Data, Model};
@@ -27,9 +27,9 @@
 //! }
 //! let model = Model::from_xml_str("<mujoco/>").unwrap();
 //! let _ = make(&model).time();
-//! // 3. Keep data in an outer variable while its model lives in the same scope.
-//! let data;
+//! // 3. Keep data in an outer variable while its model lives in a scope as long.
 //! let model = Model::from_xml_str("<mujoco/>").unwrap();
+//! let data;
 //! {
 //!     data = Data::new(&model).unwrap();
 //! }
@@ -58,7 +58,8 @@
 //! let _ = make().time();
 //! ```
 //!
-//! 3. Keeping data in a longer-lived place than its model:
+//! 3. Keeping data in a longer-lived place than its model (the model's line moved into the
+//!    block):
 //!
 //! ```compile_fail,E0597
 //! use cosim::mj::{Data, Model};

@@ -1,0 +1,157 @@
+//! The hot loop allocates nothing per step: heap allocations are counted by a global allocator
+//! around whole runs of different lengths (their counts must be equal: every allocation is
+//! set-up) and around many calls of the per-tick functions (their count must be zero).
+//!
+//! Only allocations through Rust's global allocator are seen. MuJoCo's `mj_step` works in the
+//! `mjData` stack it reserved in `mj_makeData` and calls no allocator while stepping.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::PathBuf;
+
+use nalgebra::Vector2;
+
+use cosim::analytic::{ChainParams, PlanarChain, VecN};
+use cosim::bench::{Q3, Q4, four_link_params, micro_controller};
+use cosim::control::{ControllerConfig, IdealImpedance};
+use cosim::cosim::{PlantKind, run};
+use cosim::scenario::{Resolved, Scenario};
+
+thread_local! {
+    /// Allocations made by this thread. Per thread, so that tests running in parallel do not
+    /// count each other; `const` with a `Drop`-free type, so touching it never allocates.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Counts every allocation (alloc, alloc_zeroed, realloc) and forwards to the system allocator.
+struct Counting;
+
+fn count() {
+    // `try_with`: during thread teardown the slot may be gone; such allocations are not ours.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every method forwards its arguments unchanged to `System`, which implements
+// `GlobalAlloc` correctly, so each contract the caller upholds is passed on intact; the only
+// addition is a thread-local counter, which neither allocates nor unwinds.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged; the caller upholds `alloc`'s contract.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: forwarded unchanged; the caller upholds `alloc_zeroed`'s contract.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System` through this wrapper, with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: `ptr` came from `System` through this wrapper, with this layout; the caller
+        // upholds `realloc`'s contract for `new_size`.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations this thread makes while running `f`, and its result.
+fn allocations<T>(f: impl FnOnce() -> T) -> (usize, T) {
+    let before = ALLOCATIONS.with(Cell::get);
+    let r = f();
+    (ALLOCATIONS.with(Cell::get) - before, r)
+}
+
+fn paper(duration: f64) -> Resolved {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.json");
+    let mut s = Scenario::from_file(&path).expect("paper scenario parses");
+    s.duration = duration;
+    s.resolve(&path, None).expect("paper scenario resolves")
+}
+
+/// Allocations of one complete run (set-up, loop, post-pass, dropping the output).
+fn run_allocations(r: &Resolved, plant: PlantKind) -> usize {
+    let (n, out) = allocations(|| {
+        let out = run(r, plant).expect("run starts");
+        let summary = (out.log.len(), out.abort.clone());
+        drop(out);
+        summary
+    });
+    assert_eq!(out, (r.ticks, None), "the run completes every tick");
+    n
+}
+
+#[test]
+fn a_run_allocates_the_same_for_1200_and_3600_steps() {
+    // Both durations are whole multiples of 12 control ticks, so the stroboscopic pose record
+    // (one pose every ticks / 12, a few small vectors, set-up in kind) has the same length.
+    let short = paper(1.2);
+    let long = paper(3.6);
+    assert_eq!((short.ticks, long.ticks), (1200, 3600));
+    for plant in [PlantKind::Mujoco, PlantKind::Analytic] {
+        let a = run_allocations(&short, plant);
+        let b = run_allocations(&long, plant);
+        assert_eq!(
+            a, b,
+            "{plant:?}: {a} allocations for 1200 steps but {b} for 3600: something in the loop allocates per step"
+        );
+        println!("{plant:?}: {a} allocations per run, independent of its length");
+    }
+}
+
+#[test]
+fn per_tick_functions_allocate_nothing() {
+    const CALLS: usize = 10_000;
+    let p3 = ChainParams::table1();
+    let p4 = four_link_params();
+    let c3 = PlanarChain::<3>::new(&p3).expect("Table I");
+    let c4 = PlanarChain::<4>::new(&p4).expect("4 links");
+    let (q3, q4) = (VecN::<3>::from(Q3), VecN::<4>::from(Q4));
+    let mut k3 = micro_controller::<3, 1>(&p3, &q3).expect("regular start");
+    let mut k4 = micro_controller::<4, 2>(&p4, &q4).expect("regular start");
+    let factors = ControllerConfig::section_iv(Vector2::new(0.4, 2.0))
+        .target
+        .factorise()
+        .expect("Section IV target");
+    let mut ideal = IdealImpedance::at_rest(&factors, Vector2::new(0.4, 2.0));
+    let f = Vector2::new(20.0, 10.0);
+    let (n, sum) = allocations(|| {
+        let mut sum = 0.0;
+        for i in 0..CALLS {
+            let mut q = q3;
+            q[0] += (i % 64) as f64 * 1e-5;
+            let qd = VecN::<3>::from([0.1, -0.2, 0.3]);
+            sum += c3.dynamics(&q, &qd).mass_matrix[(0, 0)];
+            sum += c3.kinematics(&q, &qd).x.x;
+            sum += c3.point_jacobian(1, Vector2::new(0.3, 0.0), &q)[(0, 0)];
+            let out = k3
+                .tick(&q, &VecN::zeros(), &f, &VecN::zeros(), 1e-3)
+                .expect("regular state");
+            sum += out.tau[0];
+            let mut q = q4;
+            q[0] += (i % 64) as f64 * 1e-5;
+            sum += c4.dynamics(&q, &VecN::zeros()).coriolis[(1, 2)];
+            let out = k4
+                .tick(&q, &VecN::zeros(), &f, &VecN::zeros(), 1e-3)
+                .expect("regular state");
+            sum += out.tau[0];
+            ideal.step(&f, 1e-3).expect("finite force");
+            sum += ideal.x.x;
+        }
+        sum
+    });
+    assert!(sum.is_finite());
+    assert_eq!(
+        n, 0,
+        "{n} allocations in {CALLS} ticks of the analytic model and the controller"
+    );
+}
