@@ -12,7 +12,7 @@
     link3 4, ee 5, wall 6) is a jointless body in the world: `from_mjcf` treats it as environment
     and ignores it. Its box geom spans x in [0.46, 0.56] m, y in [1.75, 2.45] m: the face the tip
     touches is the vertical plane x = 0.46 m. The y extent keeps the box clear of links 1 and 2
-    near the Section IV start (link 2 crosses x = 0.46 at y ≈ 1.59 m).
+    near the Section IV start (link 2 crosses x = 0.46 at y ≈ 1.58 m).
   - A sphere geom of radius r = 0.01 m sits on the "ee" marker body, centred on the tip. Its
     explicit 1e-6 kg inertial is unchanged (an explicit <inertial> overrides geom-derived mass),
     so the arm's dynamics are planar3's exactly while the contact is not active. Contact begins
@@ -26,13 +26,13 @@
     solimp = "0.9 0.95 0.001". At rest MuJoCo's soft constraint behaves like a spring of
     roughly d / ((1 - d) d_max² τ² ζ²) × m_eff ≈ 2.5e4 s⁻² × m_eff (d ≈ 0.9 at these shallow
     penetrations), m_eff the arm's effective mass along the wall normal: measured (tests/
-    models.rs) 1.1e6 N/m near the Section IV start, i.e. 1.8e-5 m of penetration for 20 N and
-    2.7e-5 m for 30 N. Stable at dt = 1 ms with RK4 (the contact is re-detected at every RK4
+    models.rs) 1.0e6 to 1.3e6 N/m near the Section IV start, i.e. 1.8e-5 to 2.1e-5 m of
+    penetration for 20 N and 2.3e-5 m for 30 N. Stable at dt = 1 ms with RK4 (the contact is re-detected at every RK4
     stage); Euler is not needed.
   - noslip_iterations = 20: MuJoCo's soft friction alone lets a sticking contact creep under a
     sustained tangential load (measured 3.4e-4 m/s along the wall for 8 N tangential on 20 N
     normal), which would look like a slow controller drift; the no-slip post-solver removes
-    that (measured 3.4e-6 m/s, tests/models.rs) and leaves the normal force as it was.
+    that (measured 3.4e-6 m/s, tests/models.rs) and moves the normal force by < 0.1 %.
   - Site "ft" on "ee" (at the tip, in the ee frame, i.e. rotated with link 3) and the force
     sensor "tip_force" (3 values in sensordata). SIGN AND FRAME: MuJoCo's force sensor returns
     the force that the PARENT body (link3) exerts on the sensor's body (ee), expressed in the

@@ -532,12 +532,13 @@ fn param_diff(p: &ChainParams, chain: &MjcfChain, model: &Model) -> Vec<ParamDif
         );
         if i < chain.dofs.len() {
             let fl = model.dof_frictionloss()[chain.dofs[i]];
-            row(
-                jitem,
-                "frictionloss (N m)",
-                "— (not modelled)".to_string(),
-                fmt_num(fl),
-            );
+            // The analytic model has no dry friction: it differs only where the plant has some.
+            let controller = if fl == 0.0 {
+                fmt_num(0.0)
+            } else {
+                "— (not modelled)".to_string()
+            };
+            row(jitem, "frictionloss (N m)", controller, fmt_num(fl));
         }
     }
     rows

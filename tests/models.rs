@@ -54,9 +54,9 @@ fn assert_all_pass(r: &VerifyReport) {
 }
 
 /// Tolerance on parameters read back through the 1e-6 kg marker bodies: folding a 1e-6 kg
-/// marker into a link moves its mass by 1e-6 kg, its COM by ≲ 1e-6 · l / m ≲ 2e-7 m and its Izz
-/// by ≲ 1e-6 · l² ≲ 3e-6 kg m² for these links; 2e-6 (relative to max(1, |value|) for Izz,
-/// whose marker term is largest) bounds all of them.
+/// marker into a link moves its mass by 1e-6 kg, its COM by 1e-6 · (l − lc) / m < 1e-7 m and
+/// its Izz by ≈ 1e-6 · (l − lc)² < 1e-6 kg m² for these links; 2e-6 (relative to
+/// max(1, |value|)) bounds all of them and is far below any parameter a model changes on purpose.
 const MARKER_TOL: f64 = 2e-6;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -275,8 +275,8 @@ fn frictionloss_acts_with_contacts_disabled() {
          rad (qfrc_constraint {c_slip:?})"
     );
     // Sub-threshold: the soft friction constraint creeps at (1−d)/d · M⁻¹ f / b ~ 1e-5 rad/s
-    // (solreffriction 0.02 s, d ≈ 0.9); 1e-4 rad in 1 s is well above that and well below the
-    // frictionless motion (measured ~5e-3 rad).
+    // (solreffriction 0.02 s, d ≈ 0.9; measured 2.0e-5 rad in 1 s); 1e-4 rad is above that and
+    // far below the frictionless motion (measured 8.8e-3 rad).
     assert!(
         stuck < 1e-4,
         "a 0.5 N m load must not overcome 1 N m of dry friction: {stuck}"
@@ -289,7 +289,8 @@ fn frictionloss_acts_with_contacts_disabled() {
         slips > 1e-3,
         "3 N m overcomes 1 N m of dry friction: {slips}"
     );
-    // The friction torque balances the load on joint 3 (to the creep's damping term, < 1 %).
+    // The friction torque balances the load on joint 3 (measured −0.49996 N m: the creep's
+    // inertial and damping terms are < 1e-4 N m); 5e-3 N m is 1 % of the load.
     assert!((c_stuck[2] + 0.5).abs() < 5e-3, "{c_stuck:?}");
     // Above the threshold it saturates at the frictionloss value.
     assert!((c_slip[2] + 1.0).abs() < 1e-3, "{c_slip:?}");

@@ -252,7 +252,9 @@ impl ChainParams {
         };
         let mut de = serde_json::Deserializer::from_str(text);
         let params: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            // A syntax error inside a map ends the path in `?` (no key read yet): drop it.
             let path = e.path().to_string();
+            let path = path.trim_end_matches('?').trim_end_matches('.').to_string();
             json_err(e.into_inner(), path)
         })?;
         // Trailing text after the object (what `serde_json::from_str` rejects).

@@ -3,9 +3,14 @@
 //!
 //! Why not `nalgebra::Cholesky`: its generic column-view code (axpy over dynamically ranged
 //! views, a separate adjoint solve) is a quarter of a controller tick at N = 3; the same
-//! factorisation on plain arrays with every bound a constant unrolls completely. The failure
-//! rule is nalgebra's: a pivot that is not > 0 (zero, negative or NaN) means "not positive
-//! definite".
+//! factorisation on plain arrays with every bound a constant unrolls completely.
+//!
+//! The results are bit-for-bit those of `nalgebra::Cholesky::new(a)?.solve(b)` (0.35): the same
+//! operations in the same order (running subtraction in the factorisation and the forward
+//! substitution, a dot product subtracted at once in the back substitution, divisions by the
+//! pivots rather than multiplications by their inverses), so swapping one for the other changes
+//! no trajectory, not even one that chaos amplifies. The failure rule is nalgebra's too: a
+//! pivot that is not > 0 (zero, negative or NaN) means "not positive definite".
 
 use nalgebra::SMatrix;
 
@@ -15,8 +20,6 @@ use nalgebra::SMatrix;
 pub struct SpdFactor<const N: usize> {
     /// `l[i][j]` = L_ij for j ≤ i (row-major; the strict upper part is unused).
     l: [[f64; N]; N],
-    /// 1 / L_ii: each solve then multiplies instead of dividing.
-    inv_diag: [f64; N],
 }
 
 impl<const N: usize> SpdFactor<N> {
@@ -24,7 +27,6 @@ impl<const N: usize> SpdFactor<N> {
     #[inline]
     pub fn new(a: &SMatrix<f64, N, N>) -> Option<Self> {
         let mut l = [[0.0; N]; N];
-        let mut inv_diag = [0.0; N];
         for j in 0..N {
             let mut d = a[(j, j)];
             for k in 0..j {
@@ -36,17 +38,15 @@ impl<const N: usize> SpdFactor<N> {
             }
             let s = d.sqrt();
             l[j][j] = s;
-            let inv = 1.0 / s;
-            inv_diag[j] = inv;
             for i in j + 1..N {
                 let mut v = a[(i, j)];
                 for k in 0..j {
                     v -= l[i][k] * l[j][k];
                 }
-                l[i][j] = v * inv;
+                l[i][j] = v / s;
             }
         }
-        Some(Self { l, inv_diag })
+        Some(Self { l })
     }
 
     /// L.
@@ -54,7 +54,7 @@ impl<const N: usize> SpdFactor<N> {
         SMatrix::from_fn(|i, j| if j <= i { self.l[i][j] } else { 0.0 })
     }
 
-    /// `X = A⁻¹ B`, by forward then back substitution on each column.
+    /// `X = A⁻¹ B`, by forward (L y = b) then back (Lᵀ x = y) substitution on each column.
     #[inline]
     pub fn solve<const C: usize>(&self, b: &SMatrix<f64, N, C>) -> SMatrix<f64, N, C> {
         let mut x = *b;
@@ -64,14 +64,14 @@ impl<const N: usize> SpdFactor<N> {
                 for k in 0..i {
                     v -= self.l[i][k] * x[(k, c)];
                 }
-                x[(i, c)] = v * self.inv_diag[i];
+                x[(i, c)] = v / self.l[i][i];
             }
             for i in (0..N).rev() {
-                let mut v = x[(i, c)];
+                let mut dot = 0.0;
                 for k in i + 1..N {
-                    v -= self.l[k][i] * x[(k, c)];
+                    dot += self.l[k][i] * x[(k, c)];
                 }
-                x[(i, c)] = v * self.inv_diag[i];
+                x[(i, c)] = (x[(i, c)] - dot) / self.l[i][i];
             }
         }
         x
@@ -95,15 +95,21 @@ mod tests {
     }
 
     #[test]
-    fn agrees_with_nalgebra() {
+    fn is_bit_for_bit_nalgebra() {
         let a = spd4();
         let ours = SpdFactor::new(&a).expect("SPD");
         let theirs = Cholesky::new(a).expect("SPD");
-        // Same algorithm, other summation order: round-off of entries ~10.
-        assert!((ours.l() - theirs.l()).amax() < 1e-13);
+        assert_eq!(ours.l(), theirs.l());
         let b = SMatrix::<f64, 4, 2>::from_fn(|i, j| i as f64 - 2.0 * j as f64 + 0.3);
-        assert!((ours.solve(&b) - theirs.solve(&b)).amax() < 1e-12);
-        assert!((a * ours.inverse() - SMatrix::<f64, 4, 4>::identity()).amax() < 1e-12);
+        assert_eq!(ours.solve(&b), theirs.solve(&b));
+        assert_eq!(ours.inverse(), theirs.inverse());
+        // A Table I mass matrix and a 3 × 2 right-hand side, as the controller solves them.
+        let m = Matrix3::new(282.1, 143.6, 51.2, 143.6, 108.4, 50.9, 51.2, 50.9, 50.245);
+        let jt = SMatrix::<f64, 3, 2>::new(-2.0, 0.4, -0.7, 1.3, -0.1, 0.7);
+        let ours = SpdFactor::new(&m).expect("SPD");
+        let theirs = Cholesky::new(m).expect("SPD");
+        assert_eq!(ours.solve(&jt), theirs.solve(&jt));
+        assert!((m * ours.inverse() - Matrix3::identity()).amax() < 1e-12);
     }
 
     #[test]

@@ -34,7 +34,8 @@
 //!   `I_k = I_{k−1} + dt (τ + β̄ + r_k)`
 //!   (per component) unconditionally stable and free of overshoot for any `K_O dt > 0`; the
 //!   explicit choice would go unstable at `K_O dt > 2`. For a constant τ_ext the fixed point is
-//!   r = τ_ext exactly; the price is a lag of about `1/K_O + dt` instead of `1/K_O`.
+//!   r = τ_ext exactly; the price is a time constant `dt / ln(1 + K_O dt) ≈ 1/K_O + dt/2`
+//!   instead of `1/K_O`.
 //!
 //! Everything lives on the stack; [`MomentumObserver::update`] does not allocate on its success
 //! path.
@@ -388,8 +389,7 @@ mod tests {
         let worst = trace.rows.iter().fold(0.0f64, |a, r| a.max(r.1.amax()));
         println!("no external force, swinging arm: max |r| = {worst:.3e} N m");
         // Trapezoidal β over a 1 ms period: O(dt² |β̈|) per step, filtered by K_O; measured
-        // ~1e-4 N m against torques of ~1e3 N m. 1e-2 N m is far below an O(|C q̇|) ~ 1 N m
-        // error and well above round-off.
+        // 1.8e-5 N m, against 2.3 N m with C in place of Cᵀ. 1e-2 N m separates the two.
         assert!(worst < 1e-2, "{worst}");
     }
 

@@ -37,9 +37,10 @@ pub fn condition_2x2(a: &Matrix2<f64>) -> f64 {
     // J M⁻¹ Jᵀ (1/kg) are nowhere near 1e154, where squaring would overflow.
     let radius = (h * h + b * b).sqrt();
     let max = mean + radius;
-    let min = (p * c - b * b) / max;
-    if max > 0.0 && min > 0.0 {
-        max / min
+    // λmax / λmin with λmin = det / λmax, in one division.
+    let det = p * c - b * b;
+    if max > 0.0 && det > 0.0 {
+        max * max / det
     } else {
         f64::INFINITY
     }

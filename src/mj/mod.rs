@@ -9,9 +9,9 @@
 //! # Lifetimes
 //! A [`Data`] borrows its [`Model`], so the borrow checker rejects every program in which data
 //! could outlive its model (and with it any use-after-free or double free of the pair). Each
-//! `compile_fail` example below is a line-for-line copy of its part of this compiling program
-//! with one line changed or moved, so it fails for that line (stable rustdoc does not check
-//! the error codes given):
+//! `compile_fail` example below differs from its part of this compiling program only in where
+//! the model lives or when it is dropped, so it fails for that reason and no other (stable
+//! rustdoc does not check the error codes given):
 //!
 //! ```
 //! use cosim::mj::{Data, Model};
