@@ -394,15 +394,18 @@ pub struct ResolvedForce {
 /// (file, time step, gravity, integrator, plant perturbation). Models are read-only once built.
 #[derive(Debug, Default)]
 pub struct PlantCache {
-    models: Mutex<HashMap<String, (Arc<Model>, MjcfChain, MjcfChain)>>,
+    models: Mutex<HashMap<String, PlantEntry>>,
 }
 
+/// A cached plant: the perturbed model, the nominal chain and the perturbed plant chain.
+type PlantEntry = (Arc<Model>, MjcfChain, MjcfChain);
+
 impl PlantCache {
-    fn get(&self, key: &str) -> Option<(Arc<Model>, MjcfChain, MjcfChain)> {
+    fn get(&self, key: &str) -> Option<PlantEntry> {
         self.models.lock().ok()?.get(key).cloned()
     }
 
-    fn insert(&self, key: String, v: (Arc<Model>, MjcfChain, MjcfChain)) {
+    fn insert(&self, key: String, v: PlantEntry) {
         if let Ok(mut m) = self.models.lock() {
             m.insert(key, v);
         }
@@ -551,7 +554,7 @@ impl Scenario {
         &self,
         model_path: &Path,
         cache: Option<&PlantCache>,
-    ) -> Result<(Arc<Model>, MjcfChain, MjcfChain), String> {
+    ) -> Result<PlantEntry, String> {
         let key = serde_json::json!({
             "model": model_path,
             "physics_dt": self.physics_dt,
@@ -616,8 +619,10 @@ impl Scenario {
             message: e.to_string(),
         };
         let physics_dt_spec = self.physics_dt;
-        if let Some(dt) = physics_dt_spec {
-            if !(dt.is_finite() && dt > 0.0) {
+        if let Some(dt) = physics_dt_spec
+            && !(dt.is_finite() && dt > 0.0)
+        {
+            {
                 return Err(invalid(
                     "physics_dt",
                     format!("{dt}: expected a finite time step > 0 s"),
@@ -766,8 +771,10 @@ impl Scenario {
                 None
             }
             Measurement::Sensor { sensor, cutoff } => {
-                if let Some(c) = cutoff {
-                    if !(c.is_finite() && *c > 0.0) {
+                if let Some(c) = cutoff
+                    && !(c.is_finite() && *c > 0.0)
+                {
+                    {
                         return Err(invalid(
                             "measurement.cutoff",
                             format!("{c}: expected a cut-off frequency > 0 Hz"),

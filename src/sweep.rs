@@ -27,7 +27,7 @@ use crate::analytic::{PlanarChain, VecN};
 use crate::cosim::{self, PlantKind};
 use crate::forces::ForceProfile;
 use crate::report;
-use crate::scenario::{Measurement, PlantCache, Resolved, Scenario};
+use crate::scenario::{PlantCache, Resolved, Scenario};
 
 /// The parameters a sweep can vary: name, unit, meaning.
 pub const PARAMETERS: &[(&str, &str, &str)] = &[
@@ -514,9 +514,6 @@ fn run_case(
         row.metrics.null_tip_drift = Some(au.tip_drift);
         row.metrics.null_motion = Some(au.null_motion);
     }
-    if matches!(r.scenario.measurement, Measurement::Observer { .. }) && an.notes.is_empty() {
-        // nothing extra: the observer's bias shows in the steady-state error
-    }
     row
 }
 
@@ -584,8 +581,10 @@ pub fn run_sweep(req: &SweepRequest) -> Result<SweepOutcome, SweepError> {
         tolerance: req.tolerance,
     };
     let meta_path = req.out.join("sweep-meta.json");
-    if req.resume {
-        if let Ok(text) = std::fs::read_to_string(&meta_path) {
+    if req.resume
+        && let Ok(text) = std::fs::read_to_string(&meta_path)
+    {
+        {
             let old: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&meta_path, e))?;
             if old.vary != meta.vary || old.scenario != meta.scenario || old.shard != meta.shard {
                 return Err(SweepError::Argument(format!(
@@ -667,12 +666,11 @@ pub fn run_sweep(req: &SweepRequest) -> Result<SweepOutcome, SweepError> {
                 },
             };
             let line = serde_json::to_string(&row).unwrap_or_default();
-            if let Ok(mut w) = writer.lock() {
-                if let Err(e) = writeln!(w, "{line}").and_then(|_| w.flush()) {
-                    if let Ok(mut we) = write_error.lock() {
-                        we.get_or_insert(io_err(&stream_path, e));
-                    }
-                }
+            if let Ok(mut w) = writer.lock()
+                && let Err(e) = writeln!(w, "{line}").and_then(|_| w.flush())
+                && let Ok(mut we) = write_error.lock()
+            {
+                we.get_or_insert(io_err(&stream_path, e));
             }
             bar.inc(1);
         });
@@ -709,14 +707,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         let text = std::fs::read_to_string(&mp)
             .map_err(|e| io_err(&mp, format!("{e} (is this a sweep output directory?)")))?;
         let m: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&mp, e))?;
-        if let Some(first) = &meta {
-            if first.vary != m.vary || first.scenario != m.scenario {
-                return Err(SweepError::Argument(format!(
-                    "{} belongs to another sweep than {}",
-                    d.display(),
-                    dirs[0].display()
-                )));
-            }
+        if let Some(first) = &meta
+            && (first.vary != m.vary || first.scenario != m.scenario)
+        {
+            return Err(SweepError::Argument(format!(
+                "{} belongs to another sweep than {}",
+                d.display(),
+                dirs[0].display()
+            )));
         }
         let stream = d.join(stream_name(m.shard));
         for r in read_rows(&stream)? {
@@ -753,7 +751,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
     })
 }
 
-fn metric_columns() -> Vec<(&'static str, fn(&CaseMetrics) -> Option<f64>)> {
+/// A metric column: header (name and unit) and how to read it from a row.
+type MetricColumn = (&'static str, fn(&CaseMetrics) -> Option<f64>);
+
+fn metric_columns() -> Vec<MetricColumn> {
     vec![
         ("rms_e_m", |m| m.rms_e),
         ("max_e_m", |m| m.max_e),

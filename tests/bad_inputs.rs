@@ -13,8 +13,9 @@
 //! - no `summary.json` / `timeseries.csv` anywhere under it, and nothing on stdout that looks
 //!   like a successful run.
 //!
-//! Groups: MJCF files, controller-model JSON, scenario JSON, command line, and (ignored until
-//! `cosim sweep` lands) the sweep's own arguments.
+//! Groups: MJCF files, controller-model JSON, scenario JSON, command line, and the arguments of
+//! `cosim sweep` / `cosim merge`. Two cases are ignored until the lead's fix in src/scenario.rs
+//! (see their `ignore` reasons).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -1208,9 +1209,11 @@ fn cli_verify_unknown_tip_site() {
 }
 
 // =============================================================================================
-// `cosim sweep` arguments: ignored until the sweep lands (the lead un-ignores them). Written
-// against the documented syntax
+// `cosim sweep` and `cosim merge` arguments, with the documented syntax
 // `cosim sweep --scenario scenarios/paper.json --vary payload=0:2:9 --shard 1/2 --out DIR`.
+
+const VARY_SYNTAX: &str = "expected NAME=LO:HI:N, e.g. payload=0:2:9";
+const SHARD_SYNTAX: &str = "expected K/N with 1 <= K <= N, e.g. 1/4";
 
 fn sweep(c: &Case, extra: &[&str]) -> Run {
     let s = format!("{ROOT}/scenarios/paper.json");
@@ -1221,70 +1224,99 @@ fn sweep(c: &Case, extra: &[&str]) -> Run {
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_vary_without_equals() {
     let c = Case::new("sw_vary_noeq");
-    sweep(&c, &["--vary", "payload"]).rejects(&["--vary", "payload", "NAME=LO:HI:N"]);
+    sweep(&c, &["--vary", "payload"]).rejects(&["--vary 'payload': no '='", VARY_SYNTAX]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_vary_with_two_fields() {
     let c = Case::new("sw_vary_fields");
-    sweep(&c, &["--vary", "payload=0:2"]).rejects(&["--vary", "payload=0:2", "LO:HI:N"]);
+    sweep(&c, &["--vary", "payload=0:2"]).rejects(&[
+        "--vary 'payload=0:2': the range needs three ':'-separated fields",
+        VARY_SYNTAX,
+    ]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_vary_non_numeric_bound() {
-    let c = Case::new("sw_vary_nan");
-    sweep(&c, &["--vary", "payload=zero:2:9"]).rejects(&["--vary", "zero"]);
+    let c = Case::new("sw_vary_word");
+    sweep(&c, &["--vary", "payload=zero:2:9"]).rejects(&[
+        "--vary 'payload=zero:2:9': LO 'zero' is not a finite number",
+        VARY_SYNTAX,
+    ]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
+fn sweep_vary_nan_bound() {
+    let c = Case::new("sw_vary_nan");
+    sweep(&c, &["--vary", "payload=nan:2:9"])
+        .rejects(&["LO 'nan' is not a finite number", VARY_SYNTAX]);
+}
+
+#[test]
 fn sweep_vary_zero_points() {
     let c = Case::new("sw_vary_n0");
-    sweep(&c, &["--vary", "payload=0:2:0"]).rejects(&["--vary", "payload=0:2:0"]);
+    sweep(&c, &["--vary", "payload=0:2:0"]).rejects(&[
+        "--vary 'payload=0:2:0': N = 0 gives an empty range",
+        VARY_SYNTAX,
+    ]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
+fn sweep_vary_reversed_range() {
+    let c = Case::new("sw_vary_rev");
+    sweep(&c, &["--vary", "payload=2:0:9"]).rejects(&[
+        "--vary 'payload=2:0:9': HI = 0 is below LO = 2",
+        VARY_SYNTAX,
+    ]);
+}
+
+#[test]
 fn sweep_vary_unknown_parameter() {
     let c = Case::new("sw_vary_name");
-    sweep(&c, &["--vary", "bogus=0:2:9"]).rejects(&["--vary", "bogus"]);
+    sweep(&c, &["--vary", "bogus=0:2:9"]).rejects(&[
+        "--vary 'bogus=0:2:9': unknown parameter 'bogus'",
+        "known: payload, mass_scale",
+    ]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
+fn sweep_vary_given_twice() {
+    let c = Case::new("sw_vary_twice");
+    sweep(&c, &["--vary", "payload=0:2:9", "--vary", "payload=0:1:2"])
+        .rejects(&["--vary payload is given twice"]);
+}
+
+#[test]
 fn sweep_shard_beyond_count() {
     let c = Case::new("sw_shard32");
-    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "3/2"]).rejects(&["--shard", "3/2"]);
+    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "3/2"])
+        .rejects(&["--shard '3/2': shard 3 of 2 is out of range", SHARD_SYNTAX]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_shard_zero() {
     let c = Case::new("sw_shard02");
-    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "0/2"]).rejects(&["--shard", "0/2"]);
+    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "0/2"])
+        .rejects(&["--shard '0/2': shard 0 of 2 is out of range", SHARD_SYNTAX]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_shard_syntax() {
     let c = Case::new("sw_shard_syntax");
-    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "half"]).rejects(&["--shard", "half"]);
+    sweep(&c, &["--vary", "payload=0:2:9", "--shard", "half"])
+        .rejects(&["--shard 'half': no '/'", SHARD_SYNTAX]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_zero_threads() {
     let c = Case::new("sw_threads0");
-    sweep(&c, &["--vary", "payload=0:2:9", "--threads", "0"]).rejects(&["--threads", "0"]);
+    sweep(&c, &["--vary", "payload=0:2:9", "--threads", "0"])
+        .rejects(&["--threads 0: expected at least 1 worker thread"]);
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_output_directory_under_a_regular_file() {
     let c = Case::new("sw_out");
     let file = c.write("afile", "x\n");
@@ -1299,5 +1331,47 @@ fn sweep_output_directory_under_a_regular_file() {
         "--out",
         &out,
     ])
-    .rejects(&[&out, "Not a directory"]);
+    .rejects(&[&format!("cannot write {out}"), "Not a directory"]);
+}
+
+#[test]
+fn merge_of_a_directory_that_is_not_a_sweep() {
+    let c = Case::new("mg_notsweep");
+    std::fs::create_dir_all(c.dir.join("plain")).expect("mkdir");
+    let d = c.path("plain");
+    let out = c.path("merged");
+    c.cosim(&["merge", &d, "--out", &out]).rejects(&[
+        "plain/sweep-meta.json",
+        "No such file",
+        "is this a sweep output directory?",
+    ]);
+}
+
+#[test]
+fn merge_with_a_shard_missing() {
+    let c = Case::new("mg_missing");
+    // One shard of a two-case sweep of a 0.05 s scenario; merging it alone leaves a case out.
+    let s = c.scenario("scenario.json", |_| {});
+    let shard = c.path("shard1");
+    let o = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args([
+            "sweep",
+            "--scenario",
+            &s,
+            "--vary",
+            "payload=0:2:2",
+            "--shard",
+            "1/2",
+            "--out",
+            &shard,
+        ])
+        .current_dir(&c.dir)
+        .output()
+        .expect("cosim runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = c.path("merged");
+    c.cosim(&["merge", &shard, "--out", &out]).rejects(&[
+        "merge: 1 of 2 cases are missing",
+        "run the missing shards or --resume them",
+    ]);
 }

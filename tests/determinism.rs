@@ -1,8 +1,8 @@
-//! Determinism: the same scenario gives bit-identical outputs run to run (and, once `cosim
-//! sweep` lands, across thread counts). Nothing in a run is random or time-dependent: the
-//! controller and MuJoCo are deterministic for a given build, and `summary.json` holds no
-//! timestamps, durations or output paths (the CSV-writing and figure timings are printed, not
-//! stored), so whole files are compared byte for byte, nothing removed.
+//! Determinism: the same scenario gives bit-identical outputs run to run, and a sweep gives
+//! bit-identical tables with 1 and 2 worker threads. Nothing in a run is random or
+//! time-dependent: the controller and MuJoCo are deterministic for a given build, and
+//! `summary.json` holds no timestamps, durations or output paths (the CSV-writing and figure
+//! timings are printed, not stored), so whole files are compared byte for byte, nothing removed.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -48,11 +48,25 @@ fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     out
 }
 
-fn assert_same_tree(a: &Path, b: &Path) {
+/// Byte-for-byte equality of two output trees, except for the files in `journals`: append-only
+/// logs written in completion order, which must hold the same lines in any order.
+fn assert_same_tree(a: &Path, b: &Path, journals: &[&str]) {
     let (ta, tb) = (tree(a), tree(b));
     let names = |t: &[(PathBuf, Vec<u8>)]| t.iter().map(|(p, _)| p.clone()).collect::<Vec<_>>();
     assert_eq!(names(&ta), names(&tb), "different files");
     for ((p, x), (_, y)) in ta.iter().zip(&tb) {
+        if journals.iter().any(|j| p == Path::new(j)) {
+            let lines = |b: &[u8]| {
+                let mut l: Vec<String> = String::from_utf8_lossy(b)
+                    .lines()
+                    .map(str::to_string)
+                    .collect();
+                l.sort();
+                l
+            };
+            assert_eq!(lines(x), lines(y), "{} holds different lines", p.display());
+            continue;
+        }
         if x != y {
             let line = String::from_utf8_lossy(x)
                 .lines()
@@ -88,7 +102,7 @@ fn run_twice(name: &str, extra: &[&str]) {
         "a full 12 s log was written"
     );
     assert!(files.iter().any(|(p, _)| p == Path::new("summary.json")));
-    assert_same_tree(&a, &b);
+    assert_same_tree(&a, &b, &[]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -103,7 +117,6 @@ fn analytic_plant_is_bit_identical_run_to_run() {
 }
 
 #[test]
-#[ignore = "needs cosim sweep"]
 fn sweep_is_bit_identical_across_thread_counts() {
     let dir = temp_dir("sweep");
     let scenario = format!("{ROOT}/scenarios/paper.json");
@@ -127,7 +140,17 @@ fn sweep_is_bit_identical_across_thread_counts() {
         );
         outs.push(out);
     }
-    assert!(!tree(&outs[0]).is_empty());
-    assert_same_tree(&outs[0], &outs[1]);
+    let files = tree(&outs[0]);
+    for f in ["sweep.csv", "sweep.json", "cases.jsonl"] {
+        assert!(
+            files
+                .iter()
+                .any(|(p, x)| p == Path::new(f) && !x.is_empty()),
+            "{f} written"
+        );
+    }
+    // cases.jsonl is the resume journal, appended as cases finish, so its order follows the
+    // scheduling; the tables are sorted by case and must match byte for byte.
+    assert_same_tree(&outs[0], &outs[1], &["cases.jsonl"]);
     let _ = std::fs::remove_dir_all(&dir);
 }

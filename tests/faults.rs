@@ -210,17 +210,11 @@ impl Aborted {
     }
 }
 
-/// The same f64s, one from the CSV (parsed exactly by `str::parse`), one from summary.json
-/// (written shortest-round-trip, but read back by serde_json's default float parser, which
-/// without its `float_roundtrip` feature may land one ulp off): equal to 2 ulps.
+/// The same f64s, one from the CSV, one from summary.json: both are written shortest
+/// round-trip and read back exactly (`str::parse`, and serde_json with the crate's
+/// `float_roundtrip` feature), so they must be bit-identical.
 fn assert_same(csv: &[f64], json: &[f64]) {
-    assert_eq!(csv.len(), json.len());
-    for (a, b) in csv.iter().zip(json) {
-        assert!(
-            (a - b).abs() <= 2.0 * f64::EPSILON * a.abs(),
-            "{csv:?} vs {json:?}"
-        );
-    }
+    assert_eq!(csv, json);
 }
 
 /// The abort time is k · 0.001 for the tick k where it stopped: equal to the decimal literal up

@@ -576,7 +576,7 @@ fn print_runs(set: &RunSet) {
         if let Some(a) = &s.analysis {
             if let Some(ri) = &a.realized_impedance {
                 row(
-                    &format!("realized stiffness x, y (N/m) [Gd]"),
+                    "realized stiffness x, y (N/m) [Gd]",
                     format!(
                         "{:.2}, {:.2} [{}, {}]",
                         ri.stiffness[0],
