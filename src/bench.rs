@@ -93,7 +93,7 @@ impl Default for BenchOptions {
             sweep_steps: 3_000,
             sweep_reps: 3,
             threads: 0,
-            micro_calls: 200_000,
+            micro_calls: 100_000,
         }
     }
 }
@@ -168,14 +168,31 @@ pub struct LoopReport {
     pub full_us_per_step: f64,
     /// Median over repetitions of full / bare (each full run against the bare run just before it).
     pub full_over_bare: f64,
-    /// What the harness adds per step (median full − median bare), µs.
+    /// What the full loop adds per step (median full − median bare), µs.
     pub harness_us_per_step: f64,
+    /// Median time per step of the bare loop with the scenario's external forces held in
+    /// `xfrc_applied` (MuJoCo then maps them to joint torques inside every `mj_step`, at every
+    /// RK4 stage), µs.
+    pub bare_force_us_per_step: f64,
+    /// Of `harness_us_per_step`, what MuJoCo itself spends applying the forces
+    /// (bare_force − bare), µs.
+    pub mujoco_force_us_per_step: f64,
+    /// Of `harness_us_per_step`, what the Rust side costs (full − bare_force): controller,
+    /// kinematics, force profiles, logging, per-run set-up and post-pass, µs.
+    pub rust_us_per_step: f64,
+    /// Median over repetitions of full / bare_force: the harness against MuJoCo doing the same
+    /// physics.
+    pub full_over_bare_force: f64,
     /// Spread of the bare loop, µs per step.
     pub bare_us_per_step_spread: Spread,
+    /// Spread of the bare loop with forces, µs per step.
+    pub bare_force_us_per_step_spread: Spread,
     /// Spread of the full loop, µs per step.
     pub full_us_per_step_spread: Spread,
     /// Spread of the ratio.
     pub full_over_bare_spread: Spread,
+    /// Spread of full / bare_force.
+    pub full_over_bare_force_spread: Spread,
     /// The target: full / bare at most this.
     pub target_full_over_bare_max: f64,
 }
@@ -248,14 +265,14 @@ pub struct SweepReport {
 pub struct SetupReport {
     /// The model's `<size>` element, as written (None if it has none).
     pub size_element: Option<String>,
-    /// `mj_makeData` + `mj_deleteData` with the model as shipped, µs (median).
+    /// `mj_makeData` with the model as shipped, right after a whole sweep case, µs (median).
     pub data_make_us_sized: f64,
     /// The same with the `<size>` element removed (MuJoCo 2.2's default stack), µs (median).
     pub data_make_us_default: f64,
     /// `mj_resetData` on existing data (the alternative to making data per case), µs (median).
     pub data_reset_us: f64,
-    /// A one-tick [`cosim::run`]: all its fixed cost (mjData, controller, log, post-pass) plus
-    /// one step, shipped model, µs (median).
+    /// A one-tick [`cosim::run`] right after a whole sweep case: all its fixed cost (mjData,
+    /// controller, log, post-pass) plus one step, shipped model, µs (median).
     pub run_fixed_us_sized: f64,
     /// The same with MuJoCo's default `<size>`, µs (median).
     pub run_fixed_us_default: f64,
@@ -370,7 +387,12 @@ fn resolve_with(
 }
 
 /// The bare loop: data for the model at the scenario's initial state, then `steps` × mj_step.
-fn bare_loop(r: &Resolved, steps: usize) -> Result<f64, BenchError> {
+///
+/// With `forces`, the scenario's forces that act on a body are held in `xfrc_applied` at their
+/// value at the end of the run (what MuJoCo then does with them inside `mj_step` is part of the
+/// physics the full loop asks for, not of the harness). Forces without a body are applied by
+/// the harness itself each step and are left out here.
+fn bare_loop(r: &Resolved, steps: usize, forces: bool) -> Result<f64, BenchError> {
     let model = &r.model;
     let t = Instant::now();
     let mut data = Data::new(model)?;
@@ -380,6 +402,17 @@ fn bare_loop(r: &Resolved, steps: usize) -> Result<f64, BenchError> {
             usize::try_from(model.jnt_qposadr()[j]).map_err(|_| other("negative qpos address"))?;
         data.qpos_mut()[adr] = r.q0[l];
         data.qvel_mut()[dof] = r.qd0[l];
+    }
+    if forces {
+        let t_end = steps as f64 * r.physics_dt;
+        for f in &r.forces {
+            if let Some(b) = f.body {
+                let v = f.spec.profile.at(t_end);
+                let row = &mut data.xfrc_applied_mut()[b];
+                row[0] += v.x;
+                row[1] += v.y;
+            }
+        }
     }
     data.forward()?;
     for _ in 0..steps {
@@ -403,18 +436,32 @@ fn full_loop(r: &Resolved) -> Result<f64, BenchError> {
     Ok(s)
 }
 
+/// Seconds per run of the bare loop, the bare loop with forces and the full loop.
+#[derive(Default)]
+struct LoopSamples {
+    bare: Vec<f64>,
+    bare_force: Vec<f64>,
+    full: Vec<f64>,
+}
+
 fn loop_report(
     integrator: Integrator,
     r: &Resolved,
     steps: usize,
-    bare: &[f64],
-    full: &[f64],
+    samples: &LoopSamples,
     target: f64,
 ) -> LoopReport {
     let per_step = |v: &[f64]| -> Vec<f64> { v.iter().map(|s| s * 1e6 / steps as f64).collect() };
-    let (b, f) = (per_step(bare), per_step(full));
-    let ratio: Vec<f64> = f.iter().zip(&b).map(|(f, b)| f / b).collect();
-    let (bs, fs, rs) = (Spread::of(&b), Spread::of(&f), Spread::of(&ratio));
+    let (b, bf, f) = (
+        per_step(&samples.bare),
+        per_step(&samples.bare_force),
+        per_step(&samples.full),
+    );
+    let ratio = |num: &[f64], den: &[f64]| -> Vec<f64> {
+        num.iter().zip(den).map(|(n, d)| n / d).collect()
+    };
+    let (bs, bfs, fs) = (Spread::of(&b), Spread::of(&bf), Spread::of(&f));
+    let (rs, rfs) = (Spread::of(&ratio(&f, &b)), Spread::of(&ratio(&f, &bf)));
     LoopReport {
         integrator,
         physics_dt_s: r.physics_dt,
@@ -423,9 +470,15 @@ fn loop_report(
         full_us_per_step: fs.median,
         full_over_bare: rs.median,
         harness_us_per_step: fs.median - bs.median,
+        bare_force_us_per_step: bfs.median,
+        mujoco_force_us_per_step: bfs.median - bs.median,
+        rust_us_per_step: fs.median - bfs.median,
+        full_over_bare_force: rfs.median,
         bare_us_per_step_spread: bs,
+        bare_force_us_per_step_spread: bfs,
         full_us_per_step_spread: fs,
         full_over_bare_spread: rs,
+        full_over_bare_force_spread: rfs,
         target_full_over_bare_max: target,
     }
 }
@@ -654,33 +707,32 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         .iter()
         .map(|&i| resolve_with(&base, path, None, opts.steps, Some(i)))
         .collect::<Result<_, _>>()?;
-    let mut bare = vec![Vec::with_capacity(opts.reps); 2];
-    let mut full = vec![Vec::with_capacity(opts.reps); 2];
+    let mut samples = [LoopSamples::default(), LoopSamples::default()];
     // One untimed round first: page in the code, warm the caches and the allocator.
     for r in &resolved {
-        bare_loop(r, opts.steps)?;
+        bare_loop(r, opts.steps, false)?;
+        bare_loop(r, opts.steps, true)?;
         full_loop(r)?;
     }
     for _ in 0..opts.reps {
         for (k, r) in resolved.iter().enumerate() {
-            bare[k].push(bare_loop(r, opts.steps)?);
-            full[k].push(full_loop(r)?);
+            samples[k].bare.push(bare_loop(r, opts.steps, false)?);
+            samples[k].bare_force.push(bare_loop(r, opts.steps, true)?);
+            samples[k].full.push(full_loop(r)?);
         }
     }
     let euler = loop_report(
         integrators[0],
         &resolved[0],
         opts.steps,
-        &bare[0],
-        &full[0],
+        &samples[0],
         targets_ratio[0],
     );
     let rk4 = loop_report(
         integrators[1],
         &resolved[1],
         opts.steps,
-        &bare[1],
-        &full[1],
+        &samples[1],
         targets_ratio[1],
     );
     drop(resolved);
@@ -802,39 +854,39 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         error,
     })?;
     let one_default = resolve_with(&base, path, Some(&unsized_path), ticks1, None)?;
-    let make = |r: &Resolved| -> Result<f64, BenchError> {
-        const N: usize = 50;
-        let t = Instant::now();
-        for _ in 0..N {
-            drop(black_box(Data::new(&r.model)?));
-        }
-        Ok(t.elapsed().as_secs_f64() * 1e6 / N as f64)
+    let long = resolve_with(&base, path, None, opts.sweep_steps, None)?;
+    let long_default = resolve_with(&base, path, Some(&unsized_path), opts.sweep_steps, None)?;
+    // Each fixed cost is timed right after a whole case, as a sweep worker meets it: the
+    // previous case's log and mjData were just freed, so what the allocator hands out next
+    // may have to be faulted in again. A tight loop of makes alone would reuse warm memory
+    // and look cheaper than it is.
+    let make = |r: &Resolved, before: &Resolved| -> Result<f64, BenchError> {
+        full_loop(before)?;
+        let (s, d) = seconds(|| Data::new(&r.model));
+        drop(d?);
+        Ok(s * 1e6)
     };
-    let fixed = |r: &Resolved| -> Result<f64, BenchError> {
-        const N: usize = 20;
-        let t = Instant::now();
-        for _ in 0..N {
-            full_loop(r)?;
-        }
-        Ok(t.elapsed().as_secs_f64() * 1e6 / N as f64)
+    let fixed = |r: &Resolved, before: &Resolved| -> Result<f64, BenchError> {
+        full_loop(before)?;
+        Ok(full_loop(r)? * 1e6)
     };
     let (mut ms, mut md, mut fs, mut fd, mut rs) = (vec![], vec![], vec![], vec![], vec![]);
     let mut data = Data::new(&one.model)?;
-    make(&one)?;
-    make(&one_default)?;
     for _ in 0..micro_reps {
-        ms.push(make(&one)?);
-        md.push(make(&one_default)?);
-        fs.push(fixed(&one)?);
-        fd.push(fixed(&one_default)?);
+        ms.push(make(&one, &long)?);
+        md.push(make(&one_default, &long_default)?);
+        fs.push(fixed(&one, &long)?);
+        fd.push(fixed(&one_default, &long_default)?);
+        const RESETS: usize = 200;
         let (s, ()) = seconds(|| {
-            for _ in 0..1000 {
+            for _ in 0..RESETS {
                 data.reset();
             }
         });
-        rs.push(s * 1e3);
+        rs.push(s * 1e6 / RESETS as f64);
     }
     drop(data);
+    drop((long, long_default));
     let (ms, md) = (Spread::of(&ms), Spread::of(&md));
     let (fs, fd) = (Spread::of(&fs).median, Spread::of(&fd).median);
     let case_us = case_ms * 1e3;
@@ -973,6 +1025,13 @@ impl BenchReport {
             );
             row(
                 &mut s,
+                "  bare loop + the scenario's xfrc_applied",
+                l.bare_force_us_per_step,
+                Some(&l.bare_force_us_per_step_spread),
+                "µs/step",
+            );
+            row(
+                &mut s,
                 "  full co-simulation loop",
                 l.full_us_per_step,
                 Some(&l.full_us_per_step_spread),
@@ -980,8 +1039,22 @@ impl BenchReport {
             );
             row(
                 &mut s,
-                "  harness cost (full − bare)",
+                "  full − bare",
                 l.harness_us_per_step,
+                None,
+                "µs/step",
+            );
+            row(
+                &mut s,
+                "    of which MuJoCo applying the force",
+                l.mujoco_force_us_per_step,
+                None,
+                "µs/step",
+            );
+            row(
+                &mut s,
+                "    of which the Rust harness",
+                l.rust_us_per_step,
                 None,
                 "µs/step",
             );
@@ -990,6 +1063,13 @@ impl BenchReport {
                 &format!("  full / bare (target ≤ {})", l.target_full_over_bare_max),
                 l.full_over_bare,
                 Some(&l.full_over_bare_spread),
+                "×",
+            );
+            row(
+                &mut s,
+                "  full / (bare + force)",
+                l.full_over_bare_force,
+                Some(&l.full_over_bare_force_spread),
                 "×",
             );
         }
@@ -1070,14 +1150,14 @@ impl BenchReport {
         );
         row(
             &mut s,
-            "  mj_makeData + delete, shipped",
+            "  mj_makeData after a case, shipped",
             u.data_make_us_sized,
             Some(&u.data_make_us_sized_spread),
             "µs",
         );
         row(
             &mut s,
-            "  mj_makeData + delete, default size",
+            "  mj_makeData after a case, default size",
             u.data_make_us_default,
             Some(&u.data_make_us_default_spread),
             "µs",
@@ -1085,14 +1165,14 @@ impl BenchReport {
         row(&mut s, "  mj_resetData", u.data_reset_us, None, "µs");
         row(
             &mut s,
-            "  one-tick cosim::run, shipped",
+            "  one-tick cosim::run after a case, shipped",
             u.run_fixed_us_sized,
             None,
             "µs",
         );
         row(
             &mut s,
-            "  one-tick cosim::run, default size",
+            "  one-tick cosim::run after a case, default",
             u.run_fixed_us_default,
             None,
             "µs",
@@ -1131,6 +1211,11 @@ impl BenchReport {
                 if t.holds { "holds" } else { "MISSED" }
             );
         }
+        let _ = writeln!(
+            s,
+            "  {:<42} {:>12}  {:<22} cargo test --release --test alloc",
+            "heap allocations per step", "0", "= 0"
+        );
         let _ = write!(s, "\n(total {:.1} s)", self.total_s);
         s
     }

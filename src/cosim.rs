@@ -39,12 +39,13 @@ pub enum PlantKind {
 #[non_exhaustive]
 pub enum SetupError {
     /// The controller rejected its configuration or the initial state.
-    #[error("{}: controller: {source}", .path.display())]
+    // The cause is part of the message (not `source()`), so `{:#}` does not print it twice.
+    #[error("{}: controller: {error}", .path.display())]
     Controller {
         /// Scenario file.
         path: std::path::PathBuf,
         /// Why.
-        source: ControlError,
+        error: ControlError,
     },
     /// Anything else (chain size, MuJoCo at the initial state).
     #[error("{0}")]
@@ -141,9 +142,9 @@ fn run_n<const N: usize, const R: usize>(
         &q0,
         &qd0,
     )
-    .map_err(|source| SetupError::Controller {
+    .map_err(|error| SetupError::Controller {
         path: resolved.path.clone(),
-        source,
+        error,
     })?;
     match kind {
         PlantKind::Mujoco => {
@@ -239,10 +240,13 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
     let sc = &resolved.scenario;
     let delay = sc.delay_ticks;
     let mut delay_line: Vec<VecN<N>> = vec![VecN::<N>::zeros(); delay + 1];
-    let limit: Option<VecN<N>> = resolved
+    // No limit is an infinite one: one code path, and no branch on an unset value.
+    let limit: VecN<N> = resolved
         .torque_limit
         .as_ref()
-        .map(|l| VecN::<N>::from_column_slice(l));
+        .map_or(VecN::<N>::repeat(f64::INFINITY), |l| {
+            VecN::<N>::from_column_slice(l)
+        });
     let mut rng = ChaCha8Rng::seed_from_u64(sc.noise.seed);
     let noisy = !sc.noise.is_none();
     let mut observer = match sc.measurement {
@@ -379,9 +383,10 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
                 let req = (eq - base).norm();
                 let reason = if req > reach {
                     format!(
-                        "the impedance target left the workspace: its equilibrium x0 + Gd⁻¹ f = [{:.3}, {:.3}] m is {req:.3} m from the base, beyond the arm's reach of {reach:.3} m; the ideal trajectory x_imp was {rimp:.3} m from the base when the controller stopped: {e}",
-                        eq.x,
-                        eq.y,
+                        "the impedance target left the workspace: its equilibrium x0 + Gd⁻¹ f = [{}, {}] m is {} m from the base, beyond the arm's reach of {reach:.3} m; the ideal trajectory x_imp was {rimp:.3} m from the base when the controller stopped: {e}",
+                        metres(eq.x),
+                        metres(eq.y),
+                        metres(req),
                         rimp = (ideal.x - base).norm()
                     )
                 } else {
@@ -413,10 +418,8 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         if delay == 0 {
             applied = out.tau;
         }
-        if let Some(l) = &limit {
-            for i in 0..N {
-                applied[i] = applied[i].clamp(-l[i], l[i]);
-            }
+        for i in 0..N {
+            applied[i] = applied[i].clamp(-limit[i], limit[i]);
         }
         plant.set_torque(&applied);
         tau_applied = applied;
@@ -514,6 +517,16 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         poses,
         abort,
         n: N,
+    }
+}
+
+/// A length for a message: fixed-point normally, scientific when absurdly large (a 1e307 N
+/// force would otherwise print 300 digits).
+fn metres(v: f64) -> String {
+    if v.abs() < 1e6 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.3e}")
     }
 }
 

@@ -157,7 +157,8 @@ pub fn summarize(resolved: &Resolved, out: &RunOutput, plant: PlantKind) -> Summ
     let t = col(out, "t");
     let rows = t.len();
     let dtc = resolved.control_dt();
-    let transient = (0.1 * resolved.scenario.duration).min(1.0);
+    // Rounded to the microsecond so reports print 0.005, not 0.005000000000000001.
+    let transient = ((0.1 * resolved.scenario.duration).min(1.0) * 1e6).round() / 1e6;
     let after = t.iter().position(|&ti| ti >= transient).unwrap_or(rows);
     let e = pair(out, "e_x", "e_y");
     let w = pair(out, "w_x", "w_y");

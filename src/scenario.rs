@@ -338,17 +338,39 @@ pub enum ScenarioError {
 
 /// Parses JSON text into `T`, naming the field path of any error.
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner().to_string();
-        if path.is_empty() || path == "." {
-            inner
+    let message = |e: serde_json::Error, path: &str| {
+        let mut m = if path.is_empty() || path == "." {
+            e.to_string()
         } else {
-            format!("{path}: {inner}")
+            format!("{path}: {e}")
+        };
+        if let Some(hint) = crate::analytic::params::json_number_hint(text, &e) {
+            m.push_str("; ");
+            m.push_str(hint);
         }
-    })
+        m
+    };
+    if text.trim().is_empty() {
+        return Err("the file is empty; expected a JSON scenario object".to_string());
+    }
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        // A syntax error inside a map ends the path in `?` (no key read yet): drop it.
+        let path = e.path().to_string();
+        let path = path.trim_end_matches('?').trim_end_matches('.').to_string();
+        message(e.into_inner(), &path)
+    })?;
+    // Trailing text after the object (what `serde_json::from_str` rejects).
+    de.end().map_err(|e| message(e, ""))?;
+    Ok(value)
 }
+
+/// Marks a `load_plant` error that belongs to `plant.tip_site`.
+const TIP_SITE_MARK: &str = "\u{0}tip_site:";
+
+/// Longest run the harness accepts, in control ticks: the log is reserved up front, and 5e7
+/// ticks (14 h at 1 ms) of a 3-joint arm already take 19 GB.
+pub const MAX_TICKS: usize = 50_000_000;
 
 impl Scenario {
     /// Reads and parses a scenario file (range checks happen in [`Scenario::resolve`]).
@@ -577,6 +599,10 @@ impl Scenario {
         if let Some(i) = self.integrator {
             model.set_integrator(i);
         }
+        // A missing end-effector site is the scenario's `plant.tip_site`, not the model's fault.
+        if let Err(e) = model.id(ObjKind::Site, &self.plant.tip_site) {
+            return Err(format!("{TIP_SITE_MARK}{e}"));
+        }
         let nominal = from_mjcf(&model, &self.plant.tip_site).map_err(|e| e.to_string())?;
         self.plant_perturbation.apply_to_model(&mut model, &nominal);
         let plant = from_mjcf(&model, &self.plant.tip_site).map_err(|e| e.to_string())?;
@@ -616,7 +642,15 @@ impl Scenario {
         };
         let model_err = |e: &dyn std::fmt::Display| ScenarioError::Model {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message: {
+                let m = e.to_string();
+                let shown = model_path.display().to_string();
+                if m.contains(&shown) {
+                    m
+                } else {
+                    format!("{shown}: {m}")
+                }
+            },
         };
         let physics_dt_spec = self.physics_dt;
         if let Some(dt) = physics_dt_spec
@@ -637,9 +671,13 @@ impl Scenario {
             .map_err(|m| invalid("controller_perturbation", m))?;
 
         // The nominal chain (before any perturbation) is what "from-mjcf" gives the controller.
-        let (model, nominal, plant_chain) = self
-            .load_plant(&model_path, cache)
-            .map_err(|e| model_err(&e))?;
+        let (model, nominal, plant_chain) =
+            self.load_plant(&model_path, cache).map_err(|e| {
+                match e.strip_prefix(TIP_SITE_MARK) {
+                    Some(m) => invalid("plant.tip_site", format!("{}: {m}", model_path.display())),
+                    None => model_err(&e),
+                }
+            })?;
         let physics_dt = model.timestep();
         let control_period = self.control_period.unwrap_or(physics_dt);
         if !(control_period.is_finite() && control_period > 0.0) {
@@ -659,7 +697,17 @@ impl Scenario {
             ));
         }
         let control_every = control_every as usize;
-        let ticks = (self.duration / control_period).round() as usize;
+        let ticks_f = (self.duration / control_period).round();
+        if ticks_f > MAX_TICKS as f64 {
+            return Err(invalid(
+                "duration",
+                format!(
+                    "{:e} s is {ticks_f:e} control ticks of {control_period} s; at most {MAX_TICKS} are supported (the log is reserved in memory before the run)",
+                    self.duration
+                ),
+            ));
+        }
+        let ticks = ticks_f as usize;
         if ticks == 0 {
             return Err(invalid(
                 "duration",

@@ -84,6 +84,9 @@ pub enum SweepError {
     /// The base scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
+    /// The output directory cannot be used (the message names it).
+    #[error("{0}")]
+    Output(String),
     /// Reading or writing results failed.
     #[error("{}: {message}", .path.display())]
     Io {
@@ -568,10 +571,7 @@ pub fn run_sweep(req: &SweepRequest) -> Result<SweepOutcome, SweepError> {
     let base = Scenario::from_file(&req.scenario)?;
     // Resolve the base once so a broken scenario fails before any case runs.
     base.clone().resolve(&req.scenario, None)?;
-    crate::output::ensure_writable_dir(&req.out).map_err(|e| SweepError::Io {
-        path: req.out.clone(),
-        message: e.to_string(),
-    })?;
+    crate::output::ensure_writable_dir(&req.out).map_err(|e| SweepError::Output(e.to_string()))?;
     let cases = grid(&req.vary);
     let meta = SweepMeta {
         scenario: req.scenario.display().to_string(),
@@ -734,10 +734,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         )));
     }
     meta.shard = None;
-    crate::output::ensure_writable_dir(out).map_err(|e| SweepError::Io {
-        path: out.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    crate::output::ensure_writable_dir(out).map_err(|e| SweepError::Output(e.to_string()))?;
     let rows: Vec<CaseRow> = rows.into_values().collect();
     let mp = out.join("sweep-meta.json");
     std::fs::write(&mp, serde_json::to_string_pretty(&meta).unwrap_or_default())

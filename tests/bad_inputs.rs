@@ -14,8 +14,7 @@
 //!   like a successful run.
 //!
 //! Groups: MJCF files, controller-model JSON, scenario JSON, command line, and the arguments of
-//! `cosim sweep` / `cosim merge`. Two cases are ignored until the lead's fix in src/scenario.rs
-//! (see their `ignore` reasons).
+//! `cosim sweep` / `cosim merge`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -145,13 +144,6 @@ fn files_named(dir: &Path, names: &[&str], found: &mut Vec<PathBuf>) {
 }
 
 impl Run {
-    /// The error chain currently prints one cause twice: skip only that check, with the reason
-    /// (the lead's fix pending). Every other assertion still applies.
-    fn repeat_pending(mut self, _reason: &str) -> Run {
-        self.repeat_ok = true;
-        self
-    }
-
     /// Asserts everything the corpus demands of a rejected input (module docs) and that stderr
     /// contains each of `needles`.
     fn rejects(self, needles: &[&str]) {
@@ -655,8 +647,10 @@ fn scenario_missing_file() {
 fn scenario_empty_file() {
     let c = Case::new("sc_empty");
     let s = c.write("scenario.json", "");
-    c.run_scenario(&s)
-        .rejects(&["scenario.json", "EOF while parsing a value"]);
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "the file is empty; expected a JSON scenario object",
+    ]);
 }
 
 #[test]
@@ -739,7 +733,6 @@ fn scenario_duration_shorter_than_one_period() {
 }
 
 #[test]
-#[ignore = "lead: src/scenario.rs resolve() needs an upper bound on the tick count (now a capacity-overflow panic in TimeSeries::with_capacity)"]
 fn scenario_absurd_duration() {
     let c = Case::new("sc_hugedur");
     let s = c.scenario("scenario.json", |v| v["duration"] = json!(1e300));
@@ -820,28 +813,20 @@ fn scenario_negative_target_stiffness() {
     ]);
 }
 
-const REPEAT: &str = "src/cosim.rs SetupError::Controller names its field `source`";
-
 #[test]
 fn scenario_zero_task_gain() {
     let c = Case::new("sc_kp0");
     let s = c.scenario("scenario.json", |v| v["controller"]["kp_ctrl"] = json!(0));
-    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
-        "scenario.json",
-        "kp_ctrl",
-        "0: expected a finite gain > 0",
-    ]);
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "kp_ctrl", "0: expected a finite gain > 0"]);
 }
 
 #[test]
 fn scenario_negative_null_space_damping() {
     let c = Case::new("sc_kvneg");
     let s = c.scenario("scenario.json", |v| v["controller"]["kv"] = json!(-344));
-    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
-        "scenario.json",
-        "kv",
-        "-344: expected a finite gain > 0",
-    ]);
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "kv", "-344: expected a finite gain > 0"]);
 }
 
 #[test]
@@ -850,7 +835,7 @@ fn scenario_negative_posture_stiffness_entry() {
     let s = c.scenario("scenario.json", |v| {
         v["controller"]["kq"] = json!([100, -1, 100]);
     });
-    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+    c.run_scenario(&s).rejects(&[
         "scenario.json",
         "kq",
         "diagonal entry 1 = -1",
@@ -864,7 +849,7 @@ fn scenario_zero_damping_factor() {
     let s = c.scenario("scenario.json", |v| {
         v["controller"]["singularity"] = json!({"policy": "damp", "lambda": 0});
     });
-    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+    c.run_scenario(&s).rejects(&[
         "scenario.json",
         "singularity.lambda",
         "0: expected a finite damping factor > 0",
@@ -877,7 +862,7 @@ fn scenario_posture_of_the_wrong_length() {
     let s = c.scenario("scenario.json", |v| {
         v["controller"]["posture"] = json!([0, 0])
     });
-    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+    c.run_scenario(&s).rejects(&[
         "scenario.json",
         "posture",
         "expected 3 joint angles for a 3-joint arm, got 2",
@@ -888,7 +873,7 @@ fn scenario_posture_of_the_wrong_length() {
 fn scenario_singular_initial_configuration() {
     let c = Case::new("sc_stretched");
     let s = c.scenario("scenario.json", |v| v["initial"] = json!({"q": [0, 0, 0]}));
-    c.run_scenario(&s).repeat_pending(REPEAT).rejects(&[
+    c.run_scenario(&s).rejects(&[
         "scenario.json",
         "controller",
         "singular configuration at q = [0, 0, 0] rad",
@@ -1100,7 +1085,6 @@ fn scenario_duplicate_variant_labels() {
 }
 
 #[test]
-#[ignore = "lead: src/scenario.rs parse_json() accepts trailing text after the object (call de.end())"]
 fn scenario_trailing_text() {
     let c = Case::new("sc_trailing");
     let text = std::fs::read_to_string(c.scenario("base.json", |_| {})).unwrap();

@@ -259,6 +259,7 @@ fn controller_model_with_other_joint_count_is_rejected() {
         e.contains("controller_model") && e.contains("4 joints") && e.contains("has 3"),
         "{e}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
