@@ -6,8 +6,7 @@
 # and fails unless every run reports zero definite leaks and zero memcheck errors (invalid
 # reads/writes, uses of uninitialised values, bad frees). "Still reachable" blocks (MuJoCo's and
 # the Rust runtime's process-lifetime allocations) and "possibly lost" ones are reported but do
-# not fail the check. scripts/valgrind.supp lists the one suppressed report (an optimiser
-# artefact, explained there); the summary line shows how many errors it suppressed.
+# not fail the check. Nothing is suppressed.
 #
 # Installs valgrind with apt-get when it is missing (as root, or through sudo), like
 # scripts/install-deps.sh. Honours CARGO_TARGET_DIR.
@@ -45,7 +44,7 @@ check() {
   # --error-exitcode: any memcheck error or definite leak makes valgrind exit 1 (the runs
   # themselves complete and exit 0).
   if valgrind --leak-check=full --errors-for-leak-kinds=definite --error-exitcode=1 \
-      --suppressions=scripts/valgrind.supp --log-file="$log" "$bin" "$@" > "$tmp/$name.out" 2>&1; then
+      --log-file="$log" "$bin" "$@" > "$tmp/$name.out" 2>&1; then
     echo "   ok"
   else
     echo "   FAILED (exit $?); valgrind log follows" >&2
