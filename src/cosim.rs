@@ -10,12 +10,13 @@
 //! singularity, or an ideal impedance trajectory that leaves the workspace stops the run; the
 //! rows logged up to that moment are kept and the summary says when and why.
 
-use nalgebra::{SMatrix, Vector2};
+use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::analytic::{PlanarChain, VecN};
 use crate::control::controller::ImpedanceController;
 use crate::control::observer::MomentumObserver;
+use crate::control::task::tip_force_equivalent;
 use crate::control::{ControlError, IdealImpedance, ImpedanceTarget};
 use crate::log::TimeSeries;
 use crate::plant::{AnalyticPlant, MujocoPlant, Plant};
@@ -166,21 +167,6 @@ fn force_values(forces: &[ResolvedForce], t: f64, out: &mut [Vector2<f64>; MAX_F
     for (o, f) in out.iter_mut().zip(forces) {
         *o = f.spec.profile.at(t);
     }
-}
-
-/// The paper's fe: the tip-equivalent force of all external torque, −J#ᵀ τe, with the
-/// controller's own model (J# = M⁻¹ Jᵀ (J M⁻¹ Jᵀ)⁻¹).
-fn tip_equivalent<const N: usize>(
-    chain: &PlanarChain<N>,
-    q: &VecN<N>,
-    tau_e: &VecN<N>,
-) -> Option<Vector2<f64>> {
-    let m = chain.mass_matrix(q);
-    let j = chain.jacobian(q);
-    let minv = m.cholesky()?.inverse();
-    let lam: SMatrix<f64, 2, 2> = (j * minv * j.transpose()).try_inverse()?;
-    let jsharp = minv * j.transpose() * lam;
-    Some(-(jsharp.transpose() * tau_e))
 }
 
 fn drive<const N: usize, const R: usize, P: Plant<N>>(
@@ -361,9 +347,10 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         };
         let f_filter = match filter {
             FilterForce::Tip => f_tip_m,
-            FilterForce::All => match tip_equivalent(ctrl_chain, &q_m, &tau_e_m) {
-                Some(f) => f,
-                None => {
+            // The paper's fe: −J#ᵀ τe with the controller's own model.
+            FilterForce::All => match tip_force_equivalent(ctrl_chain, &q_m, &(-tau_e_m)) {
+                Ok(f) => f,
+                Err(_) => {
                     abort = Some(stop(
                         t,
                         "controller model: J M⁻¹ Jᵀ is singular".to_string(),

@@ -410,12 +410,8 @@ fn predicted_error<const N: usize>(r: &Resolved, q: &VecN<N>) -> Option<f64> {
     let plant = PlanarChain::<N>::new(&r.plant_chain.params).ok()?;
     let ctrl = PlanarChain::<N>::new(&r.controller_params).ok()?;
     let dg = plant.gravity_torque(q) - ctrl.gravity_torque(q);
-    let m = ctrl.mass_matrix(q);
-    let j = ctrl.jacobian(q);
-    let minv = m.try_inverse()?;
-    let mx = (j * minv * j.transpose()).try_inverse()?;
-    let jsharp = minv * j.transpose() * mx;
-    let f_u: Vector2<f64> = -(jsharp.transpose() * dg);
+    // The missing torque dg acts like an external torque τe = dg on the load side.
+    let f_u: Vector2<f64> = crate::control::task::tip_force_equivalent(&ctrl, q, &(-dg)).ok()?;
     let kp = r
         .scenario
         .controller

@@ -40,7 +40,7 @@
 //! Everything lives on the stack; [`MomentumObserver::update`] does not allocate on its success
 //! path.
 
-use nalgebra::{Cholesky, Matrix2, Vector2};
+use nalgebra::Vector2;
 
 use super::ControlError;
 use crate::analytic::{PlanarChain, VecN};
@@ -202,27 +202,7 @@ impl<const N: usize> MomentumObserver<N> {
     /// [`ControlError::NotPositiveDefinite`] when M or `J M⁻¹ Jᵀ` cannot be factorised (a
     /// kinematic singularity), [`ControlError::NonFinite`] for a non-finite q.
     pub fn tip_force_estimate(&self, q: &VecN<N>) -> Result<Vector2<f64>, ControlError> {
-        check_finite("input q", q, q)?;
-        let not_pd = |what| ControlError::NotPositiveDefinite {
-            what,
-            q: q.as_slice().to_vec(),
-        };
-        let m = self.chain.mass_matrix(q);
-        let j = self.chain.jacobian(q);
-        let chol_m = Cholesky::new(m).ok_or_else(|| not_pd("M(q)"))?;
-        let minv_jt = chol_m.solve(&j.transpose());
-        let lambda_inv: Matrix2<f64> = j * minv_jt;
-        let chol_l = Cholesky::new(lambda_inv).ok_or_else(|| not_pd("J M⁻¹ Jᵀ"))?;
-        // J#ᵀ r = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ r, and J M⁻¹ r = (M⁻¹ Jᵀ)ᵀ r since M is symmetric.
-        let f = chol_l.solve(&(minv_jt.transpose() * self.r));
-        if f.iter().all(|v| v.is_finite()) {
-            Ok(f)
-        } else {
-            Err(ControlError::NonFinite {
-                what: "tip force estimate J#ᵀ r",
-                q: q.as_slice().to_vec(),
-            })
-        }
+        super::task::tip_force_equivalent(&self.chain, q, &self.r)
     }
 
     /// The bandwidths K_O, 1/s.
