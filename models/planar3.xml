@@ -16,11 +16,13 @@
     act on: MuJoCo applies xfrc_applied at a body's centre of mass, so each carries an explicit
     1e-6 kg inertial at its own origin. `cosim verify` folds them into their links exactly; the
     Table I controller model ignores them (2e-6 kg against 20 kg).
-  - <size nstack> keeps each mjData small (2.2's default reserves ~10 MB per data).
+  - <size nstack njmax nconmax> keeps each mjData small: 2.2's default reserves ~10 MB of
+    stack and zeroes ~2 MB of constraint arrays per data (20 rows cover the dry-friction rows a
+    sweep may add; the arm has no contacts).
 -->
 <mujoco model="planar3">
   <compiler angle="radian" autolimits="false"/>
-  <size nstack="20000"/>
+  <size nstack="20000" njmax="20" nconmax="5"/>
   <option timestep="0.001" gravity="0 -9.81 0" integrator="RK4">
     <flag contact="disable"/>
   </option>

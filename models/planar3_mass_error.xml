@@ -22,7 +22,7 @@
 -->
 <mujoco model="planar3_mass_error">
   <compiler angle="radian" autolimits="false"/>
-  <size nstack="20000"/>
+  <size nstack="20000" njmax="20" nconmax="5"/>
   <option timestep="0.001" gravity="0 -9.81 0" integrator="RK4">
     <flag contact="disable"/>
   </option>

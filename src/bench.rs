@@ -5,19 +5,25 @@
 //! - **bare loop**: `mjData` made for the scenario's model, set to the scenario's initial state,
 //!   then `steps` × [`Data::step`] (`mj_step` through the safe wrapper: its error guard and
 //!   warning check are a few ns). This is the floor.
+//! - **bare loop + force**: the same with the scenario's forces held in `xfrc_applied`, so that
+//!   MuJoCo's own work for them inside `mj_step` (mapping them to joint torques, at every RK4
+//!   stage) is told apart from the harness.
+//! - **minimal loop**: bare + force plus one controller tick per control period and the plant
+//!   I/O it needs (q, q̇ in, τ out), nothing else: the floor of any harness of this controller.
 //! - **full loop**: [`cosim::run`] of the same scenario, cut to the same number of physics steps:
 //!   controller tick, external forces, logging, and the run's own set-up (mjData, controller,
 //!   log reservation) and post-pass. Parsing the scenario and compiling the model (`resolve`)
 //!   happen before the clock starts; they are done once per case, not once per step.
-//! - Bare and full runs alternate (bare, full, bare, full, …, for Euler and RK4 in turn) so that
-//!   drifting machine load hits both alike; each quantity is reported as the median with its
+//! - The loops alternate (bare, bare + force, minimal, full, …, for Euler and RK4 in turn) so that
+//!   drifting machine load hits them alike; each quantity is reported as the median with its
 //!   spread (min, quartiles, max) over the repetitions, and the ratio full / bare is taken per
 //!   repetition pair before its median.
 //! - Micro-benchmarks of the analytic model (tip x, J, J̇, M, C, g in one
 //!   [`PlanarChain::dynamics`] call) and of one [`ImpedanceController::tick`], n = 3 and 4.
 //! - A sweep: the scenario's first force scaled over `sweep_cases` levels, each case resolved
 //!   before the clock starts, run on a rayon pool of 1 thread and of all cores.
-//! - Set-up cost per case: `mjData` creation with the model's `<size nstack>` and with MuJoCo's
+//! - Set-up cost per case, each timed right after a whole case (as a sweep worker meets it):
+//!   `mjData` creation with the model's `<size>` and with MuJoCo's
 //!   default size, `mj_resetData`, and a one-tick [`cosim::run`] (its whole fixed cost).
 //! - Output cost of `cosim run`: the CSV and the figures of the full scenario, written to a
 //!   temporary directory.
@@ -37,6 +43,7 @@ use crate::cosim::{self, PlantKind, SetupError};
 use crate::forces::ForceProfile;
 use crate::mj::{self, Data, Integrator, MjError};
 use crate::output::{self, OutputError};
+use crate::plant::{MujocoPlant, Plant};
 use crate::report;
 use crate::scenario::{Resolved, Scenario, ScenarioError};
 
@@ -83,7 +90,7 @@ pub struct BenchOptions {
 }
 
 impl Default for BenchOptions {
-    /// About 20 s on the 2-core reference machine.
+    /// About 15 s on the 2-core reference machine when it is otherwise idle.
     fn default() -> Self {
         BenchOptions {
             scenario: PathBuf::from("scenarios/paper.json"),
@@ -149,6 +156,8 @@ pub struct Machine {
     /// 1-minute load average when the benchmark started (other work on the machine skews the
     /// numbers; above ~0.5 per core they are suspect).
     pub loadavg_1min_at_start: Option<f64>,
+    /// The same when it ended: a rise means other work competed with the measurement.
+    pub loadavg_1min_at_end: Option<f64>,
     /// MuJoCo library version.
     pub mujoco: String,
 }
@@ -166,20 +175,41 @@ pub struct LoopReport {
     pub bare_us_per_step: f64,
     /// Median time per step of the full loop, µs.
     pub full_us_per_step: f64,
-    /// Median over repetitions of full / bare (each full run against the bare run just before it).
+    /// Median over repetitions of full / bare (each full run against the bare run of the same
+    /// repetition).
     pub full_over_bare: f64,
-    /// What the full loop adds per step (median full − median bare), µs.
+    /// min(full) / min(bare): on a machine shared with other work, interference only ever adds
+    /// time, so the fastest repetition of each loop is the least disturbed estimate.
+    pub full_over_bare_best: f64,
+    /// What the full loop adds per step, µs: the median over repetitions of full − bare (each
+    /// difference within one repetition, like every split below, so slow drift cancels).
     pub harness_us_per_step: f64,
     /// Median time per step of the bare loop with the scenario's external forces held in
     /// `xfrc_applied` (MuJoCo then maps them to joint torques inside every `mj_step`, at every
     /// RK4 stage), µs.
     pub bare_force_us_per_step: f64,
     /// Of `harness_us_per_step`, what MuJoCo itself spends applying the forces
-    /// (bare_force − bare), µs.
+    /// (median of bare_force − bare), µs.
     pub mujoco_force_us_per_step: f64,
     /// Of `harness_us_per_step`, what the Rust side costs (full − bare_force): controller,
-    /// kinematics, force profiles, logging, per-run set-up and post-pass, µs.
+    /// kinematics, force profiles, logging, per-run set-up and post-pass (median of
+    /// full − bare_force), µs.
     pub rust_us_per_step: f64,
+    /// Median time per step of the smallest co-simulation: the bare loop with forces plus one
+    /// controller tick per control period (read q, q̇, tick, write the torque, set the
+    /// forces), no logging, no plant kinematics, no ideal response, µs. The floor of any
+    /// harness that runs this controller at this rate.
+    pub minimal_us_per_step: f64,
+    /// Of `rust_us_per_step`, the controller and the plant I/O (median of
+    /// minimal − bare_force), µs.
+    pub controller_us_per_step: f64,
+    /// Of `rust_us_per_step`, everything else (full − minimal): plant kinematics, logging,
+    /// the ideal impedance response, checks, per-run set-up and post-pass (median of
+    /// full − minimal), µs.
+    pub bookkeeping_us_per_step: f64,
+    /// Median over repetitions of minimal / bare: the best ratio any harness of this
+    /// controller could reach here.
+    pub minimal_over_bare: f64,
     /// Median over repetitions of full / bare_force: the harness against MuJoCo doing the same
     /// physics.
     pub full_over_bare_force: f64,
@@ -187,6 +217,8 @@ pub struct LoopReport {
     pub bare_us_per_step_spread: Spread,
     /// Spread of the bare loop with forces, µs per step.
     pub bare_force_us_per_step_spread: Spread,
+    /// Spread of the minimal loop, µs per step.
+    pub minimal_us_per_step_spread: Spread,
     /// Spread of the full loop, µs per step.
     pub full_us_per_step_spread: Spread,
     /// Spread of the ratio.
@@ -421,6 +453,65 @@ fn bare_loop(r: &Resolved, steps: usize, forces: bool) -> Result<f64, BenchError
     Ok(t.elapsed().as_secs_f64())
 }
 
+/// The minimal co-simulation (see [`LoopReport::minimal_us_per_step`]) for `N` joints.
+fn minimal_n<const N: usize, const R: usize>(r: &Resolved) -> Result<f64, BenchError> {
+    let q0 = VecN::<N>::from_column_slice(&r.q0);
+    let qd0 = VecN::<N>::from_column_slice(&r.qd0);
+    let chain = PlanarChain::<N>::new(&r.controller_params).map_err(|e| other(e.to_string()))?;
+    let forces = &r.forces[..r.forces.len().min(cosim::MAX_FORCES)];
+    let dt = r.physics_dt;
+    let dtc = r.control_dt();
+    let t0 = Instant::now();
+    let mut plant = MujocoPlant::<N>::new(&r.model, &r.plant_chain, &q0, &qd0)?;
+    let mut ctrl =
+        ImpedanceController::<N, R>::new(chain, r.scenario.controller.clone(), &q0, &qd0)
+            .map_err(|e| other(format!("minimal loop: {e}")))?;
+    let mut values = [nalgebra::Vector2::zeros(); cosim::MAX_FORCES];
+    let tau_e = VecN::<N>::zeros();
+    for k in 0..r.ticks {
+        let t = k as f64 * dtc;
+        let (q, qd) = (plant.q(), plant.qd());
+        let mut f_tip = nalgebra::Vector2::zeros();
+        for (v, f) in values.iter_mut().zip(forces) {
+            *v = f.spec.profile.at(t);
+            if f.at_tip {
+                f_tip += *v;
+            }
+        }
+        let out = ctrl
+            .tick(&q, &qd, &f_tip, &tau_e, dtc)
+            .map_err(|e| other(format!("minimal loop: {e}")))?;
+        plant.set_torque(&out.tau);
+        for s in 0..r.control_every {
+            if s > 0 {
+                let ts = t + s as f64 * dt;
+                for (v, f) in values.iter_mut().zip(forces) {
+                    *v = f.spec.profile.at(ts);
+                }
+            }
+            plant
+                .set_forces(forces, &values[..forces.len()])
+                .and_then(|()| plant.step())
+                .map_err(|e| other(format!("minimal loop: {e}")))?;
+        }
+    }
+    Ok(t0.elapsed().as_secs_f64())
+}
+
+/// The minimal co-simulation for the scenario's arm.
+fn minimal_loop(r: &Resolved) -> Result<f64, BenchError> {
+    match r.n() {
+        3 => minimal_n::<3, 1>(r),
+        4 => minimal_n::<4, 2>(r),
+        5 => minimal_n::<5, 3>(r),
+        6 => minimal_n::<6, 4>(r),
+        n => Err(other(format!(
+            "{}: {n} joints: no controller",
+            r.path.display()
+        ))),
+    }
+}
+
 /// The full loop: one [`cosim::run`], which must complete.
 fn full_loop(r: &Resolved) -> Result<f64, BenchError> {
     let (s, out) = seconds(|| cosim::run(r, PlantKind::Mujoco));
@@ -441,6 +532,7 @@ fn full_loop(r: &Resolved) -> Result<f64, BenchError> {
 struct LoopSamples {
     bare: Vec<f64>,
     bare_force: Vec<f64>,
+    minimal: Vec<f64>,
     full: Vec<f64>,
 }
 
@@ -452,15 +544,25 @@ fn loop_report(
     target: f64,
 ) -> LoopReport {
     let per_step = |v: &[f64]| -> Vec<f64> { v.iter().map(|s| s * 1e6 / steps as f64).collect() };
-    let (b, bf, f) = (
+    let (b, bf, mi, f) = (
         per_step(&samples.bare),
         per_step(&samples.bare_force),
+        per_step(&samples.minimal),
         per_step(&samples.full),
     );
     let ratio = |num: &[f64], den: &[f64]| -> Vec<f64> {
         num.iter().zip(den).map(|(n, d)| n / d).collect()
     };
-    let (bs, bfs, fs) = (Spread::of(&b), Spread::of(&bf), Spread::of(&f));
+    let diff = |a: &[f64], b: &[f64]| -> f64 {
+        let d: Vec<f64> = a.iter().zip(b).map(|(a, b)| a - b).collect();
+        Spread::of(&d).median
+    };
+    let (bs, bfs, ms, fs) = (
+        Spread::of(&b),
+        Spread::of(&bf),
+        Spread::of(&mi),
+        Spread::of(&f),
+    );
     let (rs, rfs) = (Spread::of(&ratio(&f, &b)), Spread::of(&ratio(&f, &bf)));
     LoopReport {
         integrator,
@@ -469,13 +571,19 @@ fn loop_report(
         bare_us_per_step: bs.median,
         full_us_per_step: fs.median,
         full_over_bare: rs.median,
-        harness_us_per_step: fs.median - bs.median,
+        full_over_bare_best: fs.min / bs.min,
+        harness_us_per_step: diff(&f, &b),
         bare_force_us_per_step: bfs.median,
-        mujoco_force_us_per_step: bfs.median - bs.median,
-        rust_us_per_step: fs.median - bfs.median,
+        mujoco_force_us_per_step: diff(&bf, &b),
+        rust_us_per_step: diff(&f, &bf),
+        minimal_us_per_step: ms.median,
+        controller_us_per_step: diff(&mi, &bf),
+        bookkeeping_us_per_step: diff(&f, &mi),
+        minimal_over_bare: Spread::of(&ratio(&mi, &b)).median,
         full_over_bare_force: rfs.median,
         bare_us_per_step_spread: bs,
         bare_force_us_per_step_spread: bfs,
+        minimal_us_per_step_spread: ms,
         full_us_per_step_spread: fs,
         full_over_bare_spread: rs,
         full_over_bare_force_spread: rfs,
@@ -695,6 +803,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         cpu: cpu_model(),
         logical_cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
         loadavg_1min_at_start: loadavg(),
+        loadavg_1min_at_end: None,
         mujoco: mj::version_string(),
     };
     let path = opts.scenario.as_path();
@@ -712,12 +821,14 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
     for r in &resolved {
         bare_loop(r, opts.steps, false)?;
         bare_loop(r, opts.steps, true)?;
+        minimal_loop(r)?;
         full_loop(r)?;
     }
     for _ in 0..opts.reps {
         for (k, r) in resolved.iter().enumerate() {
             samples[k].bare.push(bare_loop(r, opts.steps, false)?);
             samples[k].bare_force.push(bare_loop(r, opts.steps, true)?);
+            samples[k].minimal.push(minimal_loop(r)?);
             samples[k].full.push(full_loop(r)?);
         }
     }
@@ -965,6 +1076,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
             sweep.speedup >= 1.8,
         ));
     }
+    let mut machine = machine;
+    machine.loadavg_1min_at_end = loadavg();
     Ok(BenchReport {
         machine,
         scenario: path.display().to_string(),
@@ -987,13 +1100,14 @@ impl BenchReport {
         use std::fmt::Write as _;
         let mut s = String::new();
         let m = &self.machine;
+        let load = |l: Option<f64>| l.map_or_else(|| "n/a".to_string(), |l| format!("{l:.2}"));
         let _ = writeln!(
             s,
-            "cosim bench — {} ({} logical cores, load {} at start), MuJoCo {}, scenario {}",
+            "cosim bench — {} ({} logical cores, 1-min load {} at start, {} at end), MuJoCo {}, scenario {}",
             m.cpu,
             m.logical_cores,
-            m.loadavg_1min_at_start
-                .map_or_else(|| "n/a".to_string(), |l| format!("{l:.2}")),
+            load(m.loadavg_1min_at_start),
+            load(m.loadavg_1min_at_end),
             m.mujoco,
             self.scenario
         );
@@ -1032,6 +1146,13 @@ impl BenchReport {
             );
             row(
                 &mut s,
+                "  minimal loop (+ controller, no logging)",
+                l.minimal_us_per_step,
+                Some(&l.minimal_us_per_step_spread),
+                "µs/step",
+            );
+            row(
+                &mut s,
                 "  full co-simulation loop",
                 l.full_us_per_step,
                 Some(&l.full_us_per_step_spread),
@@ -1039,22 +1160,29 @@ impl BenchReport {
             );
             row(
                 &mut s,
-                "  full − bare",
+                "  full − bare (paired, see below)",
                 l.harness_us_per_step,
                 None,
                 "µs/step",
             );
             row(
                 &mut s,
-                "    of which MuJoCo applying the force",
+                "    ↳ MuJoCo applying the force",
                 l.mujoco_force_us_per_step,
                 None,
                 "µs/step",
             );
             row(
                 &mut s,
-                "    of which the Rust harness",
-                l.rust_us_per_step,
+                "    ↳ controller tick + plant I/O",
+                l.controller_us_per_step,
+                None,
+                "µs/step",
+            );
+            row(
+                &mut s,
+                "    ↳ logging, kinematics, checks, set-up",
+                l.bookkeeping_us_per_step,
                 None,
                 "µs/step",
             );
@@ -1067,9 +1195,23 @@ impl BenchReport {
             );
             row(
                 &mut s,
+                "  full / bare, fastest repetition of each",
+                l.full_over_bare_best,
+                None,
+                "×",
+            );
+            row(
+                &mut s,
                 "  full / (bare + force)",
                 l.full_over_bare_force,
                 Some(&l.full_over_bare_force_spread),
+                "×",
+            );
+            row(
+                &mut s,
+                "  minimal / bare (floor of any harness)",
+                l.minimal_over_bare,
+                None,
                 "×",
             );
         }

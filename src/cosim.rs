@@ -187,7 +187,7 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
     let mut log = TimeSeries::with_capacity(cols, ticks);
     let mut row = vec![0.0; width];
     let n_poses = 13usize;
-    let pose_every = (ticks / (n_poses - 1)).max(1);
+    let pose_every = ticks.div_ceil(n_poses - 1).max(1);
     let mut poses: Vec<(f64, Vec<[f64; 2]>)> = Vec::with_capacity(n_poses + 1);
 
     let params = &resolved.plant_chain.params;
@@ -287,7 +287,12 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
         let mut tau_e = VecN::<N>::zeros();
         for (f, v) in forces.iter().zip(&fvals) {
             let (link, p) = f.link_point;
-            let jp = plant_kin.point_jacobian(link, Vector2::from(p), &q);
+            // The tip's Jacobian is already at hand; other points need their own.
+            let jp = if f.at_tip {
+                kin.jacobian
+            } else {
+                plant_kin.point_jacobian(link, Vector2::from(p), &q)
+            };
             // (7) puts τe on the load side: a force f on the robot is τe = −Jᵀ f.
             tau_e -= jp.transpose() * v;
             if f.at_tip {
@@ -397,13 +402,13 @@ fn drive<const N: usize, const R: usize, P: Plant<N>>(
             break;
         }
         // Actuation: delayed by `delay` ticks (the first torque is held until then), saturated.
-        if k == 0 {
-            delay_line.iter_mut().for_each(|d| *d = out.tau);
-        }
-        delay_line[k % (delay + 1)] = out.tau;
-        let mut applied = delay_line[(k + 1) % (delay + 1)];
-        if delay == 0 {
-            applied = out.tau;
+        let mut applied = out.tau;
+        if delay > 0 {
+            if k == 0 {
+                delay_line.iter_mut().for_each(|d| *d = out.tau);
+            }
+            delay_line[k % (delay + 1)] = out.tau;
+            applied = delay_line[(k + 1) % (delay + 1)];
         }
         for i in 0..N {
             applied[i] = applied[i].clamp(-limit[i], limit[i]);

@@ -224,40 +224,6 @@ impl<const N: usize> PlanarChain<N> {
         g
     }
 
-    /// M, C and g together, sharing the lever arms `c_i − p_j` and their rates `ċ_i − ṗ_k`
-    /// between the three sums. Every entry is accumulated with the same operations in the same
-    /// order (over i ascending) as in [`Self::mass_from`], [`Self::coriolis_from`] and
-    /// [`Self::gravity_from`], so the results are identical to theirs, bit for bit.
-    fn terms_from(&self, pts: &Points<N>, vel: &Points<N>) -> (MatN<N>, MatN<N>, VecN<N>) {
-        let mut m = MatN::zeros();
-        let mut c = MatN::zeros();
-        let mut g = VecN::zeros();
-        for i in 0..N {
-            let mut arm = [Vector2::zeros(); N];
-            let mut rate = [Vector2::zeros(); N];
-            for j in 0..=i {
-                arm[j] = pts.com[i] - pts.joint[j];
-                rate[j] = vel.com[i] - vel.joint[j];
-            }
-            for j in 0..=i {
-                for k in 0..=j {
-                    m[(j, k)] += self.mass[i] * arm[j].dot(&arm[k]) + self.inertia[i];
-                }
-                for k in 0..=i {
-                    c[(j, k)] += self.mass[i] * arm[j].dot(&rate[k]);
-                }
-                g[j] -= self.mass[i] * perp(arm[j]).dot(&self.gravity);
-            }
-        }
-        for j in 0..N {
-            m[(j, j)] += self.armature[j];
-            for k in 0..j {
-                m[(k, j)] = m[(j, k)];
-            }
-        }
-        (m, c, g)
-    }
-
     fn kinematics_from(pts: &Points<N>, vel: &Points<N>) -> Kinematics<N> {
         Kinematics {
             x: pts.tip,
@@ -289,12 +255,11 @@ impl<const N: usize> PlanarChain<N> {
     pub fn dynamics(&self, q: &VecN<N>, qd: &VecN<N>) -> Dynamics<N> {
         let pts = self.points(q);
         let vel = self.velocities(&pts, qd);
-        let (mass_matrix, coriolis, gravity) = self.terms_from(&pts, &vel);
         Dynamics {
             kin: Self::kinematics_from(&pts, &vel),
-            mass_matrix,
-            coriolis,
-            gravity,
+            mass_matrix: self.mass_from(&pts),
+            coriolis: self.coriolis_from(&pts, &vel),
+            gravity: self.gravity_from(&pts),
             damping: self.damping,
         }
     }
@@ -751,7 +716,7 @@ mod tests {
     }
 
     #[test]
-    fn fused_terms_equal_the_separate_sums_bit_for_bit() {
+    fn dynamics_terms_equal_the_separate_methods_bit_for_bit() {
         fn check<const N: usize>(c: &PlanarChain<N>, rng: &mut Rng) {
             for _ in 0..100 {
                 let q = rng.vec::<N>(3.0);

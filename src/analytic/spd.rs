@@ -29,19 +29,19 @@ impl<const N: usize> SpdFactor<N> {
         let mut l = [[0.0; N]; N];
         for j in 0..N {
             let mut d = a[(j, j)];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
+            for x in &l[j][..j] {
+                d -= x * x;
             }
-            // `!(d > 0)` rather than `d <= 0`: NaN must fail too.
-            if !(d > 0.0) {
+            // NaN must fail too.
+            if d.is_nan() || d <= 0.0 {
                 return None;
             }
             let s = d.sqrt();
             l[j][j] = s;
             for i in j + 1..N {
                 let mut v = a[(i, j)];
-                for k in 0..j {
-                    v -= l[i][k] * l[j][k];
+                for (x, y) in l[i][..j].iter().zip(&l[j][..j]) {
+                    v -= x * y;
                 }
                 l[i][j] = v / s;
             }
