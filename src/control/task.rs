@@ -123,6 +123,45 @@ impl<const N: usize> TaskSpace<N> {
     }
 }
 
+/// The tip force with the same task-space effect as the generalized force `tau_ext` (ON the
+/// robot, N m): `J#ᵀ τ_ext` with the dynamically consistent `J# = M⁻¹ Jᵀ (J M⁻¹ Jᵀ)⁻¹` of
+/// `chain` at `q` (N, world x-y). Exact for a pure tip force, `J#ᵀ Jᵀ f = f`; for pushes
+/// elsewhere it is the paper's fe (with its sign convention, `fe = −J#ᵀ τ_ext`).
+///
+/// # Errors
+/// [`ControlError::NotPositiveDefinite`] when M or `J M⁻¹ Jᵀ` cannot be factorised (a
+/// kinematic singularity), [`ControlError::NonFinite`] for a non-finite input or result.
+pub fn tip_force_equivalent<const N: usize>(
+    chain: &crate::analytic::PlanarChain<N>,
+    q: &VecN<N>,
+    tau_ext: &VecN<N>,
+) -> Result<Vector2<f64>, ControlError> {
+    let non_finite = |what| ControlError::NonFinite {
+        what,
+        q: q.as_slice().to_vec(),
+    };
+    if !q.iter().chain(tau_ext.iter()).all(|v| v.is_finite()) {
+        return Err(non_finite("input q or τ_ext"));
+    }
+    let not_pd = |what| ControlError::NotPositiveDefinite {
+        what,
+        q: q.as_slice().to_vec(),
+    };
+    let m = chain.mass_matrix(q);
+    let j = chain.jacobian(q);
+    let chol_m = nalgebra::Cholesky::new(m).ok_or_else(|| not_pd("M(q)"))?;
+    let minv_jt = chol_m.solve(&j.transpose());
+    let lambda_inv: Matrix2<f64> = j * minv_jt;
+    let chol_l = nalgebra::Cholesky::new(lambda_inv).ok_or_else(|| not_pd("J M⁻¹ Jᵀ"))?;
+    // J#ᵀ τ = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ τ, and J M⁻¹ τ = (M⁻¹ Jᵀ)ᵀ τ since M is symmetric.
+    let f = chol_l.solve(&(minv_jt.transpose() * tau_ext));
+    if f.iter().all(|v| v.is_finite()) {
+        Ok(f)
+    } else {
+        Err(non_finite("tip force J#ᵀ τ_ext"))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -247,44 +286,5 @@ mod tests {
             TaskSpace::new(&d, &q, &qd, &SingularityPolicy::Damp { lambda: 0.05 }).expect("damped");
         assert_eq!(t.condition, f64::INFINITY);
         assert!(t.mx.iter().all(|v| v.is_finite()) && t.j_sharp.iter().all(|v| v.is_finite()));
-    }
-}
-
-/// The tip force with the same task-space effect as the generalized force `tau_ext` (ON the
-/// robot, N m): `J#ᵀ τ_ext` with the dynamically consistent `J# = M⁻¹ Jᵀ (J M⁻¹ Jᵀ)⁻¹` of
-/// `chain` at `q` (N, world x-y). Exact for a pure tip force, `J#ᵀ Jᵀ f = f`; for pushes
-/// elsewhere it is the paper's fe (with its sign convention, `fe = −J#ᵀ τ_ext`).
-///
-/// # Errors
-/// [`ControlError::NotPositiveDefinite`] when M or `J M⁻¹ Jᵀ` cannot be factorised (a
-/// kinematic singularity), [`ControlError::NonFinite`] for a non-finite input or result.
-pub fn tip_force_equivalent<const N: usize>(
-    chain: &crate::analytic::PlanarChain<N>,
-    q: &VecN<N>,
-    tau_ext: &VecN<N>,
-) -> Result<Vector2<f64>, ControlError> {
-    let non_finite = |what| ControlError::NonFinite {
-        what,
-        q: q.as_slice().to_vec(),
-    };
-    if !q.iter().chain(tau_ext.iter()).all(|v| v.is_finite()) {
-        return Err(non_finite("input q or τ_ext"));
-    }
-    let not_pd = |what| ControlError::NotPositiveDefinite {
-        what,
-        q: q.as_slice().to_vec(),
-    };
-    let m = chain.mass_matrix(q);
-    let j = chain.jacobian(q);
-    let chol_m = nalgebra::Cholesky::new(m).ok_or_else(|| not_pd("M(q)"))?;
-    let minv_jt = chol_m.solve(&j.transpose());
-    let lambda_inv: Matrix2<f64> = j * minv_jt;
-    let chol_l = nalgebra::Cholesky::new(lambda_inv).ok_or_else(|| not_pd("J M⁻¹ Jᵀ"))?;
-    // J#ᵀ τ = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ τ, and J M⁻¹ τ = (M⁻¹ Jᵀ)ᵀ τ since M is symmetric.
-    let f = chol_l.solve(&(minv_jt.transpose() * tau_ext));
-    if f.iter().all(|v| v.is_finite()) {
-        Ok(f)
-    } else {
-        Err(non_finite("tip force J#ᵀ τ_ext"))
     }
 }
