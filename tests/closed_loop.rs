@@ -96,7 +96,7 @@ fn residual_z_decays_as_equation_23_predicts() {
         predicted.norm()
     );
     // The decay spans a factor ~20; the residual 10 % comes from the configuration change over
-    // the window (Mx is taken at t1) and the remaining Cx z term: measured 2-4 %.
+    // the window (Mx is taken at t1) and the remaining Cx z term: measured 1.6 %.
     assert!(rel < 0.1, "{rel}");
     assert!(z[i2].norm() < 0.2 * z[i1].norm());
 }
@@ -163,7 +163,7 @@ fn mujoco_and_analytic_plants_agree() {
         .fold(0.0, f64::max);
     println!("max tip gap MuJoCo vs analytic plant over 12 s: {gap:.3e} m");
     // Both are RK4 at 1 ms of the same chain under the same ZOH torques, so they differ by
-    // round-off grown through the closed loop: measured ~1e-13 m. 1e-9 m would still flag any
+    // round-off grown through the closed loop: measured 1.0e-15 m. 1e-9 m would still flag any
     // modelling difference (the 2e-6 kg markers are in both).
     assert!(gap < 1e-9, "{gap}");
 }

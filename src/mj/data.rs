@@ -232,15 +232,31 @@ impl<'m> Data<'m> {
         id: usize,
         local: bool,
     ) -> Result<[f64; 6], MjError> {
+        self.object_query(sys::mj_objectVelocity, kind, id, local)
+    }
+
+    /// `mj_objectVelocity` / `mj_objectAcceleration`: the shared checks and call.
+    fn object_query(
+        &mut self,
+        f: unsafe extern "C-unwind" fn(
+            *const sys::mjModel,
+            *const sys::mjData,
+            i32,
+            i32,
+            *mut f64,
+            i32,
+        ),
+        kind: ObjKind,
+        id: usize,
+        local: bool,
+    ) -> Result<[f64; 6], MjError> {
         self.model.check_id(kind, id)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
         let mut res = [0.0; 6];
         let out = res.as_mut_ptr();
         // SAFETY: the id is checked against its kind's count, `out` points at 6 doubles on our
         // stack; a kind MuJoCo does not support raises `mju_error`, which the guard catches.
-        self.guarded(|| unsafe {
-            sys::mj_objectVelocity(m, d, kind.raw(), id as i32, out, local as i32)
-        })?;
+        self.guarded(|| unsafe { f(m, d, kind.raw(), id as i32, out, local as i32) })?;
         Ok(res)
     }
 
@@ -433,15 +449,7 @@ impl<'m> Data<'m> {
         id: usize,
         local: bool,
     ) -> Result<[f64; 6], MjError> {
-        self.model.check_id(kind, id)?;
-        let (m, d) = (self.model.raw(), self.raw.as_ptr());
-        let mut res = [0.0; 6];
-        let out = res.as_mut_ptr();
-        // SAFETY: as in `object_velocity`.
-        self.guarded(|| unsafe {
-            sys::mj_objectAcceleration(m, d, kind.raw(), id as i32, out, local as i32)
-        })?;
-        Ok(res)
+        self.object_query(sys::mj_objectAcceleration, kind, id, local)
     }
 
     /// Computes the position-dependent quantities only (`mj_kinematics` then `mj_comPos`), e.g. to
