@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use crate::cosim::{self, PlantKind, RunOutput};
 use crate::forces::ForceProfile;
+use crate::record::channels::{F_TIP, Q, T, TIP, TIP_VELOCITY};
 use crate::scenario::{Analysis, FilterForce, ForceSpec, PlantCache, Resolved};
 
 /// Stiffness and damping identified from tip force steps, per world axis.
@@ -123,7 +124,7 @@ fn realized(
         PlantKind::Mujoco | PlantKind::Analytic => probe(resolved, forces, 8.0, cache)?,
     };
     let dtc = r.control_dt();
-    let t = out.log.column("t").unwrap_or_default();
+    let t = out.log.scalar(&T).map_err(|e| e.to_string())?;
     let target = &r.scenario.controller.target;
     let mut res = RealizedImpedance {
         probe_force: f,
@@ -135,16 +136,9 @@ fn realized(
         stiffness_error: [0.0; 2],
         damping_error: [0.0; 2],
     };
-    for (axis, (name, vname, on, off)) in [("x", "xd", 1.0, 3.5), ("y", "yd", 4.5, 7.0)]
-        .into_iter()
-        .enumerate()
-    {
-        let x = out.log.column(name).unwrap_or_default();
-        let v = out.log.column(vname).unwrap_or_default();
-        let fcol = out
-            .log
-            .column(if axis == 0 { "f_x" } else { "f_y" })
-            .unwrap_or_default();
+    for (axis, (on, off)) in [(1.0, 3.5), (4.5, 7.0)].into_iter().enumerate() {
+        let col = |c| out.log.component(c, axis).map_err(|e| e.to_string());
+        let (x, v, fcol) = (col(&TIP)?, col(&TIP_VELOCITY)?, col(&F_TIP)?);
         let before = mean(&x[window(&t, on - 0.3, on)]);
         let held = mean(&x[window(&t, off - 0.3, off)]);
         res.stiffness[axis] = f / (held - before);
@@ -200,7 +194,7 @@ fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAud
         },
     }];
     let (r, out) = probe(resolved, forces, 5.0, cache)?;
-    let t = out.log.column("t").unwrap_or_default();
+    let t = out.log.scalar(&T).map_err(|e| e.to_string())?;
     let n = r.n();
     let posture: Vec<f64> = r
         .scenario
@@ -209,14 +203,12 @@ fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAud
         .clone()
         .unwrap_or_else(|| r.q0.clone());
     let i2 = window(&t, 0.0, 2.0).end.min(t.len().saturating_sub(1));
-    let qs: Vec<Vec<f64>> = (1..=n)
-        .map(|i| out.log.column(&format!("q{i}")).unwrap_or_default())
-        .collect();
+    let qs: Vec<Vec<f64>> = out.log.components(&Q).map_err(|e| e.to_string())?;
     let posture_drift = (0..n)
         .map(|i| (qs[i][i2] - posture[i]).abs())
         .fold(0.0, f64::max);
-    let x = out.log.column("x").unwrap_or_default();
-    let y = out.log.column("y").unwrap_or_default();
+    let x = out.log.component(&TIP, 0).map_err(|e| e.to_string())?;
+    let y = out.log.component(&TIP, 1).map_err(|e| e.to_string())?;
     let mut tip_drift: f64 = 0.0;
     let mut null_motion: f64 = 0.0;
     for k in i2..t.len() {

@@ -8,8 +8,8 @@
 //! - **bare loop + force**: the same with the scenario's forces held in `xfrc_applied`, so that
 //!   MuJoCo's own work for them inside `mj_step` (mapping them to joint torques, at every RK4
 //!   stage) is told apart from the harness.
-//! - **minimal loop**: bare + force plus one controller tick per control period and the plant
-//!   I/O it needs (q, q̇ in, τ out), nothing else: the floor of any harness of this controller.
+//! - **minimal loop**: the real loop ([`cosim::run_into`]: every stage, the controller, the
+//!   forces) recording into a null sink: the full loop less keeping the log.
 //! - **full loop**: [`cosim::run`] of the same scenario, cut to the same number of physics steps:
 //!   controller tick, external forces, logging, and the run's own set-up (mjData, controller,
 //!   log reservation) and post-pass. Parsing the scenario and compiling the model (`resolve`)
@@ -43,7 +43,6 @@ use crate::cosim::{self, PlantKind, SetupError};
 use crate::forces::ForceProfile;
 use crate::mj::{self, Data, Integrator, MjError};
 use crate::output::{self, OutputError};
-use crate::plant::{MujocoPlant, Plant};
 use crate::report;
 use crate::scenario::{Resolved, Scenario, ScenarioError};
 
@@ -453,63 +452,20 @@ fn bare_loop(r: &Resolved, steps: usize, forces: bool) -> Result<f64, BenchError
     Ok(t.elapsed().as_secs_f64())
 }
 
-/// The minimal co-simulation (see [`LoopReport::minimal_us_per_step`]) for `N` joints.
-fn minimal_n<const N: usize, const R: usize>(r: &Resolved) -> Result<f64, BenchError> {
-    let q0 = VecN::<N>::from_column_slice(&r.q0);
-    let qd0 = VecN::<N>::from_column_slice(&r.qd0);
-    let chain = PlanarChain::<N>::new(&r.controller_params).map_err(|e| other(e.to_string()))?;
-    let forces = &r.forces[..r.forces.len().min(cosim::MAX_FORCES)];
-    let dt = r.physics_dt;
-    let dtc = r.control_dt();
-    let t0 = Instant::now();
-    let mut plant = MujocoPlant::<N>::new(&r.model, &r.plant_chain, &q0, &qd0)?;
-    let mut ctrl =
-        ImpedanceController::<N, R>::new(chain, r.scenario.controller.clone(), &q0, &qd0)
-            .map_err(|e| other(format!("minimal loop: {e}")))?;
-    let mut values = [nalgebra::Vector2::zeros(); cosim::MAX_FORCES];
-    let tau_e = VecN::<N>::zeros();
-    for k in 0..r.ticks {
-        let t = k as f64 * dtc;
-        let (q, qd) = (plant.q(), plant.qd());
-        let mut f_tip = nalgebra::Vector2::zeros();
-        for (v, f) in values.iter_mut().zip(forces) {
-            *v = f.spec.profile.at(t);
-            if f.at_tip {
-                f_tip += *v;
-            }
-        }
-        let out = ctrl
-            .tick(&q, &qd, &f_tip, &tau_e, dtc)
-            .map_err(|e| other(format!("minimal loop: {e}")))?;
-        plant.set_torque(&out.tau);
-        for s in 0..r.control_every {
-            if s > 0 {
-                let ts = t + s as f64 * dt;
-                for (v, f) in values.iter_mut().zip(forces) {
-                    *v = f.spec.profile.at(ts);
-                }
-            }
-            plant
-                .set_forces(forces, &values[..forces.len()])
-                .and_then(|()| plant.step())
-                .map_err(|e| other(format!("minimal loop: {e}")))?;
-        }
-    }
-    Ok(t0.elapsed().as_secs_f64())
-}
-
-/// The minimal co-simulation for the scenario's arm.
+/// The minimal co-simulation (see [`LoopReport::minimal_us_per_step`]): the real loop
+/// ([`cosim::run_into`]) with every stage, recording into a [`crate::record::NullSink`].
 fn minimal_loop(r: &Resolved) -> Result<f64, BenchError> {
-    match r.n() {
-        3 => minimal_n::<3, 1>(r),
-        4 => minimal_n::<4, 2>(r),
-        5 => minimal_n::<5, 3>(r),
-        6 => minimal_n::<6, 4>(r),
-        n => Err(other(format!(
-            "{}: {n} joints: no controller",
-            r.path.display()
-        ))),
+    let mut sink = crate::record::NullSink;
+    let (s, out) = seconds(|| cosim::run_into(r, PlantKind::Mujoco, &mut sink));
+    if let Some(a) = out?.abort {
+        return Err(other(format!(
+            "{}: the benchmark run stopped at t = {} s: {}",
+            r.path.display(),
+            a.time,
+            a.reason
+        )));
     }
+    Ok(s)
 }
 
 /// The full loop: one [`cosim::run`], which must complete.
@@ -1022,7 +978,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
     for _ in 0..out_reps {
         let (s, out) = seconds(|| cosim::run(&written, PlantKind::Mujoco));
         let out = out?;
-        let summary = report::summarize(&written, &out, PlantKind::Mujoco);
+        let summary = report::summarize(&written, &out, PlantKind::Mujoco)
+            .map_err(|e| other(e.to_string()))?;
         let w = output::write_run(&scratch.0, &out, &summary, true)?;
         run_s.push(s * 1e3);
         csv_s.push(w.csv_seconds * 1e3);

@@ -16,16 +16,16 @@ pub mod bench;
 pub mod control;
 pub mod cosim;
 pub mod forces;
-pub mod log;
 pub mod mj;
 pub mod mjcf;
 pub mod output;
 pub mod perturb;
-pub mod plant;
 pub mod plot;
+pub mod record;
 pub mod report;
 pub mod runner;
 pub mod scenario;
+pub mod sim;
 pub mod sweep;
 
 pub mod verify;

@@ -1,5 +1,5 @@
-//! Writes a run to disk: the CSV time series, `summary.json` and the figures. Everything is
-//! written after the loop finished, from the buffers it filled.
+//! Writes a run to disk: `summary.json` and the figures after the loop finished, and the CSV time
+//! series of a run held in memory (a streamed run's CSV is written by its sink during the loop).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -60,51 +60,16 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), OutputError> {
     std::fs::remove_file(&probe).map_err(io)
 }
 
-/// Writes the log as CSV (header = column names, SI units as documented in the README).
+/// Writes an in-memory log as CSV, the same format as a streamed run's
+/// ([`crate::record::CsvSink`]: header = column names, SI units as documented in the README).
 ///
 /// # Errors
 /// [`OutputError`] naming the file.
 pub fn write_csv(path: &Path, out: &RunOutput) -> Result<(), OutputError> {
-    let csv_err = |e: csv::Error| OutputError::Csv {
+    crate::record::sinks::write_series_csv(path, &out.log).map_err(|e| OutputError::Csv {
         path: path.to_path_buf(),
         message: e.to_string(),
-    };
-    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
-    w.write_record(out.log.columns()).map_err(csv_err)?;
-    let mut buf = row_format::Buffer::new(out.log.width());
-    for row in out.log.rows() {
-        w.write_record(buf.format(row)).map_err(csv_err)?;
-    }
-    w.flush().map_err(|error| OutputError::Io {
-        path: path.to_path_buf(),
-        error,
     })
-}
-
-mod row_format {
-    //! Shortest round-trip formatting of f64 (Rust's float formatting is shortest-exact), in
-    //! scientific notation for very small or large magnitudes, with the strings reused.
-    use std::fmt::Write;
-
-    pub(super) struct Buffer(Vec<String>);
-
-    impl Buffer {
-        pub(super) fn new(width: usize) -> Self {
-            Buffer(vec![String::with_capacity(24); width])
-        }
-        pub(super) fn format(&mut self, row: &[f64]) -> &[String] {
-            for (s, v) in self.0.iter_mut().zip(row) {
-                s.clear();
-                let a = v.abs();
-                let _ = if a != 0.0 && !(1e-4..1e15).contains(&a) {
-                    write!(s, "{v:e}")
-                } else {
-                    write!(s, "{v}")
-                };
-            }
-            &self.0
-        }
-    }
 }
 
 /// Writes `summary.json`.
@@ -138,6 +103,22 @@ pub fn write_run(
     write_csv(&csv, out)?;
     written.csv_seconds = t0.elapsed().as_secs_f64();
     written.files.push(csv);
+    write_report(dir, out, summary, figures, &mut written)?;
+    Ok(written)
+}
+
+/// Writes the summary and (unless `figures` is false) the figures of a run whose CSV is
+/// already written (streamed by the loop); `out.log` may be a decimated copy.
+///
+/// # Errors
+/// The first [`OutputError`].
+pub fn write_report(
+    dir: &Path,
+    out: &RunOutput,
+    summary: &Summary,
+    figures: bool,
+    written: &mut Written,
+) -> Result<(), OutputError> {
     let s = dir.join("summary.json");
     write_summary(&s, summary)?;
     written.files.push(s);
@@ -184,5 +165,5 @@ pub fn write_run(
         written.files.push(p);
         written.figures_seconds = t1.elapsed().as_secs_f64();
     }
-    Ok(written)
+    Ok(())
 }

@@ -20,7 +20,8 @@ use plotters::prelude::*;
 use plotters::style::register_font;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::log::TimeSeries;
+use crate::record::TimeSeries;
+use crate::record::channels::Q;
 
 /// Why a figure could not be produced. Every variant carries the output path, and its `Display`
 /// starts with that path.
@@ -760,15 +761,9 @@ fn draw_time_panel(
 // ---------------------------------------------------------------------------------------------
 // Run-log helpers.
 
-/// Number of joints: the count of `q<k>` columns.
+/// Number of joints: the width of the joint-angle channel.
 fn joint_count(ts: &TimeSeries) -> usize {
-    ts.columns()
-        .iter()
-        .filter(|c| {
-            c.strip_prefix('q')
-                .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
-        })
-        .count()
+    ts.count(&Q).unwrap_or(0)
 }
 
 fn time_column(ts: &TimeSeries) -> Result<Vec<f64>, Fail> {
@@ -1588,7 +1583,7 @@ mod tests {
     /// planted in the error columns.
     fn synthetic_run(n: usize, rows: usize, gain: f64) -> TimeSeries {
         let columns = run_columns(n);
-        let mut ts = TimeSeries::with_capacity(columns.clone(), rows);
+        let mut ts = TimeSeries::with_capacity(crate::record::Layout::from_names(&columns), rows);
         for i in 0..rows {
             let t = i as f64 * 0.002;
             let decay = (-3.0 * t).exp();
@@ -1858,7 +1853,7 @@ mod tests {
     fn empty_series_is_no_data() {
         let dir = Scratch::new("empty");
         let path = dir.file("empty.png");
-        let ts = TimeSeries::with_capacity(run_columns(3), 0);
+        let ts = TimeSeries::with_capacity(crate::record::Layout::from_names(&run_columns(3)), 0);
         let err = errors_figure(&ts, "empty", &path).unwrap_err();
         assert!(matches!(err, PlotError::NoData { .. }));
         assert!(err.to_string().contains("no data to plot"), "{err}");
@@ -1870,7 +1865,10 @@ mod tests {
     fn all_nan_series_is_no_data() {
         let dir = Scratch::new("allnan");
         let path = dir.file("nan.png");
-        let mut ts = TimeSeries::with_capacity(vec!["t".into(), "e_x".into()], 3);
+        let mut ts = TimeSeries::with_capacity(
+            crate::record::Layout::from_names(&["t".into(), "e_x".into()]),
+            3,
+        );
         for t in [0.0, 0.1, 0.2] {
             ts.push(&[t, f64::NAN]);
         }
@@ -1885,7 +1883,12 @@ mod tests {
         let dir = Scratch::new("sparse");
         let path = dir.file("sparse.png");
         let mut ts = TimeSeries::with_capacity(
-            vec!["t".into(), "e_x".into(), "q1".into(), "tau1".into()],
+            crate::record::Layout::from_names(&[
+                "t".into(),
+                "e_x".into(),
+                "q1".into(),
+                "tau1".into(),
+            ]),
             50,
         );
         for i in 0..50 {
@@ -1902,7 +1905,8 @@ mod tests {
     #[test]
     fn missing_time_column_is_invalid() {
         let dir = Scratch::new("notime");
-        let mut ts = TimeSeries::with_capacity(vec!["e_x".into()], 1);
+        let mut ts =
+            TimeSeries::with_capacity(crate::record::Layout::from_names(&["e_x".into()]), 1);
         ts.push(&[1.0]);
         let err = errors_figure(&ts, "x", &dir.file("a.png")).unwrap_err();
         assert!(matches!(err, PlotError::InvalidInput { .. }), "{err}");

@@ -4,64 +4,11 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::cosim::{Abort, PlantKind, RunOutput};
+use crate::record::SinkError;
+use crate::record::metrics::{MetricsSink, MetricsSpec};
 use crate::scenario::{Resolved, Scenario};
 
-/// The tip's steady state against the target impedance's prediction.
-#[derive(Debug, Clone, Serialize)]
-pub struct SteadyState {
-    /// Final value of the force driving the impedance (N).
-    pub force: [f64; 2],
-    /// Gd⁻¹ f (m): what the target impedance (12) predicts.
-    pub predicted_displacement: [f64; 2],
-    /// x(end) − x0 (m).
-    pub measured_displacement: [f64; 2],
-    /// |measured − predicted| / |predicted| (or the absolute error in m when f = 0).
-    pub relative_error: f64,
-}
-
-/// What a run did, in numbers.
-#[derive(Debug, Clone, Serialize)]
-pub struct Metrics {
-    /// Logged control ticks.
-    pub rows: usize,
-    /// Simulated time covered by the log (s).
-    pub simulated_time: f64,
-    /// The start-up window excluded from the "after transient" metrics (s).
-    pub transient: f64,
-    /// RMS of |e| = |x − x_imp| over the run (m).
-    pub rms_e: f64,
-    /// max |e| over the run (m).
-    pub max_e: f64,
-    /// max |e| after the transient (m); `None` if the run stopped before it ended.
-    pub max_e_after_transient: Option<f64>,
-    /// e at the last tick (m).
-    pub final_e: [f64; 2],
-    /// RMS of |w| over the run (N).
-    pub rms_w: f64,
-    /// max |w| after the transient (N); `None` if the run stopped before it ended.
-    pub max_w_after_transient: Option<f64>,
-    /// w at the last tick (N).
-    pub final_w: [f64; 2],
-    /// max |z| after the transient (m/s); `None` if the run stopped before it ended.
-    pub max_z_after_transient: Option<f64>,
-    /// Steady-state displacement against Gd⁻¹ f, when the tip force settles.
-    pub steady_state: Option<SteadyState>,
-    /// Time after which |x − x(end)| stays within 2 % of the total tip displacement
-    /// (or 1e-5 m when the tip barely moves) (s).
-    pub settle_time: Option<f64>,
-    /// max |τ_i| per joint (N m).
-    pub peak_tau: Vec<f64>,
-    /// max |τx| per task axis (N).
-    pub peak_tau_x: [f64; 2],
-    /// max |τn_i| per joint (N m).
-    pub peak_tau_n: Vec<f64>,
-    /// max |q − q(0)| per joint over the run (rad): how far the null space moved.
-    pub max_joint_excursion: Vec<f64>,
-    /// |q(end) − q*| per joint (rad), q* = the posture.
-    pub final_posture_error: Vec<f64>,
-    /// Largest cond(J M⁻¹ Jᵀ) seen.
-    pub max_condition: f64,
-}
+pub use crate::record::metrics::{Metrics, SteadyState};
 
 /// Everything needed to reproduce a run.
 #[derive(Debug, Clone, Serialize)]
@@ -119,61 +66,53 @@ fn sha256_file(path: &std::path::Path) -> String {
     }
 }
 
-fn col(out: &RunOutput, name: &str) -> Vec<f64> {
-    out.log.column(name).unwrap_or_default()
-}
-
-fn pair(out: &RunOutput, a: &str, b: &str) -> Vec<Vector2<f64>> {
-    col(out, a)
-        .into_iter()
-        .zip(col(out, b))
-        .map(|(x, y)| Vector2::new(x, y))
-        .collect()
-}
-
-fn rms(v: &[Vector2<f64>]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    (v.iter().map(|x| x.norm_squared()).sum::<f64>() / v.len() as f64).sqrt()
-}
-
-fn max_norm(v: &[Vector2<f64>]) -> f64 {
-    v.iter().map(|x| x.norm()).fold(0.0, f64::max)
-}
-
-/// max |v| over the rows from `from` on, if there are any.
-fn max_norm_from(v: &[Vector2<f64>], from: usize) -> Option<f64> {
-    (from < v.len()).then(|| max_norm(&v[from..]))
-}
-
-fn last2(v: &[Vector2<f64>]) -> [f64; 2] {
-    v.last().map_or([0.0; 2], |x| [x.x, x.y])
-}
-
-/// Computes the metrics and the reproduction record of a run.
-pub fn summarize(resolved: &Resolved, out: &RunOutput, plant: PlantKind) -> Summary {
-    let n = out.n;
-    let t = col(out, "t");
-    let rows = t.len();
-    let dtc = resolved.control_dt();
+/// What the metrics accumulator needs to know about a scenario's run.
+pub fn metrics_spec(resolved: &Resolved) -> MetricsSpec {
     // Rounded to the microsecond so reports print 0.005, not 0.005000000000000001.
     let transient = ((0.1 * resolved.scenario.duration).min(1.0) * 1e6).round() / 1e6;
-    let after = t.iter().position(|&ti| ti >= transient).unwrap_or(rows);
-    let e = pair(out, "e_x", "e_y");
-    let w = pair(out, "w_x", "w_y");
-    let z = pair(out, "z_x", "z_y");
-    let x = pair(out, "x", "y");
+    MetricsSpec {
+        control_dt: resolved.control_dt(),
+        transient,
+        q0: resolved.q0.clone(),
+        posture: resolved
+            .scenario
+            .controller
+            .posture
+            .clone()
+            .unwrap_or_else(|| resolved.q0.clone()),
+    }
+}
+
+/// Computes the metrics and the reproduction record of a run held in memory.
+///
+/// # Errors
+/// The log lacks a channel the metrics need.
+pub fn summarize(
+    resolved: &Resolved,
+    out: &RunOutput,
+    plant: PlantKind,
+) -> Result<Summary, SinkError> {
+    let m = MetricsSink::of_series(metrics_spec(resolved), &out.log)?;
+    Ok(summarize_metrics(resolved, &m, out.abort.as_ref(), plant))
+}
+
+/// Computes the summary of a run from its accumulated metrics.
+pub fn summarize_metrics(
+    resolved: &Resolved,
+    acc: &MetricsSink,
+    abort: Option<&Abort>,
+    plant: PlantKind,
+) -> Summary {
+    let dtc = resolved.control_dt();
     let x0 = Vector2::from(resolved.scenario.controller.x0);
     let target = &resolved.scenario.controller.target;
-
     let f_final: Option<Vector2<f64>> = resolved
         .forces
         .iter()
         .filter(|f| f.at_tip || resolved.scenario.filter_force == crate::scenario::FilterForce::All)
         .map(|f| f.spec.profile.final_value())
         .try_fold(Vector2::zeros(), |acc, v| v.map(|v| acc + v));
-    let steady_state = match (f_final, x.last(), &out.abort) {
+    let steady_state = match (f_final, acc.final_tip(), abort) {
         (Some(f), Some(xe), None) => target.gd.try_inverse().map(|gi| {
             let pred = gi * f;
             let meas = xe - x0;
@@ -191,78 +130,15 @@ pub fn summarize(resolved: &Resolved, out: &RunOutput, plant: PlantKind) -> Summ
         }),
         _ => None,
     };
-    let settle_time = x.last().and_then(|xe| {
-        let total = (xe - x[0]).norm();
-        let band = if total > 1e-4 { 0.02 * total } else { 1e-5 };
-        let last_out = x.iter().rposition(|xi| (xi - xe).norm() > band);
-        match last_out {
-            None => Some(0.0),
-            Some(i) if i + 1 < rows => Some(t[i + 1]),
-            Some(_) => None,
-        }
-    });
-    let peak = |prefix: &str| -> Vec<f64> {
-        (1..=n)
-            .map(|i| {
-                col(out, &format!("{prefix}{i}"))
-                    .iter()
-                    .fold(0.0, |a: f64, v| a.max(v.abs()))
-            })
-            .collect()
-    };
-    let tx = pair(out, "taux_x", "taux_y");
-    let peak_tau_x = [
-        tx.iter().fold(0.0, |a: f64, v| a.max(v.x.abs())),
-        tx.iter().fold(0.0, |a: f64, v| a.max(v.y.abs())),
-    ];
-    let posture: Vec<f64> = resolved
-        .scenario
-        .controller
-        .posture
-        .clone()
-        .unwrap_or_else(|| resolved.q0.clone());
-    let qs: Vec<Vec<f64>> = (1..=n).map(|i| col(out, &format!("q{i}"))).collect();
-    let max_joint_excursion = qs
-        .iter()
-        .enumerate()
-        .map(|(i, q)| {
-            q.iter()
-                .fold(0.0, |a: f64, v| a.max((v - resolved.q0[i]).abs()))
-        })
-        .collect();
-    let final_posture_error = qs
-        .iter()
-        .enumerate()
-        .map(|(i, q)| q.last().map_or(0.0, |v| (v - posture[i]).abs()))
-        .collect();
-    let metrics = Metrics {
-        rows,
-        simulated_time: rows as f64 * dtc,
-        transient,
-        rms_e: rms(&e),
-        max_e: max_norm(&e),
-        max_e_after_transient: max_norm_from(&e, after),
-        final_e: last2(&e),
-        rms_w: rms(&w),
-        max_w_after_transient: max_norm_from(&w, after),
-        final_w: last2(&w),
-        max_z_after_transient: max_norm_from(&z, after),
-        steady_state,
-        settle_time,
-        peak_tau: peak("tau"),
-        peak_tau_x,
-        peak_tau_n: peak("taun"),
-        max_joint_excursion,
-        final_posture_error,
-        max_condition: col(out, "cond").iter().fold(0.0, |a: f64, v| a.max(*v)),
-    };
+    let mut metrics = acc.metrics();
+    metrics.steady_state = steady_state;
     Summary {
-        status: if out.abort.is_some() {
+        status: if abort.is_some() {
             "aborted"
         } else {
             "completed"
         },
-        abort: out.abort.clone(),
+        abort: abort.cloned(),
         description: resolved.scenario.description.clone(),
         metrics,
         analysis: None,

@@ -4,6 +4,8 @@ use std::path::{Path, PathBuf};
 
 use crate::cosim::{self, PlantKind, RunOutput, SetupError};
 use crate::output::{self, OutputError, Written};
+use crate::record::metrics::MetricsSink;
+use crate::record::{CsvSink, MemorySink};
 use crate::report::{self, Summary};
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -151,14 +153,7 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
             None => req.out.clone(),
         };
         output::ensure_writable_dir(&dir)?;
-        let out = cosim::run(r, req.plant)?;
-        let mut summary = report::summarize(r, &out, req.plant);
-        if out.abort.is_none()
-            && (r.scenario.analysis.realized_impedance || r.scenario.analysis.null_space_audit)
-        {
-            summary.analysis = Some(crate::analysis::analyse(r, req.plant, None));
-        }
-        let written = output::write_run(&dir, &out, &summary, req.figures)?;
+        let (out, summary, written) = stream_run(r, req, &dir)?;
         if let Some(l) = label {
             logs.push((l.clone(), out));
         }
@@ -173,7 +168,7 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
         None
     } else {
         let p = req.out.join("force_levels.png");
-        let refs: Vec<(String, &crate::log::TimeSeries)> =
+        let refs: Vec<(String, &crate::record::TimeSeries)> =
             logs.iter().map(|(l, o)| (l.clone(), &o.log)).collect();
         crate::plot::force_levels_figure(
             &refs,
@@ -184,4 +179,57 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
         Some(p)
     };
     Ok(RunSet { runs, comparison })
+}
+
+/// Rows kept in memory per run for its figures: beyond this a run's figure copy is a min/max
+/// envelope (a figure is about 1000 px wide, so 20 000 rows still give 20 per pixel column).
+pub const FIGURE_ROWS: usize = 20_000;
+
+/// One run, streamed: rows go to `timeseries.csv` as they are made, into the metrics and into a
+/// bounded copy for the figures, so memory does not grow with the run's length. A previous
+/// run's `summary.json` is removed first, so a run that does not finish never leaves one beside
+/// its own partial output.
+fn stream_run(
+    r: &crate::scenario::Resolved,
+    req: &RunRequest,
+    dir: &Path,
+) -> Result<(RunOutput, Summary, Written), RunError> {
+    let summary_path = dir.join("summary.json");
+    match std::fs::remove_file(&summary_path) {
+        Ok(()) => {}
+        Err(error) if error.kind() == std::io::ErrorKind::NotFound => {}
+        Err(error) => {
+            return Err(OutputError::Io {
+                path: summary_path,
+                error,
+            }
+            .into());
+        }
+    }
+    let csv_path = dir.join("timeseries.csv");
+    let mut sinks = (
+        CsvSink::new(&csv_path),
+        MetricsSink::new(report::metrics_spec(r)),
+        MemorySink::decimated(if req.figures { FIGURE_ROWS } else { 4 }),
+    );
+    let outcome = cosim::run_into(r, req.plant, &mut sinks)?;
+    let (_, metrics, figure_copy) = sinks;
+    let mut summary = report::summarize_metrics(r, &metrics, outcome.abort.as_ref(), req.plant);
+    if outcome.abort.is_none()
+        && (r.scenario.analysis.realized_impedance || r.scenario.analysis.null_space_audit)
+    {
+        summary.analysis = Some(crate::analysis::analyse(r, req.plant, None));
+    }
+    let out = RunOutput {
+        log: figure_copy.into_series(),
+        poses: outcome.poses,
+        abort: outcome.abort,
+        n: r.n(),
+    };
+    let mut written = Written {
+        files: vec![csv_path],
+        ..Written::default()
+    };
+    output::write_report(dir, &out, &summary, req.figures, &mut written)?;
+    Ok((out, summary, written))
 }

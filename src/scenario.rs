@@ -444,14 +444,7 @@ impl PlantCache {
     }
 }
 
-/// A MuJoCo `<force>` sensor resolved against the model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ForceSensor {
-    /// Address of its 3 values in `sensordata`.
-    pub adr: usize,
-    /// Its site (the values are in this site's frame).
-    pub site: usize,
-}
+pub use crate::sim::ForceSensor;
 
 /// A validated scenario with its model loaded and every default filled in.
 #[derive(Debug, Clone)]

@@ -26,6 +26,7 @@ use crate::analysis::{self, AnalysisReport};
 use crate::analytic::{PlanarChain, VecN};
 use crate::cosim::{self, PlantKind};
 use crate::forces::ForceProfile;
+use crate::record::metrics::MetricsSink;
 use crate::report;
 use crate::scenario::{PlantCache, Resolved, Scenario};
 
@@ -457,7 +458,9 @@ fn run_case(
             return row;
         }
     };
-    let out = match cosim::run(&r, PlantKind::Mujoco) {
+    // A case keeps no log: its numbers are accumulated as the rows pass.
+    let mut acc = MetricsSink::new(report::metrics_spec(&r));
+    let outcome = match cosim::run_into(&r, PlantKind::Mujoco, &mut acc) {
         Ok(o) => o,
         Err(e) => {
             row.status = "error".into();
@@ -465,9 +468,9 @@ fn run_case(
             return row;
         }
     };
-    let sum = report::summarize(&r, &out, PlantKind::Mujoco);
+    let sum = report::summarize_metrics(&r, &acc, outcome.abort.as_ref(), PlantKind::Mujoco);
     let m = &sum.metrics;
-    if let Some(a) = &out.abort {
+    if let Some(a) = &outcome.abort {
         row.status = "diverged".into();
         row.reason = Some(a.reason.clone());
         row.diverged_at = Some(a.time);
@@ -482,17 +485,13 @@ fn run_case(
         .filter(|f| f.at_tip)
         .map(|f| f.spec.profile.final_value())
         .try_fold(Vector2::zeros(), |acc, v| v.map(|v| acc + v));
-    let xs = out.log.column("x").unwrap_or_default();
-    let ys = out.log.column("y").unwrap_or_default();
-    if let (Some(gi), Some(f), Some(&xe), Some(&ye)) = (gd_inv, f_final, xs.last(), ys.last()) {
-        row.metrics.steady_state_error = Some((Vector2::new(xe, ye) - x0 - gi * f).norm());
+    if let (Some(gi), Some(f), Some(xe)) = (gd_inv, f_final, acc.final_tip()) {
+        row.metrics.steady_state_error = Some((xe - x0 - gi * f).norm());
     }
-    let q_end: Vec<f64> = (1..=r.n())
-        .filter_map(|i| out.log.column(&format!("q{i}"))?.last().copied())
-        .collect();
+    let q_end = acc.final_q();
     row.metrics.predicted_error = match r.n() {
-        3 => predicted_error::<3>(&r, &VecN::<3>::from_column_slice(&q_end)),
-        4 => predicted_error::<4>(&r, &VecN::<4>::from_column_slice(&q_end)),
+        3 if q_end.len() == 3 => predicted_error::<3>(&r, &VecN::<3>::from_column_slice(&q_end)),
+        4 if q_end.len() == 4 => predicted_error::<4>(&r, &VecN::<4>::from_column_slice(&q_end)),
         _ => None,
     };
     row.metrics.rms_e = Some(m.rms_e);

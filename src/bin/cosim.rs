@@ -21,6 +21,24 @@ use clap::{Parser, Subcommand};
 
 use cosim::analytic::ChainParams;
 use cosim::cosim::PlantKind;
+
+/// `--plant`: the command-line spelling of [`PlantKind`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum PlantArg {
+    /// MuJoCo, the physics engine.
+    Mujoco,
+    /// The analytic model of the plant MJCF, integrated with RK4 at the physics step.
+    Analytic,
+}
+
+impl From<PlantArg> for PlantKind {
+    fn from(p: PlantArg) -> Self {
+        match p {
+            PlantArg::Mujoco => PlantKind::Mujoco,
+            PlantArg::Analytic => PlantKind::Analytic,
+        }
+    }
+}
 use cosim::report::Summary;
 use cosim::runner::{self, RunRequest, RunSet};
 use cosim::verify::{self, VerifyOptions, VerifyReport};
@@ -90,7 +108,7 @@ enum Command {
         out: Option<PathBuf>,
         /// The plant: MuJoCo, or the analytic model integrated with RK4.
         #[arg(long, value_enum, default_value = "mujoco")]
-        plant: PlantKind,
+        plant: PlantArg,
         /// Skip the figures.
         #[arg(long)]
         no_figures: bool,
@@ -214,7 +232,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 model,
                 controller_model,
                 out: PathBuf::new(),
-                plant,
+                plant: plant.into(),
                 figures: !no_figures,
             },
             json,
@@ -572,7 +590,9 @@ fn print_runs(set: &RunSet) {
             "final posture error |q − q*| (rad)",
             list(&m.final_posture_error, |x| format!("{x:.2e}")),
         );
-        row("max cond(J M⁻¹ Jᵀ)", format!("{:.1}", m.max_condition));
+        if let Some(c) = m.max_condition {
+            row("max cond(J M⁻¹ Jᵀ)", format!("{c:.1}"));
+        }
         if let Some(a) = &s.analysis {
             if let Some(ri) = &a.realized_impedance {
                 row(

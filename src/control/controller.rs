@@ -109,6 +109,8 @@ pub struct ImpedanceController<const N: usize, const R: usize> {
     /// det Jm at the last successful tick (or at construction), for the sign-change test.
     last_det_jm: f64,
     step: StepCoefficients,
+    /// The last tick's output, for the log.
+    last: Option<ControlOutput<N, R>>,
 }
 
 /// The period assumed when a step is evaluated in [`ImpedanceController::new`], s.
@@ -144,9 +146,7 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         check_dimensions::<N, R>()?;
         let v = config.validate::<N, R>()?;
         check_finite("initial q", q_initial, q_initial.as_slice())?;
-        check_finite("initial q̇", qd_initial, q_initial.as_slice())?;
-        let kin = chain.kinematics(q_initial, qd_initial);
-        let xi = -kin.xd - v.factors.upsilon() * (kin.x - v.x0);
+        let xi = Vector2::zeros();
         let mut controller = Self {
             chain,
             config,
@@ -161,16 +161,23 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
             discretisation: v.discretisation,
             xi,
             last_det_jm: 0.0,
+            last: None,
         };
-        let (out, _) = controller.law(
-            q_initial,
-            qd_initial,
-            &Vector2::zeros(),
-            &VecN::zeros(),
-            &controller.step,
-        )?;
-        controller.last_det_jm = out.det_jm;
+        controller.restart(q_initial, qd_initial)?;
         Ok(controller)
+    }
+
+    /// Sets `ξ = −γ̇ − Υ γ` (so z = 0) at (q, q̇) and evaluates the law there once: a start the
+    /// Stop policy rejects is an error here, and det Jm is known for the first sign-change test.
+    fn restart(&mut self, q: &VecN<N>, qd: &VecN<N>) -> Result<(), ControlError> {
+        check_finite("initial q", q, q.as_slice())?;
+        check_finite("initial q̇", qd, q.as_slice())?;
+        let kin = self.chain.kinematics(q, qd);
+        self.xi = -kin.xd - self.factors.upsilon() * (kin.x - self.x0);
+        let (out, _) = self.law(q, qd, &Vector2::zeros(), &VecN::zeros(), &self.step)?;
+        self.last_det_jm = out.det_jm;
+        self.last = Some(out);
+        Ok(())
     }
 
     /// One control step at the measured state: evaluates the law (see
@@ -220,6 +227,7 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         }
         self.last_det_jm = out.det_jm;
         self.xi = xi_next;
+        self.last = Some(out);
         Ok(out)
     }
 
@@ -389,6 +397,47 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
     /// The controller's model of the arm.
     pub fn chain(&self) -> &PlanarChain<N> {
         &self.chain
+    }
+}
+
+/// The paper controller's own log channels (the shared ones are in
+/// [`crate::record::channels`]).
+pub mod channels {
+    use crate::record::Channel;
+
+    /// The ξ-filter state (15) at the tick, before the update, m/s.
+    pub static XI: Channel = Channel::pair("xi", "xi_x", "xi_y", "m/s", "ξ-filter state (15)");
+    /// ϑ̃ = L# q̇, the null-space velocity error (25), per null-space coordinate.
+    pub static THETA_TILDE: Channel =
+        Channel::indexed("theta", "rad/s", "null-space velocity ϑ̃ = L# q̇ (25)");
+    /// det Jm, the null-space basis' determinant, m².
+    pub static DET_JM: Channel = Channel::scalar("det_jm", "m^2", "det Jm of L = [−Jm⁻¹ Jr; I]");
+}
+
+impl<const N: usize, const R: usize> crate::control::Controller<N> for ImpedanceController<N, R> {
+    type Error = ControlError;
+
+    fn start(&mut self, q: &VecN<N>, qd: &VecN<N>) -> Result<(), ControlError> {
+        self.restart(q, qd)
+    }
+
+    #[inline]
+    fn tick(&mut self, s: &crate::control::Sensed<N>) -> Result<VecN<N>, ControlError> {
+        ImpedanceController::tick(self, &s.q, &s.qd, &s.f, &s.tau_e, s.dt).map(|o| o.tau)
+    }
+
+    fn record<W: crate::record::Recorder>(&self, r: &mut W) {
+        use crate::record::channels::{CONDITION, NULL_TORQUE, RESIDUAL, TASK_FORCE};
+        let Some(o) = self.last.as_ref() else {
+            return;
+        };
+        r.vector(&RESIDUAL, &o.z);
+        r.vector(&channels::XI, &o.xi);
+        r.vector(&channels::THETA_TILDE, &o.theta_tilde);
+        r.vector(&TASK_FORCE, &o.tau_x);
+        r.vector(&NULL_TORQUE, &o.tau_n);
+        r.scalar(&CONDITION, o.condition);
+        r.scalar(&channels::DET_JM, o.det_jm);
     }
 }
 

@@ -48,6 +48,7 @@
 //!   [`Discretisation::StepAverage`] uses the mean of ẍr over the held period instead.
 //!
 //! # Modules
+//! - [`law`]: the [`Controller`] trait every control law implements, and [`Sensed`].
 //! - [`target`]: the impedance target, its factorisation into Υ, Ψ (15) and the ideal response.
 //! - [`task`]: task-space quantities Mx, J#, µx, gx, Cx ((20)–(23)).
 //! - [`null_space`]: the null-space basis L, L#, Mv, Cv, ϑ and their derivatives ((3)–(6), (25)).
@@ -58,6 +59,7 @@
 
 pub mod config;
 pub mod controller;
+pub mod law;
 pub mod null_space;
 pub mod observer;
 pub mod target;
@@ -68,6 +70,7 @@ mod test_util;
 
 pub use config::{ControllerConfig, Discretisation, Gain, SingularityPolicy};
 pub use controller::{ControlOutput, ImpedanceController};
+pub use law::{Controller, Sensed};
 pub use null_space::NullSpace;
 pub use observer::{MomentumObserver, ObserverGains};
 pub use target::{AxisFactors, IdealImpedance, ImpedanceTarget, TargetFactorisation};

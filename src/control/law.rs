@@ -1,0 +1,60 @@
+//! The [`Controller`] trait: what the loop asks of any control law, the paper's or a user's.
+//!
+//! Each control tick the loop hands the controller a [`Sensed`] snapshot (the measured joint
+//! state and the measured interaction, see [`crate::sim::sensing`]) and applies the joint torque
+//! it returns, held over the control period. A controller computes from its own model; it never
+//! sees the plant. Its diagnostics (the paper's z, ξ, ϑ̃, τx, τn, …) go to the log through
+//! [`Controller::record`], declared and written by the same function, so the loop needs to know
+//! nothing about them.
+
+use nalgebra::Vector2;
+
+use crate::analytic::VecN;
+use crate::record::Recorder;
+
+/// What a controller is given at a control tick. Conventions: world frame, SI units; `f` is
+/// the force the environment applies on the robot; `tau_e` is on the load side of the dynamics
+/// (7), `M q̈ + C q̇ + g + τe = τ`, so a force f at a point p gives τe = −J_pᵀ f.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensed<const N: usize> {
+    /// Time at the tick, s.
+    pub t: f64,
+    /// Control period (the torque is held this long), s.
+    pub dt: f64,
+    /// Measured joint angles, rad.
+    pub q: VecN<N>,
+    /// Measured joint velocities, rad/s.
+    pub qd: VecN<N>,
+    /// The measured force the target impedance responds to (at the tip, or the tip-equivalent of
+    /// every external force, as the scenario's `filter_force` says), N.
+    pub f: Vector2<f64>,
+    /// The measured external joint torque of all external forces, N m.
+    pub tau_e: VecN<N>,
+}
+
+/// A control law for an N-joint planar arm.
+///
+/// The loop calls [`Controller::start`] once with the initial state, then [`Controller::tick`]
+/// every control period, and after each successful tick [`Controller::record`]. `tick` should
+/// not allocate (the loop allocates nothing per step); on error the run stops with the error's
+/// message and no torque of that tick is applied.
+pub trait Controller<const N: usize> {
+    /// Why the controller cannot produce a torque (a singularity, a non-finite value, …).
+    type Error: std::error::Error + 'static;
+
+    /// Prepares for a run that starts in state (q, q̇): resets internal state such as filters.
+    ///
+    /// # Errors
+    /// A start the controller cannot work from.
+    fn start(&mut self, q: &VecN<N>, qd: &VecN<N>) -> Result<(), Self::Error>;
+
+    /// The joint torque τ (N m) for this tick.
+    ///
+    /// # Errors
+    /// See [`Controller::Error`].
+    fn tick(&mut self, sensed: &Sensed<N>) -> Result<VecN<N>, Self::Error>;
+
+    /// Writes this controller's own diagnostic channels of the last tick (called after `start`
+    /// to declare them, then after every tick). Must write the same channels every time.
+    fn record<W: Recorder>(&self, _recorder: &mut W) {}
+}

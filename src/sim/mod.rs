@@ -1,0 +1,32 @@
+//! The simulation: a [`Plant`] and a [`Controller`](crate::control::Controller) joined by
+//! stages, stepped by [`simulate`].
+//!
+//! ```text
+//!            ┌──────────────── stepping::simulate (one control tick) ────────────────┐
+//!  plant ──▶ safety::finite_state ──▶ sensing::Sensing ──▶ Controller::tick ──▶       │
+//!    ▲        (true q, q̇, forces)     (noise, sensor/      (its own model)             │
+//!    │                                  observer, ξ input)                             │
+//!    │       safety::Workspace ──▶ actuation::Actuation ──▶ record (channels → sink) ──┘
+//!    └──────────── Plant::set_torque, set_forces, step × control_every ◀──────────────┘
+//! ```
+//!
+//! - [`plant`]: the [`Plant`] trait, force points, and [`AnalyticPlant`].
+//! - [`mujoco_plant`]: [`MujocoPlant`], the only plant that knows MuJoCo ids.
+//! - [`sensing`], [`actuation`], [`safety`]: one stage each.
+//! - [`stepping`]: the loop, [`simulate`].
+
+pub mod actuation;
+pub mod mujoco_plant;
+pub mod plant;
+pub mod safety;
+pub mod sensing;
+pub mod stepping;
+
+pub use actuation::Actuation;
+pub use mujoco_plant::{ForceSensor, MujocoPlant};
+pub use plant::{AnalyticPlant, ForcePoint, Plant, PlantError, PointForce};
+pub use safety::Workspace;
+pub use sensing::{ForceSource, NoiseLevels, Sensing};
+pub use stepping::{
+    Abort, AppliedForce, LoopError, LoopSetup, MAX_FORCES, Outcome, Reference, Stages, simulate,
+};

@@ -1,0 +1,199 @@
+//! [`MujocoPlant`]: MuJoCo as the plant, through the safe wrapper in [`crate::mj`]. MuJoCo ids
+//! (bodies, sites, actuators, sensor addresses) stay in here: the loop speaks in links, points
+//! and world-frame vectors ([`super::plant::PointForce`]).
+
+use nalgebra::Vector2;
+
+use super::plant::{ForcePoint, Plant, PlantError, PointForce};
+use crate::analytic::VecN;
+use crate::mj::{Data, MjError, Model};
+use crate::mjcf::{MjcfChain, tip_marker_body};
+
+/// A MuJoCo force sensor at the tip: where its values are and the site whose frame they are in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ForceSensor {
+    /// Address of its 3 values in `sensordata`.
+    pub adr: usize,
+    /// Its site (the values are in this site's frame).
+    pub site: usize,
+}
+
+/// MuJoCo as the plant.
+#[derive(Debug)]
+pub struct MujocoPlant<'m, const N: usize> {
+    data: Data<'m>,
+    qpos_adr: [usize; N],
+    dofs: [usize; N],
+    /// (actuator, 1 / gear) per joint.
+    actuators: [(usize, f64); N],
+    tip_site: usize,
+    tip_body: usize,
+    /// The jointless body whose centre of mass is the tip, if the model has one.
+    tip_marker: Option<usize>,
+    /// (link, point in the link frame, body) for every arm body: forces at a body's centre of
+    /// mass go to `xfrc_applied`, which MuJoCo applies there.
+    coms: Vec<(usize, [f64; 2], usize)>,
+    sensor: Option<ForceSensor>,
+    /// `qfrc_applied` holds forces this plant applied with `mj_applyFT`.
+    qfrc_written: bool,
+}
+
+impl<'m, const N: usize> MujocoPlant<'m, N> {
+    /// Data for `model` in state (q, q̇), controls and applied forces zero.
+    ///
+    /// # Errors
+    /// MuJoCo allocation errors, or a forward pass that fails at the initial state.
+    pub fn new(
+        model: &'m Model,
+        chain: &MjcfChain,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+    ) -> Result<Self, MjError> {
+        let mut data = Data::new(model)?;
+        let qpos_adr = std::array::from_fn(|l| model.jnt_qposadr()[chain.joint_ids[l]] as usize);
+        let dofs = std::array::from_fn(|l| chain.dofs[l]);
+        let actuators = std::array::from_fn(|l| match chain.actuators[l] {
+            Some((a, gear)) => (a, 1.0 / gear),
+            // Scenario resolution refuses such models; keep the type total anyway.
+            None => (0, 0.0),
+        });
+        for l in 0..N {
+            data.qpos_mut()[qpos_adr[l]] = q[l];
+            data.qvel_mut()[dofs[l]] = qd[l];
+        }
+        data.forward()?;
+        let coms = chain
+            .body_com
+            .iter()
+            .enumerate()
+            .filter_map(|(b, c)| c.map(|(l, p)| (l, p, b)))
+            .collect();
+        Ok(MujocoPlant {
+            data,
+            qpos_adr,
+            dofs,
+            actuators,
+            tip_site: chain.tip_site,
+            tip_body: model.site_bodyid()[chain.tip_site] as usize,
+            tip_marker: tip_marker_body(model, chain),
+            coms,
+            sensor: None,
+            qfrc_written: false,
+        })
+    }
+
+    /// Reads the tip force from this MuJoCo force sensor (see [`Plant::tip_force_sensor`]).
+    pub fn with_sensor(mut self, sensor: Option<ForceSensor>) -> Self {
+        self.sensor = sensor;
+        self
+    }
+
+    /// The MuJoCo data (e.g. for sensors).
+    pub fn data(&self) -> &Data<'m> {
+        &self.data
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.data.time()
+    }
+
+    /// The body whose `xfrc_applied` acts at this point, if there is one.
+    fn body_at(&self, at: &ForcePoint) -> Option<usize> {
+        match at {
+            ForcePoint::Tip => self.tip_marker,
+            ForcePoint::Link { link, point } => self
+                .coms
+                .iter()
+                .find(|(l, p, _)| l == link && p[0] == point.x && p[1] == point.y)
+                .map(|c| c.2),
+        }
+    }
+}
+
+impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
+    fn q(&self) -> VecN<N> {
+        let qpos = self.data.qpos();
+        VecN::<N>::from_fn(|l, _| qpos[self.qpos_adr[l]])
+    }
+
+    fn qd(&self) -> VecN<N> {
+        let qvel = self.data.qvel();
+        VecN::<N>::from_fn(|l, _| qvel[self.dofs[l]])
+    }
+
+    fn set_torque(&mut self, tau: &VecN<N>) {
+        let ctrl = self.data.ctrl_mut();
+        for l in 0..N {
+            let (a, inv_gear) = self.actuators[l];
+            ctrl[a] = tau[l] * inv_gear;
+        }
+    }
+
+    fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {
+        // xfrc_applied and qfrc_applied persist across steps; this plant owns both, so clear
+        // every body it may have written and the generalized force.
+        for &(_, _, b) in &self.coms {
+            self.data.xfrc_applied_mut()[b] = [0.0; 6];
+        }
+        if let Some(b) = self.tip_marker {
+            self.data.xfrc_applied_mut()[b] = [0.0; 6];
+        }
+        let mut needs_ft = false;
+        for f in forces {
+            match self.body_at(&f.at) {
+                Some(b) => {
+                    let row = &mut self.data.xfrc_applied_mut()[b];
+                    row[0] += f.force.x;
+                    row[1] += f.force.y;
+                }
+                None => needs_ft = true,
+            }
+        }
+        if needs_ft || self.qfrc_written {
+            self.data
+                .qfrc_applied_mut()
+                .iter_mut()
+                .for_each(|x| *x = 0.0);
+            self.qfrc_written = needs_ft;
+        }
+        if needs_ft {
+            // No marker body at the tip: apply the force at the tip site as a generalized force,
+            // which needs the tip's position at the current state (after mj_step the derived quantities
+            // describe the state before the step). Held constant over the step.
+            self.data.kinematics()?;
+            for f in forces {
+                if self.body_at(&f.at).is_some() {
+                    continue;
+                }
+                let ForcePoint::Tip = f.at else {
+                    return Err(PlantError::NoBodyAt { at: f.at });
+                };
+                let (body, p) = (self.tip_body, self.data.site_xpos()[self.tip_site]);
+                self.data
+                    .apply_ft(body, p, [f.force.x, f.force.y, 0.0], [0.0; 3])?;
+            }
+        }
+        Ok(())
+    }
+
+    fn step(&mut self) -> Result<(), PlantError> {
+        Ok(self.data.step()?)
+    }
+
+    fn tip_force_sensor(&mut self) -> Result<Vector2<f64>, PlantError> {
+        let sensor = self.sensor.ok_or(PlantError::NoSensor)?;
+        // After mj_step the sensors describe the state before the step (or the last RK4 stage):
+        // recompute everything at the current state, with the torques of the previous tick, the
+        // way a real sensor samples. This does not change the integrator `step` uses.
+        self.data.forward()?;
+        let s = &self.data.sensordata()[sensor.adr..sensor.adr + 3];
+        let r = self.data.site_xmat()[sensor.site];
+        // Force of the parent on the sensor body, in the site frame (row-major R: world ← site).
+        let fx = r[0] * s[0] + r[1] * s[1] + r[2] * s[2];
+        let fy = r[3] * s[0] + r[4] * s[1] + r[5] * s[2];
+        // The sensor body is a massless marker in static balance, so the contact force on the
+        // robot is the opposite of what its parent holds it with.
+        Ok(-Vector2::new(fx, fy))
+    }
+}

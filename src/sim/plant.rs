@@ -1,0 +1,150 @@
+//! The [`Plant`] trait (what the loop drives) and [`AnalyticPlant`], the analytic model as a
+//! plant. The MuJoCo plant is in [`super::mujoco_plant`]; a new plant implements [`Plant`] and
+//! needs nothing from MuJoCo or the scenario.
+
+use nalgebra::Vector2;
+
+use crate::analytic::{PlanarChain, State, VecN, rk4_step};
+use crate::mj::MjError;
+
+/// Where on the arm a force acts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ForcePoint {
+    /// The end-effector.
+    Tip,
+    /// A point fixed to a link: `link` (0-based, base to tip) and the point in that link's
+    /// frame (m).
+    Link {
+        /// Link index.
+        link: usize,
+        /// Point in the link frame, m.
+        point: Vector2<f64>,
+    },
+}
+
+/// A force the environment applies on the robot: where, and the world-frame vector (N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointForce {
+    /// Where it acts.
+    pub at: ForcePoint,
+    /// The force on the robot, world frame, N.
+    pub force: Vector2<f64>,
+}
+
+/// Why a plant step failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlantError {
+    /// MuJoCo reported an error or an instability (it then resets its state).
+    #[error(transparent)]
+    Mj(#[from] MjError),
+    /// The analytic plant's mass matrix stopped being positive definite (a NaN state).
+    #[error("analytic plant: the mass matrix is not positive definite (non-finite state)")]
+    Analytic,
+    /// The plant cannot apply a force at this point (MuJoCo: no body has its centre of mass
+    /// there, and only the tip has a site to apply a force at).
+    #[error("the plant cannot apply a force at {at:?}: no body has its centre of mass there")]
+    NoBodyAt {
+        /// The point.
+        at: ForcePoint,
+    },
+    /// The plant has no tip force sensor to read.
+    #[error("the plant has no force sensor at the tip")]
+    NoSensor,
+}
+
+/// A simulated arm the loop can drive: joint torques and external forces in, joint state and
+/// sensor readings out.
+pub trait Plant<const N: usize> {
+    /// Joint angles (rad), base to tip.
+    fn q(&self) -> VecN<N>;
+    /// Joint velocities (rad/s), base to tip.
+    fn qd(&self) -> VecN<N>;
+    /// Joint torques (N m) held until changed.
+    fn set_torque(&mut self, tau: &VecN<N>);
+    /// The external forces acting during the next physics step (replacing the previous ones).
+    ///
+    /// # Errors
+    /// A failure preparing them (e.g. MuJoCo refreshing kinematics).
+    fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError>;
+    /// Advances one physics step.
+    ///
+    /// # Errors
+    /// See [`PlantError`].
+    fn step(&mut self) -> Result<(), PlantError>;
+
+    /// The force on the robot's tip (N, world frame) as a force sensor at the tip reads it at
+    /// the current state.
+    ///
+    /// # Errors
+    /// [`PlantError::NoSensor`] when the plant has none; a failure refreshing it.
+    fn tip_force_sensor(&mut self) -> Result<Vector2<f64>, PlantError>;
+}
+
+/// The analytic model as the plant (RK4 at the physics step). Forces at the tip act at every
+/// RK4 stage (as MuJoCo applies `xfrc_applied`); forces elsewhere enter as a generalized force
+/// frozen over the step. It lacks whatever the analytic model lacks (dry friction, contacts).
+#[derive(Debug, Clone)]
+pub struct AnalyticPlant<const N: usize> {
+    chain: PlanarChain<N>,
+    state: State<N>,
+    tau: VecN<N>,
+    tau_ext: VecN<N>,
+    f_tip: Vector2<f64>,
+    dt: f64,
+}
+
+impl<const N: usize> AnalyticPlant<N> {
+    /// The analytic plant in state (q, q̇) with physics step `dt` (s).
+    pub fn new(chain: PlanarChain<N>, q: &VecN<N>, qd: &VecN<N>, dt: f64) -> Self {
+        AnalyticPlant {
+            chain,
+            state: State { q: *q, qd: *qd },
+            tau: VecN::<N>::zeros(),
+            tau_ext: VecN::<N>::zeros(),
+            f_tip: Vector2::zeros(),
+            dt,
+        }
+    }
+}
+
+impl<const N: usize> Plant<N> for AnalyticPlant<N> {
+    fn q(&self) -> VecN<N> {
+        self.state.q
+    }
+
+    fn qd(&self) -> VecN<N> {
+        self.state.qd
+    }
+
+    fn set_torque(&mut self, tau: &VecN<N>) {
+        self.tau = *tau;
+    }
+
+    fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {
+        self.f_tip = Vector2::zeros();
+        self.tau_ext = VecN::<N>::zeros();
+        for f in forces {
+            match f.at {
+                ForcePoint::Tip => self.f_tip += f.force,
+                ForcePoint::Link { link, point } => {
+                    let j = self.chain.point_jacobian(link, point, &self.state.q);
+                    self.tau_ext += j.transpose() * f.force;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn tip_force_sensor(&mut self) -> Result<Vector2<f64>, PlantError> {
+        // No contacts on the analytic plant: the only tip force is the applied one.
+        Ok(self.f_tip)
+    }
+
+    fn step(&mut self) -> Result<(), PlantError> {
+        let tau = self.tau + self.tau_ext;
+        self.state = rk4_step(&self.chain, &self.state, self.dt, &tau, &self.f_tip)
+            .ok_or(PlantError::Analytic)?;
+        Ok(())
+    }
+}
