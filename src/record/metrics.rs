@@ -2,8 +2,12 @@
 //! does not have to keep its log. Every metric is computed exactly as it would be over the whole
 //! log (same operations, same order), so streamed and in-memory runs agree bit for bit.
 //!
-//! What it keeps per row: the time and the tip position (24 B), because the settle time is
-//! measured against the tip's final position, which is known only at the end.
+//! Memory is bounded whatever the run's length. The settle time is measured against the tip's
+//! final position, known only at the end, so [`SettleTracker`] keeps the tip track at full
+//! resolution for the first and the last [`SETTLE_EXACT_TICKS`] ticks and, in between, a
+//! bounding box per block of [`SETTLE_BLOCK_TICKS`] ticks. The settle time is exact when it falls
+//! in the kept ends (every run of up to twice that length); otherwise it is the end of the block
+//! that may hold the last excursion, and the metrics say so (`settle_time_resolution`).
 
 use nalgebra::Vector2;
 use serde::Serialize;
@@ -59,6 +63,11 @@ pub struct Metrics {
     /// Time after which |x − x(end)| stays within 2 % of the total tip displacement
     /// (or 1e-5 m when the tip barely moves) (s).
     pub settle_time: Option<f64>,
+    /// Set when the settle time could only be bracketed (a long run whose tip last left the
+    /// band in its middle part): the settle time is then an upper bound within this many
+    /// seconds of the true one (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settle_time_resolution: Option<f64>,
     /// max |τ_i| per joint (N m).
     pub peak_tau: Vec<f64>,
     /// max |τx| per task axis (N), if the controller records τx.
@@ -118,8 +127,7 @@ pub struct MetricsSink {
     excursion: Vec<f64>,
     max_cond: f64,
     last: Vec<f64>,
-    /// (t, x, y) per row for the settle time.
-    track: Vec<[f64; 3]>,
+    settle: SettleTracker,
 }
 
 fn offset(layout: &Layout, c: &Channel) -> Result<usize, SinkError> {
@@ -153,7 +161,7 @@ impl MetricsSink {
             excursion: Vec::new(),
             max_cond: 0.0,
             last: Vec::new(),
-            track: Vec::new(),
+            settle: SettleTracker::default(),
         }
     }
 
@@ -173,7 +181,7 @@ impl MetricsSink {
 
     /// The tip position at the last row.
     pub fn final_tip(&self) -> Option<Vector2<f64>> {
-        self.track.last().map(|p| Vector2::new(p[1], p[2]))
+        self.settle.last().map(|p| Vector2::new(p[1], p[2]))
     }
 
     /// The joint angles at the last row (empty before any row).
@@ -199,6 +207,7 @@ impl MetricsSink {
             _ => [0.0; 2],
         };
         let s = self.slots;
+        let settle = self.settle.settle_time();
         let final_posture_error = match s {
             Some(s) if rows > 0 => (0..s.q.width)
                 .map(|i| (self.last[s.q.offset + i] - self.spec.posture[i]).abs())
@@ -219,29 +228,14 @@ impl MetricsSink {
             final_w: last_pair(s.map(|s| s.w)),
             max_z_after_transient: self.max_z_after,
             steady_state: None,
-            settle_time: self.settle_time(),
+            settle_time: settle.map(|s| s.0),
+            settle_time_resolution: settle.and_then(|s| s.1),
             peak_tau: self.peak_tau.clone(),
             peak_tau_x: s.and_then(|s| s.tau_x).map(|_| self.peak_tau_x),
             peak_tau_n: s.and_then(|s| s.tau_n).map(|_| self.peak_tau_n.clone()),
             max_joint_excursion: self.excursion.clone(),
             final_posture_error,
             max_condition: s.and_then(|s| s.cond).map(|_| self.max_cond),
-        }
-    }
-
-    fn settle_time(&self) -> Option<f64> {
-        let xe = self.final_tip()?;
-        let first = self.track.first()?;
-        let total = (xe - Vector2::new(first[1], first[2])).norm();
-        let band = if total > 1e-4 { 0.02 * total } else { 1e-5 };
-        let last_out = self
-            .track
-            .iter()
-            .rposition(|p| (Vector2::new(p[1], p[2]) - xe).norm() > band);
-        match last_out {
-            None => Some(0.0),
-            Some(i) if i + 1 < self.track.len() => Some(self.track[i + 1][0]),
-            Some(_) => None,
         }
     }
 }
@@ -266,7 +260,7 @@ impl RecordSink for MetricsSink {
         self.peak_tau_n = vec![0.0; s.tau_n.map_or(0, |s| s.width)];
         self.excursion = vec![0.0; q.width];
         self.last = vec![0.0; layout.width()];
-        self.track = Vec::with_capacity(rows);
+        self.settle = SettleTracker::with_capacity(rows);
         self.spec.q0.resize(q.width, 0.0);
         self.spec.posture.resize(q.width, 0.0);
         self.slots = Some(s);
@@ -311,13 +305,227 @@ impl RecordSink for MetricsSink {
             self.max_cond = self.max_cond.max(row[c]);
         }
         self.last.copy_from_slice(row);
-        // Reserved in `begin` for the run's rows; a longer feed grows it (not the loop's case).
-        self.track.push([row[s.t], row[s.x], row[s.x + 1]]);
+        self.settle.push([row[s.t], row[s.x], row[s.x + 1]]);
         self.rows += 1;
         Ok(())
     }
 
     fn end(&mut self) -> Result<(), SinkError> {
         Ok(())
+    }
+}
+
+/// Ticks kept at full resolution at each end of the tip track.
+pub const SETTLE_EXACT_TICKS: usize = 1 << 18;
+/// Ticks per bounding box in the middle of the tip track.
+pub const SETTLE_BLOCK_TICKS: usize = 1 << 10;
+
+/// A bounding box of the tip over consecutive ticks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Block {
+    t_first: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    count: usize,
+}
+
+impl Block {
+    fn new(p: &[f64; 3]) -> Self {
+        Block {
+            t_first: p[0],
+            lo: [p[1], p[2]],
+            hi: [p[1], p[2]],
+            count: 1,
+        }
+    }
+
+    fn extend(&mut self, p: &[f64; 3]) {
+        for i in 0..2 {
+            self.lo[i] = self.lo[i].min(p[i + 1]);
+            self.hi[i] = self.hi[i].max(p[i + 1]);
+        }
+        self.count += 1;
+    }
+
+    /// The largest distance from `c` to a point of the box.
+    fn farthest(&self, c: &Vector2<f64>) -> f64 {
+        let dx = (c.x - self.lo[0]).abs().max((c.x - self.hi[0]).abs());
+        let dy = (c.y - self.lo[1]).abs().max((c.y - self.hi[1]).abs());
+        Vector2::new(dx, dy).norm()
+    }
+}
+
+/// The tip track the settle time needs, in bounded memory (see the module documentation).
+#[derive(Debug, Clone, Default)]
+pub struct SettleTracker {
+    head: Vec<[f64; 3]>,
+    /// The last ticks, a ring: `tail[tail_start]` is the oldest once full.
+    tail: Vec<[f64; 3]>,
+    tail_start: usize,
+    blocks: Vec<Block>,
+    open: Option<Block>,
+}
+
+impl SettleTracker {
+    /// A tracker with memory reserved for a run of `rows` ticks.
+    pub fn with_capacity(rows: usize) -> Self {
+        let head = rows.min(SETTLE_EXACT_TICKS);
+        let tail = rows
+            .saturating_sub(SETTLE_EXACT_TICKS)
+            .min(SETTLE_EXACT_TICKS);
+        let middle = rows.saturating_sub(2 * SETTLE_EXACT_TICKS);
+        SettleTracker {
+            head: Vec::with_capacity(head),
+            tail: Vec::with_capacity(tail),
+            tail_start: 0,
+            blocks: Vec::with_capacity(middle.div_ceil(SETTLE_BLOCK_TICKS)),
+            open: None,
+        }
+    }
+
+    /// One tick: (t, x, y).
+    #[inline]
+    pub fn push(&mut self, p: [f64; 3]) {
+        if self.head.len() < SETTLE_EXACT_TICKS {
+            self.head.push(p);
+            return;
+        }
+        if self.tail.len() < SETTLE_EXACT_TICKS {
+            self.tail.push(p);
+            return;
+        }
+        let evicted = std::mem::replace(&mut self.tail[self.tail_start], p);
+        self.tail_start = (self.tail_start + 1) % SETTLE_EXACT_TICKS;
+        match self.open.as_mut() {
+            Some(b) => b.extend(&evicted),
+            None => self.open = Some(Block::new(&evicted)),
+        }
+        if let Some(b) = self.open.filter(|b| b.count == SETTLE_BLOCK_TICKS) {
+            self.blocks.push(b);
+            self.open = None;
+        }
+    }
+
+    fn first(&self) -> Option<&[f64; 3]> {
+        self.head.first()
+    }
+
+    /// The newest tick.
+    pub fn last(&self) -> Option<&[f64; 3]> {
+        if self.tail.is_empty() {
+            self.head.last()
+        } else {
+            let n = self.tail.len();
+            Some(&self.tail[(self.tail_start + n - 1) % n])
+        }
+    }
+
+    /// The time after which |x − x(end)| stays within 2 % of the total tip displacement (or
+    /// 1e-5 m when the tip barely moves), and, when it could only be bracketed, the bracket's
+    /// width. `None` when the tip is still outside the band at the last tick.
+    pub fn settle_time(&self) -> Option<(f64, Option<f64>)> {
+        let xe = self.last().map(|p| Vector2::new(p[1], p[2]))?;
+        let first = self.first()?;
+        let total = (xe - Vector2::new(first[1], first[2])).norm();
+        let band = if total > 1e-4 { 0.02 * total } else { 1e-5 };
+        let out = |p: &[f64; 3]| (Vector2::new(p[1], p[2]) - xe).norm() > band;
+        // Newest to oldest; `next_t` is the time of the tick after the one being looked at.
+        let mut next_t: Option<f64> = None;
+        let n = self.tail.len();
+        for i in (0..n).rev() {
+            let p = &self.tail[(self.tail_start + i) % n];
+            if out(p) {
+                return next_t.map(|t| (t, None));
+            }
+            next_t = Some(p[0]);
+        }
+        for b in self.open.iter().chain(self.blocks.iter().rev()) {
+            if b.farthest(&xe) > band {
+                // The last excursion is somewhere in this block: the tip has settled by the
+                // tick after it, at the latest.
+                let width = next_t.map(|t| t - b.t_first);
+                return next_t.map(|t| (t, width));
+            }
+            next_t = Some(b.t_first);
+        }
+        for p in self.head.iter().rev() {
+            if out(p) {
+                return next_t.map(|t| (t, None));
+            }
+            next_t = Some(p[0]);
+        }
+        Some((0.0, None))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The settle time over a whole track, as the definition reads.
+    fn naive(track: &[[f64; 3]]) -> Option<f64> {
+        let xe = Vector2::new(track.last()?[1], track.last()?[2]);
+        let total = (xe - Vector2::new(track[0][1], track[0][2])).norm();
+        let band = if total > 1e-4 { 0.02 * total } else { 1e-5 };
+        match track
+            .iter()
+            .rposition(|p| (Vector2::new(p[1], p[2]) - xe).norm() > band)
+        {
+            None => Some(0.0),
+            Some(i) if i + 1 < track.len() => Some(track[i + 1][0]),
+            Some(_) => None,
+        }
+    }
+
+    /// A tip moving 1 m, settled except for one excursion at tick `bump`.
+    fn track(rows: usize, bump: usize) -> Vec<[f64; 3]> {
+        (0..rows)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let x = if k == 0 { 0.0 } else { 1.0 };
+                let y = if k == bump { 0.5 } else { 0.0 };
+                [t, x, y]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn settle_time_is_exact_at_both_ends_and_bracketed_in_between() {
+        let rows = 3 * SETTLE_EXACT_TICKS + 12_345;
+        for (bump, exact) in [
+            (10, true),
+            (SETTLE_EXACT_TICKS + 5000, false),
+            (rows - 100, true),
+            (rows - 1, true),
+        ] {
+            let tr = track(rows, bump);
+            let mut s = SettleTracker::with_capacity(rows);
+            tr.iter().for_each(|p| s.push(*p));
+            assert_eq!(s.last(), tr.last());
+            let want = naive(&tr);
+            let got = s.settle_time();
+            if exact {
+                assert_eq!(got.map(|g| g.0), want, "bump at {bump}");
+                assert!(got.is_none_or(|g| g.1.is_none()));
+            } else {
+                let (t, width) = got.unwrap();
+                let width = width.unwrap();
+                let want = want.unwrap();
+                // An upper bound within one block of the truth.
+                assert!(
+                    t >= want && t - want <= width + 1e-9,
+                    "{t} vs {want} ± {width}"
+                );
+                assert!(width <= (SETTLE_BLOCK_TICKS as f64 + 1.0) * 1e-3, "{width}");
+            }
+        }
+        // Memory: the ends and one box per block, not the run.
+        let s = {
+            let mut s = SettleTracker::with_capacity(rows);
+            track(rows, 0).iter().for_each(|p| s.push(*p));
+            s
+        };
+        assert_eq!(s.head.len() + s.tail.len(), 2 * SETTLE_EXACT_TICKS);
+        assert!(s.blocks.len() <= rows / SETTLE_BLOCK_TICKS);
     }
 }
