@@ -8,8 +8,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use cosim::analytic::{ChainParams, PlanarChain, VecN};
 use cosim::bench::{Q3, Q4, four_link_params};
+use cosim::model::{ChainParams, PlanarChain, VecN};
 
 fn dynamics<const N: usize>(c: &mut Criterion, name: &str, params: &ChainParams, q: [f64; N]) {
     let chain = PlanarChain::<N>::new(params).expect("valid benchmark chain");

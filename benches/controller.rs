@@ -9,8 +9,8 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
 
-use cosim::analytic::{ChainParams, VecN};
 use cosim::bench::{Q3, Q4, four_link_params, micro_controller};
+use cosim::model::{ChainParams, VecN};
 
 fn tick<const N: usize, const R: usize>(
     c: &mut Criterion,

@@ -37,11 +37,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::analytic::{ChainParams, LinkParams, PlanarChain, VecN};
 use crate::control::ImpedanceController;
 use crate::cosim::{self, PlantKind, SetupError};
 use crate::forces::ForceProfile;
 use crate::mj::{self, Data, Integrator, MjError};
+use crate::model::{ChainParams, LinkParams, PlanarChain, VecN};
 use crate::output::{self, OutputError};
 use crate::report;
 use crate::scenario::{Resolved, Scenario, ScenarioError};

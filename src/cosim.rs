@@ -5,8 +5,8 @@
 use nalgebra::Vector2;
 use serde::Serialize;
 
-use crate::analytic::{PlanarChain, VecN};
 use crate::control::{ControlError, Controller, ImpedanceController, MomentumObserver};
+use crate::model::{PlanarChain, VecN};
 use crate::record::{MemorySink, RecordSink, TimeSeries};
 use crate::scenario::{Measurement, Resolved};
 use crate::sim::{

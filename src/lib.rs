@@ -11,13 +11,13 @@
 #![deny(unsafe_code)]
 
 pub mod analysis;
-pub mod analytic;
 pub mod bench;
 pub mod control;
 pub mod cosim;
 pub mod forces;
 pub mod mj;
 pub mod mjcf;
+pub mod model;
 pub mod output;
 pub mod perturb;
 pub mod plot;

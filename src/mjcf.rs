@@ -11,8 +11,8 @@
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
-use crate::analytic::{ChainParams, LinkParams};
 use crate::mj::{JointKind, MjError, Model, ObjKind};
+use crate::model::{ChainParams, LinkParams};
 
 /// Why a model is not a planar chain the analytic model can represent.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

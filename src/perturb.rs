@@ -5,9 +5,9 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use crate::analytic::ChainParams;
 use crate::mj::Model;
 use crate::mjcf::{MjcfChain, tip_marker_body};
+use crate::model::ChainParams;
 
 fn one() -> f64 {
     1.0

@@ -36,7 +36,7 @@ pub struct Reproduce {
     /// Initial joint velocities (rad/s).
     pub qd0: Vec<f64>,
     /// Controller model parameters used.
-    pub controller_params: crate::analytic::ChainParams,
+    pub controller_params: crate::model::ChainParams,
     /// Plant: MuJoCo or the analytic model.
     pub plant: PlantKind,
 }

@@ -23,9 +23,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::{self, AnalysisReport};
-use crate::analytic::{PlanarChain, VecN};
 use crate::cosim::{self, PlantKind};
 use crate::forces::ForceProfile;
+use crate::model::{PlanarChain, VecN};
 use crate::record::metrics::MetricsSink;
 use crate::report;
 use crate::scenario::{PlantCache, Resolved, Scenario};

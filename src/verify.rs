@@ -8,9 +8,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::analytic::{ChainParams, PlanarChain, State, VecN, rk4_step};
 use crate::mj::{Data, Integrator, MjError, Model, ObjKind};
 use crate::mjcf::{MjcfChain, MjcfError, Unmodelled, from_mjcf};
+use crate::model::{ChainParams, PlanarChain, State, VecN, rk4_step};
 
 /// Errors of `verify` / `inspect`.
 #[derive(Debug, thiserror::Error)]
@@ -491,15 +491,15 @@ fn param_diff(p: &ChainParams, chain: &MjcfChain, model: &Model) -> Vec<ParamDif
     for i in 0..n {
         let (a, b) = (p.links.get(i), plant.links.get(i));
         let item = format!("link {}", i + 1);
-        let show = |l: Option<&crate::analytic::LinkParams>,
-                    f: &dyn Fn(&crate::analytic::LinkParams) -> String| {
+        let show = |l: Option<&crate::model::LinkParams>,
+                    f: &dyn Fn(&crate::model::LinkParams) -> String| {
             l.map_or_else(|| "—".to_string(), f)
         };
-        let len = |l: &crate::analytic::LinkParams| fmt_num(Vector2::from(l.next).norm());
+        let len = |l: &crate::model::LinkParams| fmt_num(Vector2::from(l.next).norm());
         row(item.clone(), "length (m)", show(a, &len), show(b, &len));
-        let mass = |l: &crate::analytic::LinkParams| fmt_num(l.mass);
+        let mass = |l: &crate::model::LinkParams| fmt_num(l.mass);
         row(item.clone(), "mass (kg)", show(a, &mass), show(b, &mass));
-        let com = |l: &crate::analytic::LinkParams| {
+        let com = |l: &crate::model::LinkParams| {
             format!("[{}, {}]", fmt_num(l.com[0]), fmt_num(l.com[1]))
         };
         row(
@@ -508,7 +508,7 @@ fn param_diff(p: &ChainParams, chain: &MjcfChain, model: &Model) -> Vec<ParamDif
             show(a, &com),
             show(b, &com),
         );
-        let inertia = |l: &crate::analytic::LinkParams| fmt_num(l.inertia);
+        let inertia = |l: &crate::model::LinkParams| fmt_num(l.inertia);
         row(
             item.clone(),
             "inertia Izz (kg m²)",
@@ -516,14 +516,14 @@ fn param_diff(p: &ChainParams, chain: &MjcfChain, model: &Model) -> Vec<ParamDif
             show(b, &inertia),
         );
         let jitem = format!("joint {}", i + 1);
-        let damping = |l: &crate::analytic::LinkParams| fmt_num(l.damping);
+        let damping = |l: &crate::model::LinkParams| fmt_num(l.damping);
         row(
             jitem.clone(),
             "damping (N m s/rad)",
             show(a, &damping),
             show(b, &damping),
         );
-        let armature = |l: &crate::analytic::LinkParams| fmt_num(l.armature);
+        let armature = |l: &crate::model::LinkParams| fmt_num(l.armature);
         row(
             jitem.clone(),
             "armature (kg m²)",

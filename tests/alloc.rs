@@ -12,10 +12,10 @@ use std::path::PathBuf;
 
 use nalgebra::Vector2;
 
-use cosim::analytic::{ChainParams, PlanarChain, VecN};
 use cosim::bench::{Q3, Q4, four_link_params, micro_controller};
 use cosim::control::{ControllerConfig, IdealImpedance};
 use cosim::cosim::{PlantKind, run};
+use cosim::model::{ChainParams, PlanarChain, VecN};
 use cosim::scenario::{Resolved, Scenario};
 
 thread_local! {

@@ -4,9 +4,9 @@
 
 use std::path::Path;
 
-use cosim::analytic::ChainParams;
 use cosim::mj::Model;
 use cosim::mjcf::{MjcfError, from_mjcf};
+use cosim::model::ChainParams;
 use cosim::verify::{VerifyOptions, verify, verify_model};
 
 const PLANAR3: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/planar3.xml");

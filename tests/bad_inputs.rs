@@ -73,7 +73,7 @@ impl Case {
 
     /// The Table I parameter set as JSON, mutated by `f`, written to `name`.
     fn params(&self, name: &str, f: impl FnOnce(&mut Value)) -> String {
-        let mut v = serde_json::to_value(cosim::analytic::ChainParams::table1()).expect("table1");
+        let mut v = serde_json::to_value(cosim::model::ChainParams::table1()).expect("table1");
         f(&mut v);
         self.write(name, &serde_json::to_string_pretty(&v).expect("serialise"))
     }
@@ -511,7 +511,7 @@ fn controller_model_negative_mass() {
 #[test]
 fn controller_model_nan_mass() {
     let c = Case::new("cm_nanmass");
-    let text = serde_json::to_string_pretty(&cosim::analytic::ChainParams::table1())
+    let text = serde_json::to_string_pretty(&cosim::model::ChainParams::table1())
         .expect("serialise")
         .replacen("\"mass\": 8.0", "\"mass\": NaN", 1);
     assert!(text.contains("NaN"));
@@ -932,6 +932,19 @@ fn scenario_force_on_an_unknown_body() {
         "no body named 'nowhere'",
         "the model has: world, link1, elbow",
     ]);
+}
+
+#[test]
+fn scenario_more_forces_than_the_loop_holds() {
+    // The loop keeps its forces on the stack (sim::MAX_FORCES = 8); a ninth used to be dropped
+    // without a word.
+    let c = Case::new("sc_nine_forces");
+    let s = c.scenario("scenario.json", |v| {
+        let f = v["forces"][0].clone();
+        v["forces"] = json!(vec![f; 9]);
+    });
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "forces: 9 forces: at most 8 are supported"]);
 }
 
 #[test]

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix2, Vector2, Vector3};
 
-use cosim::analytic::{ChainParams, PlanarChain};
 use cosim::cosim::{PlantKind, RunOutput, run};
+use cosim::model::{ChainParams, PlanarChain};
 use cosim::runner::resolve_all;
 use cosim::scenario::{Resolved, Scenario};
 

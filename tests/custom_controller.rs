@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector2;
 
-use cosim::analytic::{PlanarChain, VecN};
 use cosim::control::{Controller, Sensed};
 use cosim::cosim::{PlantKind, RunOutput, controller_chain, run_with};
+use cosim::model::{PlanarChain, VecN};
 use cosim::output::{self, Written};
 use cosim::record::channels::{Q, TAU, TIP};
 use cosim::record::metrics::MetricsSink;

@@ -17,8 +17,8 @@ use std::time::Instant;
 use nalgebra::Vector2;
 use serde_json::{Value, json};
 
-use cosim::analytic::{ChainParams, PlanarChain, VecN};
 use cosim::control::{ControlError, ControllerConfig, ImpedanceController};
+use cosim::model::{ChainParams, PlanarChain, VecN};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 

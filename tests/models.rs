@@ -7,9 +7,9 @@
 
 use std::path::{Path, PathBuf};
 
-use cosim::analytic::{ChainParams, PlanarChain, VecN};
 use cosim::mj::{Data, Model, ObjKind};
 use cosim::mjcf::{MjcfChain, from_mjcf};
+use cosim::model::{ChainParams, PlanarChain, VecN};
 use cosim::verify::{VerifyOptions, VerifyReport, verify, verify_model};
 use nalgebra::{Matrix3, Vector2, Vector3};
 

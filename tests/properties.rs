@@ -21,11 +21,11 @@ use proptest::prelude::*;
 use proptest::sample::Index;
 use serde_json::{Value, json};
 
-use cosim::analytic::{ChainParams, LinkParams, MatN, PlanarChain, VecN};
 use cosim::control::{
     ControlError, ControllerConfig, Discretisation, Gain, ImpedanceController, ImpedanceTarget,
     SingularityPolicy,
 };
+use cosim::model::{ChainParams, LinkParams, MatN, PlanarChain, VecN};
 use cosim::scenario::Scenario;
 
 // ---------------------------------------------------------------------------------------------

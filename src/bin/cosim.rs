@@ -19,8 +19,8 @@ macro_rules! outln {
 }
 use clap::{Parser, Subcommand};
 
-use cosim::analytic::ChainParams;
 use cosim::cosim::PlantKind;
+use cosim::model::ChainParams;
 
 /// `--plant`: the command-line spelling of [`PlantKind`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

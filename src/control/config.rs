@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::target::{ImpedanceTarget, TargetFactorisation};
 use super::{ControlError, check_dimensions};
-use crate::analytic::{MatN, VecN};
+use crate::model::{MatN, VecN};
 
 /// Default `singularity.max_condition`: the largest accepted `cond(J M⁻¹ Jᵀ)`.
 pub const DEFAULT_MAX_CONDITION: f64 = 1e6;

@@ -8,7 +8,7 @@ use super::null_space::NullSpace;
 use super::target::TargetFactorisation;
 use super::task::TaskSpace;
 use super::{ControlError, Singularity, check_dimensions};
-use crate::analytic::{MatN, PlanarChain, VecN};
+use crate::model::{MatN, PlanarChain, VecN};
 
 /// Everything one control step computed; `Copy`, on the stack, for logs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -444,10 +444,10 @@ impl<const N: usize, const R: usize> crate::control::Controller<N> for Impedance
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analytic::{State, rk4_step};
     use crate::control::config::{Discretisation, Gain};
     use crate::control::test_util::{four_link, table1};
     use crate::control::{IdealImpedance, ImpedanceTarget, Singularity};
+    use crate::model::{State, rk4_step};
 
     const DT: f64 = 1e-3;
     /// Section IV start: at rest, link 3 along +x, tip at ≈ [0.4, 2.0].

@@ -9,7 +9,7 @@
 
 use nalgebra::Vector2;
 
-use crate::analytic::VecN;
+use crate::model::VecN;
 use crate::record::Recorder;
 
 /// What a controller is given at a control tick. Conventions: world frame, SI units; `f` is

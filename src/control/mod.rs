@@ -1,6 +1,6 @@
 //! The model-based task-space impedance controller with null-space compliance of Section III of
 //! the reference paper, built on the controller's own analytic model
-//! ([`crate::analytic::PlanarChain`]) and never on MuJoCo.
+//! ([`crate::model::PlanarChain`]) and never on MuJoCo.
 //!
 //! # Conventions
 //! - Dynamics (7): `M q̈ + C q̇ + g + τe = τ`, with C the Christoffel matrix (`Ṁ = C + Cᵀ`).

@@ -9,7 +9,7 @@ use nalgebra::{Matrix2, SMatrix, SVector};
 
 use super::task::to_vec;
 use super::{ControlError, Singularity, SingularityPolicy, check_dimensions};
-use crate::analytic::{Dynamics, MatN, SpdFactor, VecN};
+use crate::model::{Dynamics, MatN, SpdFactor, VecN};
 
 /// The null-space quantities at one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -151,9 +151,9 @@ impl<const N: usize, const R: usize> NullSpace<N, R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analytic::PlanarChain;
     use crate::control::TaskSpace;
     use crate::control::test_util::{Rng, four_link, max_abs, random_state, table1};
+    use crate::model::PlanarChain;
 
     struct Worst {
         identity: f64,

@@ -43,7 +43,7 @@
 use nalgebra::Vector2;
 
 use super::ControlError;
-use crate::analytic::{PlanarChain, VecN};
+use crate::model::{PlanarChain, VecN};
 
 /// Observer bandwidths `K_O = diag{k_1 … k_N}`, 1/s (rad/s), one per joint. Build it from one
 /// number (the same gain on every joint) or from an array.
@@ -219,8 +219,8 @@ impl<const N: usize> MomentumObserver<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analytic::{ChainParams, State, rk4_step};
     use crate::control::test_util::{four_link, table1};
+    use crate::model::{ChainParams, State, rk4_step};
 
     /// The control period of the harness, s.
     const DT: f64 = 1e-3;

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix2, SMatrix, Vector2};
 
 use super::{ControlError, Singularity, SingularityPolicy};
-use crate::analytic::{Dynamics, Mat2N, MatN, SpdFactor, VecN};
+use crate::model::{Dynamics, Mat2N, MatN, SpdFactor, VecN};
 
 /// The task quantities at one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,7 +132,7 @@ impl<const N: usize> TaskSpace<N> {
 /// [`ControlError::NotPositiveDefinite`] when M or `J M⁻¹ Jᵀ` cannot be factorised (a
 /// kinematic singularity), [`ControlError::NonFinite`] for a non-finite input or result.
 pub fn tip_force_equivalent<const N: usize>(
-    chain: &crate::analytic::PlanarChain<N>,
+    chain: &crate::model::PlanarChain<N>,
     q: &VecN<N>,
     tau_ext: &VecN<N>,
 ) -> Result<Vector2<f64>, ControlError> {
@@ -189,7 +189,7 @@ mod tests {
         );
     }
 
-    fn check_task<const N: usize>(chain: &crate::analytic::PlanarChain<N>, rng: &mut Rng) -> f64 {
+    fn check_task<const N: usize>(chain: &crate::model::PlanarChain<N>, rng: &mut Rng) -> f64 {
         let policy = SingularityPolicy::default();
         let mut worst_skew: f64 = 0.0;
         let mut done = 0;

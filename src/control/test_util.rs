@@ -2,7 +2,7 @@
 
 use nalgebra::SMatrix;
 
-use crate::analytic::{ChainParams, LinkParams, PlanarChain, VecN};
+use crate::model::{ChainParams, LinkParams, PlanarChain, VecN};
 
 /// xorshift64*: deterministic test states without a dependency.
 pub struct Rng(u64);

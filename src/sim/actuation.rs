@@ -2,7 +2,7 @@
 //! transport delay (whole control ticks; the first command is held until the delayed one
 //! arrives) and the per-joint saturation.
 
-use crate::analytic::VecN;
+use crate::model::VecN;
 
 /// The actuation stage.
 #[derive(Debug, Clone)]

@@ -5,9 +5,9 @@
 use nalgebra::Vector2;
 
 use super::plant::{ForcePoint, Plant, PlantError, PointForce};
-use crate::analytic::VecN;
 use crate::mj::{Data, MjError, Model};
 use crate::mjcf::{MjcfChain, tip_marker_body};
+use crate::model::VecN;
 
 /// A MuJoCo force sensor at the tip: where its values are and the site whose frame they are in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

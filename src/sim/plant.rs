@@ -4,8 +4,8 @@
 
 use nalgebra::Vector2;
 
-use crate::analytic::{PlanarChain, State, VecN, rk4_step};
 use crate::mj::MjError;
+use crate::model::{PlanarChain, State, VecN, rk4_step};
 
 /// Where on the arm a force acts.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use crate::analytic::{ChainParams, VecN};
+use crate::model::{ChainParams, VecN};
 
 /// The annulus the tip can reach.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,9 +10,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use super::plant::{Plant, PlantError};
-use crate::analytic::{PlanarChain, VecN};
 use crate::control::task::tip_force_equivalent;
 use crate::control::{ControlError, MomentumObserver, Sensed};
+use crate::model::{PlanarChain, VecN};
 use crate::scenario::FilterForce;
 
 /// Standard deviations of white Gaussian measurement noise, and the seed of its generator.
@@ -185,7 +185,7 @@ impl<const N: usize> Sensing<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analytic::ChainParams;
+    use crate::model::ChainParams;
     use crate::sim::plant::AnalyticPlant;
 
     fn truth() -> (PlanarChain<3>, Truth<3>) {

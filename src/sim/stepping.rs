@@ -15,9 +15,9 @@ use super::actuation::Actuation;
 use super::plant::{ForcePoint, Plant, PointForce};
 use super::safety::{Workspace, finite_state};
 use super::sensing::{Sensing, Truth};
-use crate::analytic::{PlanarChain, VecN};
 use crate::control::{Controller, IdealImpedance, ImpedanceTarget, TargetFactorisation};
 use crate::forces::ForceProfile;
+use crate::model::{PlanarChain, VecN};
 use crate::record::channels::{
     F_FILTER, F_OTHER, F_TIP, IDEAL, IMPEDANCE_ERROR, Q, QD, T, TAU, TAU_APPLIED, TAU_EXTERNAL,
     TAU_EXTERNAL_MEASURED, TIP, TIP_VELOCITY, TRACKING_ERROR,

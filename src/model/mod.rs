@@ -5,18 +5,21 @@
 //! - [`chain`]: kinematics (x, J, J̇ of the tip and of any point on a link) and the terms of the
 //!   dynamics (7), `M(q) q̈ + C(q, q̇) q̇ + g(q) + b∘q̇ = τ + Jᵀ f`, with `f` the force applied ON
 //!   the robot at the tip and C in Christoffel form so that `Ṁ − 2C` is skew-symmetric.
-//! - [`sim`]: an analytic RK4 forward simulation of the same model, for checks against MuJoCo.
+//! - [`integrate`]: an RK4 forward simulation of the same model, for checks against MuJoCo.
+//! - [`ik`]: inverse kinematics of the tip with fixed distal angles and an elbow branch.
 //! - [`spd`]: a fixed-size Cholesky factorisation for M and the controller's small SPD matrices.
 //!
 //! Units are SI, angles in rad; `N` (the number of joints) is a compile-time constant so every
 //! evaluation uses stack-allocated nalgebra types.
 
 pub mod chain;
+pub mod ik;
+pub mod integrate;
 pub mod params;
-pub mod sim;
 pub mod spd;
 
 pub use chain::{Dynamics, Kinematics, Mat2N, MatN, PlanarChain, VecN};
+pub use ik::{Elbow, IkError, inverse_kinematics};
+pub use integrate::{State, rk4_step};
 pub use params::{ChainParams, LinkParams, ParamError};
-pub use sim::{State, rk4_step};
 pub use spd::SpdFactor;

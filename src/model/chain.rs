@@ -409,7 +409,7 @@ impl<const N: usize> PlanarChain<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analytic::params::LinkParams;
+    use crate::model::params::LinkParams;
     use nalgebra::Cholesky;
     use std::f64::consts::FRAC_PI_2;
 

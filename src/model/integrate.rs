@@ -46,7 +46,7 @@ pub fn rk4_step<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analytic::params::ChainParams;
+    use crate::model::params::ChainParams;
 
     fn energy<const N: usize>(c: &PlanarChain<N>, s: &State<N>) -> f64 {
         c.kinetic_energy(&s.q, &s.qd) + c.potential_energy(&s.q)

@@ -1,0 +1,20 @@
+//! Scenario files: everything one co-simulation run needs, as JSON (unknown fields rejected,
+//! every field checked, errors naming the file and the field).
+//!
+//! - [`schema`]: the JSON schema ([`Scenario`] and its parts) and its defaults.
+//! - [`error`]: [`ScenarioError`] and the JSON parsing that names the field path.
+//! - [`resolve`]: checking a scenario against its model and building a [`Resolved`] run.
+//! - [`cache`]: [`PlantCache`], plant models shared read-only between the cases of a sweep.
+//!
+//! Paths inside a scenario (the plant model, a controller parameter file) are relative to the
+//! scenario file's own directory, so a scenario runs the same from any working directory.
+
+pub mod cache;
+pub mod error;
+pub mod resolve;
+pub mod schema;
+
+pub use cache::PlantCache;
+pub use error::{ScenarioError, parse_json};
+pub use resolve::{MAX_TICKS, Resolved, ResolvedForce};
+pub use schema::*;
