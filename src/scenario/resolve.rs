@@ -571,7 +571,7 @@ impl Scenario {
                 .validate()
                 .map_err(|m| invalid(path, &format!("{field}.profile"), m))?;
             forces.push(
-                resolve_force(&model, &plant_chain, f)
+                resolve_force(model, plant_chain, f)
                     .map_err(|m| invalid(path, &format!("{field}.at"), m.to_string()))?,
             );
         }
