@@ -291,7 +291,7 @@ pub struct CaseMetrics {
     pub max_w: Option<f64>,
     /// |x(end) − (x0 + Gd⁻¹ f)|: the steady-state error against the ideal impedance (m).
     pub steady_state_error: Option<f64>,
-    /// The steady-state error the notes predict for unmeasured static forces:
+    /// The steady-state error predicted for unmeasured static forces (docs/equations.md §3.4):
     /// |(Kp_ctrl Υ)⁻¹ f_u| with f_u the task-space part of the plant/model gravity mismatch (m).
     pub predicted_error: Option<f64>,
     /// max |τ_i| over joints (N m).
@@ -404,7 +404,7 @@ pub fn grid(vary: &[Vary]) -> Vec<Vec<(String, f64)>> {
     cases
 }
 
-/// Predicted steady-state error of unmeasured static forces (the notes: `m g / (Kp_ctrl Υ)` for
+/// Predicted steady-state error of unmeasured static forces (docs/equations.md §3.4: `m g / (Kp_ctrl Υ)` for
 /// a payload): f_u = −J#ᵀ (g_plant(q) − g_ctrl(q)) at the final configuration, error
 /// (Kp_ctrl Υ)⁻¹ f_u.
 fn predicted_error<const N: usize>(r: &Resolved, q: &VecN<N>) -> Option<f64> {
@@ -417,11 +417,7 @@ fn predicted_error<const N: usize>(r: &Resolved, q: &VecN<N>) -> Option<f64> {
         .scenario
         .controller
         .kp_ctrl
-        .to_matrix::<2>(
-            "kp_ctrl",
-            "",
-            crate::control::config::Definiteness::Positive,
-        )
+        .to_matrix::<2>("kp_ctrl", "", crate::control::gains::Definiteness::Positive)
         .ok()?;
     let ups = r.scenario.controller.target.factorise().ok()?.upsilon();
     Some(((kp * ups).try_inverse()? * f_u).norm())
@@ -970,7 +966,7 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
     }
     let _ = writeln!(
         s,
-        "\n`predicted` is the notes' estimate for unmeasured static forces, (Kp_ctrl Υ)⁻¹ f_u with f_u = −J#ᵀ(g_plant − g_model) at the final configuration (m g / (Kp_ctrl Υ) for a tip payload); dry friction and dynamics are not in it."
+        "\n`predicted` is the estimate of docs/equations.md §3.4 for unmeasured static forces, (Kp_ctrl Υ)⁻¹ f_u with f_u = −J#ᵀ(g_plant − g_model) at the final configuration (m g / (Kp_ctrl Υ) for a tip payload); dry friction and dynamics are not in it."
     );
     s
 }

@@ -54,9 +54,9 @@ fn paper_scenario_follows_the_ideal_impedance() {
     let max_e_all = e.iter().map(|v| v.norm()).fold(0.0, f64::max);
     println!("max |x - x_imp|: {max_e_all:.3e} m overall, {max_e:.3e} m after 1 s");
     // Issue bar: |x − x_imp| < 1e-3 m after the transient. Measured 8.0e-5 m after 1 s: the
-    // residue of the O(dt) sampling lag at the force ramp (NOTES.md), decaying as (23).
+    // residue of the O(dt) sampling lag at the force ramp (docs/equations.md), decaying as (23).
     assert!(max_e < 1e-3, "{max_e}");
-    // The transient itself stays at the sampling level the notes predict (~1.4 mm at 1 ms).
+    // The transient itself stays at the sampling level (~1.4 mm at 1 ms, docs/equations.md §6.1).
     assert!(max_e_all < 3e-3, "{max_e_all}");
     // w decays towards 0: measured 1.4e-2 N after 1 s and 3.6e-7 N at the end.
     let w_late = w[index_at(&out, 10.0)..]
@@ -175,7 +175,7 @@ fn literal_paper_parameters_stop_when_the_target_leaves_the_workspace() {
     let a = out.abort.expect("the literal run must stop");
     println!("stopped at t = {} s: {}", a.time, a.reason);
     assert!(a.reason.contains("left the workspace"), "{}", a.reason);
-    // NOTES.md: the target trajectory leaves the workspace at t ≈ 0.89 s.
+    // docs/equations.md: the target trajectory leaves the workspace at t ≈ 0.89 s.
     assert!((a.time - 0.89).abs() < 0.02, "{}", a.time);
     assert!(out.log.rows().all(|row| row.iter().all(|v| v.is_finite())));
 }

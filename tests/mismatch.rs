@@ -74,7 +74,7 @@ fn payload_sag_matches_the_notes_prediction_and_grows_with_the_payload() {
         let x0 = Vector2::from(r.scenario.controller.x0);
         let ideal = x0 + Vector2::new(20.0, 10.0) / 200.0;
         let err = last_tip(&out) - ideal;
-        // NOTES.md: unmeasured forces see the stiffness Kp_ctrl·Υ = 100 · 72.36 N/m, so a payload
+        // docs/equations.md: unmeasured forces see the stiffness Kp_ctrl·Υ = 100 · 72.36 N/m, so a payload
         // m sags by m g / (Kp_ctrl Υ) (1.36 mm for 1 kg).
         let upsilon = 50.0 + (50.0f64 * 50.0 - 2000.0).sqrt();
         let predicted = payload * 9.81 / (100.0 * upsilon);

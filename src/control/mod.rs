@@ -1,78 +1,37 @@
-//! The model-based task-space impedance controller with null-space compliance of Section III of
-//! the reference paper, built on the controller's own analytic model
-//! ([`crate::model::PlanarChain`]) and never on MuJoCo.
+//! Control laws. A controller computes joint torques from its own model of the arm (never
+//! from MuJoCo's) and implements [`Controller`]; the loop needs nothing else of it.
 //!
-//! # Conventions
-//! - Dynamics (7): `M q̈ + C q̇ + g + τe = τ`, with C the Christoffel matrix (`Ṁ = C + Cᵀ`).
-//!   The analytic model also has viscous joint damping `b∘q̇`; the controller treats
-//!   `h = C q̇ + g + b∘q̇` wherever the paper writes `C q̇ + g`, so the damping is compensated in
-//!   both the task part (through `J#ᵀ (b∘q̇)` added to `µx + gx`) and the null-space part
-//!   (`Lᵀ h`), and the two parts sum to exactly `b∘q̇` because `Jᵀ J#ᵀ + L#ᵀ Lᵀ = I`.
-//! - `f` is the force the environment applies ON the robot tip (world x-y plane, N). For forces
-//!   `f_p` at points p of the arm the load torque is `τe = −Σ J_pᵀ f_p`; the paper's
-//!   `fe = J#ᵀ τe` is therefore `−f` for a tip force.
-//! - m = 2 task coordinates (tip x, y), N joints, null-space dimension R = N − 2. Every type is
-//!   generic over `<const N: usize, const R: usize>`; constructors reject `R + 2 != N` or `N < 3`
-//!   with [`ControlError::Dimensions`] because stable Rust cannot write `N − 2` as a const
-//!   generic argument.
+//! - [`law`]: the [`Controller`] trait every control law implements, and [`Sensed`], what it is
+//!   given each tick.
+//! - Shared by controllers: [`gains`] (gain matrices as written in JSON), [`target`] (the
+//!   impedance target, its factorisation into Υ, Ψ (15) and its ideal response), [`task`]
+//!   (task-space quantities Mx, J#, µx, gx, Cx (20)–(23)), [`null_space`] (the basis L, L#, Mv,
+//!   Cv, ϑ (3)–(6), (25)), [`singularity`] (what to do where they degenerate) and [`observer`]
+//!   (a generalized-momentum estimate of the external torque).
+//! - One folder per controller: [`paper`], the transferred-impedance law with null-space
+//!   compliance of the reference paper ([`ImpedanceController`]).
 //!
-//! # Sign corrections (from `shared/paper/NOTES.md`, which win over the printed equations)
-//! - Target (12): `Md γ̈ + Cd γ̇ + Gd γ = f`, `γ = x − x0`: the tip yields along the push and
-//!   settles at `x0 + Gd⁻¹ f`.
-//! - Filter (15): `ξ̇ + Ψ ξ = −Kf f` (= `Kf fe`). With the printed sign the tip would settle at
-//!   `x0 − Gd⁻¹ f`.
-//! - (18): `wb = ż + Ψ z` (the paper prints `ż + Υ z`).
-//! - Task law (21): `τx = −(Kp_ctrl + Cx) z + µx + gx + Mx ẍr + J#ᵀ τ̂e`: projecting (7) with
-//!   `J#ᵀ` gives `+J#ᵀ τe`, so the measured external torque is cancelled with a plus sign.
-//! - Null-space law (25): the desired value of `Lᵀ τn` is
-//!   `v = Mv ϑ̇d − (Kv + Cv) ϑ̃ − Lᵀ Kq q̃ − Mv L̇# q̇ + Lᵀ h` and `τn = L#ᵀ v`, giving the closed
-//!   loop (27) `Mv ϑ̃̇ + (Kv + Cv) ϑ̃ + Lᵀ Kq q̃ = −Lᵀ τe`. Here `ϑd = 0`.
-//! - The paper's "Kp" is two things: `Kp = Md⁻¹ Gd` (in [`TargetFactorisation::kp`]) and the
-//!   controller gain `diag{100, …}` (here `kp_ctrl`, 2 × 2).
-//! - Υ is the larger root of `s² − kd s + kp`: forces the controller does not measure see the
-//!   stiffness `Kp_ctrl · Υ`, so the larger root is the stiffer, safer choice.
-//! - For a push away from the tip, feed the ξ-filter with the tip force only (`f_filter`) while
-//!   `τ̂e` carries all external torque: the tip then holds and the arm yields in the null space.
-//!
-//! # Singularities and sampling
-//! - Under the default [`SingularityPolicy::Stop`] the controller returns
-//!   [`ControlError::Singular`] (and no torque) when `cond(J M⁻¹ Jᵀ) > max_condition`, when
-//!   `|det Jm| < min_abs_det_jm`, or when det Jm changed sign since the previous tick. The last
-//!   test exists because a fast arm crosses det Jm = 0 within one 1 ms tick, which a sampled
-//!   threshold misses: the literal Section IV set does so at t ≈ 0.876 s (det Jm = 3.6e-3, then
-//!   −3.4e-3 m²) and, unstopped, reaches |τ| > 1e100 N m and NaN by 0.954 s without any sample
-//!   ever exceeding cond = 1e4.
-//! - [`SingularityPolicy::Damp`] uses damped inverses instead and never stops (bounded torques,
-//!   approximate decoupling).
-//! - [`Discretisation::Sampled`] (default) is the paper's law at the sample, O(dt)-accurate;
-//!   [`Discretisation::StepAverage`] uses the mean of ẍr over the held period instead.
-//!
-//! # Modules
-//! - [`law`]: the [`Controller`] trait every control law implements, and [`Sensed`].
-//! - [`target`]: the impedance target, its factorisation into Υ, Ψ (15) and the ideal response.
-//! - [`task`]: task-space quantities Mx, J#, µx, gx, Cx ((20)–(23)).
-//! - [`null_space`]: the null-space basis L, L#, Mv, Cv, ϑ and their derivatives ((3)–(6), (25)).
-//! - [`config`]: the serde-friendly [`ControllerConfig`] and its validation.
-//! - [`controller`]: [`ImpedanceController`], whose `tick` evaluates (11), (17), (21), (25).
-//! - [`observer`]: [`MomentumObserver`], a generalized-momentum estimate of the external torque
-//!   for a robot without a force sensor.
+//! Conventions and the equations with their sign corrections: `docs/equations.md`.
 
-pub mod config;
-pub mod controller;
+pub mod gains;
 pub mod law;
 pub mod null_space;
 pub mod observer;
+pub mod paper;
+pub mod singularity;
 pub mod target;
 pub mod task;
 
 #[cfg(test)]
 mod test_util;
 
-pub use config::{ControllerConfig, Discretisation, Gain, SingularityPolicy};
-pub use controller::{ControlOutput, ImpedanceController};
+pub use gains::Gain;
 pub use law::{Controller, Sensed};
 pub use null_space::NullSpace;
 pub use observer::{MomentumObserver, ObserverGains};
+pub use paper::config::{ControllerConfig, Discretisation};
+pub use paper::{ControlOutput, ImpedanceController};
+pub use singularity::SingularityPolicy;
 pub use target::{AxisFactors, IdealImpedance, ImpedanceTarget, TargetFactorisation};
 pub use task::TaskSpace;
 

@@ -1,6 +1,6 @@
 //! The joint-space decomposition (3)–(6) and the null-space quantities of (24)–(27).
 //!
-//! The basis is the smooth choice of NOTES.md: with `J = [Jm Jr]`, Jm the first two columns
+//! The basis is the smooth choice of docs/equations.md: with `J = [Jm Jr]`, Jm the first two columns
 //! (2 × 2) and Jr the other R, `L = [−Jm⁻¹ Jr; I]` (N × R) satisfies `J L = 0` and always has
 //! full column rank thanks to its identity block, but it degenerates where `det Jm → 0` (for
 //! N = 3: the tip on the line through the base and joint 2), even if J itself has full rank.

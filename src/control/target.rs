@@ -10,7 +10,7 @@
 use nalgebra::{Matrix2, Vector2};
 use serde::{Deserialize, Serialize};
 
-use super::config::{Definiteness, Gain, check_symmetric};
+use super::gains::{Definiteness, Gain, check_symmetric};
 use super::{ControlError, fmt_sig};
 
 /// The desired impedance of (12), world frame: inertia Md (kg), damping Cd (N s/m), stiffness
@@ -513,7 +513,7 @@ mod tests {
 
     #[test]
     fn the_literal_paper_set_factorises_but_is_far_too_soft() {
-        // Gd = 0.1 I: roots 99.99 and 0.01 (NOTES.md), steady displacement 200 m.
+        // Gd = 0.1 I: roots 99.99 and 0.01 (docs/equations.md), steady displacement 200 m.
         let f = ImpedanceTarget::isotropic(0.1, 10.0, 0.1)
             .factorise()
             .expect("over-damped");

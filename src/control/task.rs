@@ -1,5 +1,5 @@
 //! Task-space quantities of the tip from the analytic model, for the task dynamics (20)
-//! `τx = Mx ẍ + µx + gx + J#ᵀ τe` (sign as in NOTES.md) and the closed loop (23).
+//! `τx = Mx ẍ + µx + gx + J#ᵀ τe` (sign as in docs/equations.md) and the closed loop (23).
 
 use nalgebra::{Matrix2, SMatrix, Vector2};
 
@@ -244,7 +244,7 @@ mod tests {
     #[test]
     fn a_non_christoffel_c_breaks_the_skew_property() {
         // C' = (C q̇) q̇ᵀ / |q̇|² gives the same C' q̇ = C q̇ (so the same dynamics) but is not the
-        // Christoffel matrix: Ṁx − 2Cx' is then clearly not skew (NOTES.md), which shows that
+        // Christoffel matrix: Ṁx − 2Cx' is then clearly not skew (docs/equations.md), which shows that
         // the test above can fail.
         let chain = table1();
         let policy = SingularityPolicy::default();

@@ -1,13 +1,61 @@
-//! [`ImpedanceController`]: the task-space impedance law (21) with the ξ-filter (15) and the
-//! residual (17), plus the null-space compliance law (25), combined by (11).
+//! The paper's controller: [`ImpedanceController`], the task-space impedance law (21) with the
+//! ξ-filter (15) and the residual (17), plus the null-space compliance law (25), combined by
+//! (11); [`config`] holds its JSON configuration and validation.
+//!
+//! # Conventions
+//! - Dynamics (7): `M q̈ + C q̇ + g + τe = τ`, with C the Christoffel matrix (`Ṁ = C + Cᵀ`).
+//!   The analytic model also has viscous joint damping `b∘q̇`; the controller treats
+//!   `h = C q̇ + g + b∘q̇` wherever the paper writes `C q̇ + g`, so the damping is compensated in
+//!   both the task part (through `J#ᵀ (b∘q̇)` added to `µx + gx`) and the null-space part
+//!   (`Lᵀ h`), and the two parts sum to exactly `b∘q̇` because `Jᵀ J#ᵀ + L#ᵀ Lᵀ = I`.
+//! - `f` is the force the environment applies ON the robot tip (world x-y plane, N). For forces
+//!   `f_p` at points p of the arm the load torque is `τe = −Σ J_pᵀ f_p`; the paper's
+//!   `fe = J#ᵀ τe` is therefore `−f` for a tip force.
+//! - m = 2 task coordinates (tip x, y), N joints, null-space dimension R = N − 2. Every type is
+//!   generic over `<const N: usize, const R: usize>`; constructors reject `R + 2 != N` or `N < 3`
+//!   with [`ControlError::Dimensions`] because stable Rust cannot write `N − 2` as a const
+//!   generic argument.
+//!
+//! # Sign corrections (derived in `docs/equations.md`; they win over the printed equations)
+//! - Target (12): `Md γ̈ + Cd γ̇ + Gd γ = f`, `γ = x − x0`: the tip yields along the push and
+//!   settles at `x0 + Gd⁻¹ f`.
+//! - Filter (15): `ξ̇ + Ψ ξ = −Kf f` (= `Kf fe`). With the printed sign the tip would settle at
+//!   `x0 − Gd⁻¹ f`.
+//! - (18): `wb = ż + Ψ z` (the paper prints `ż + Υ z`).
+//! - Task law (21): `τx = −(Kp_ctrl + Cx) z + µx + gx + Mx ẍr + J#ᵀ τ̂e`: projecting (7) with
+//!   `J#ᵀ` gives `+J#ᵀ τe`, so the measured external torque is cancelled with a plus sign.
+//! - Null-space law (25): the desired value of `Lᵀ τn` is
+//!   `v = Mv ϑ̇d − (Kv + Cv) ϑ̃ − Lᵀ Kq q̃ − Mv L̇# q̇ + Lᵀ h` and `τn = L#ᵀ v`, giving the closed
+//!   loop (27) `Mv ϑ̃̇ + (Kv + Cv) ϑ̃ + Lᵀ Kq q̃ = −Lᵀ τe`. Here `ϑd = 0`.
+//! - The paper's "Kp" is two things: `Kp = Md⁻¹ Gd` (in [`TargetFactorisation::kp`]) and the
+//!   controller gain `diag{100, …}` (here `kp_ctrl`, 2 × 2).
+//! - Υ is the larger root of `s² − kd s + kp`: forces the controller does not measure see the
+//!   stiffness `Kp_ctrl · Υ`, so the larger root is the stiffer, safer choice.
+//! - For a push away from the tip, feed the ξ-filter with the tip force only (`f_filter`) while
+//!   `τ̂e` carries all external torque: the tip then holds and the arm yields in the null space.
+//!
+//! # Singularities and sampling
+//! - Under the default [`SingularityPolicy::Stop`] the controller returns
+//!   [`ControlError::Singular`] (and no torque) when `cond(J M⁻¹ Jᵀ) > max_condition`, when
+//!   `|det Jm| < min_abs_det_jm`, or when det Jm changed sign since the previous tick. The last
+//!   test exists because a fast arm crosses det Jm = 0 within one 1 ms tick, which a sampled
+//!   threshold misses: the literal Section IV set does so at t ≈ 0.876 s (det Jm = 3.6e-3, then
+//!   −3.4e-3 m²) and, unstopped, reaches |τ| > 1e100 N m and NaN by 0.954 s without any sample
+//!   ever exceeding cond = 1e4.
+//! - [`SingularityPolicy::Damp`] uses damped inverses instead and never stops (bounded torques,
+//!   approximate decoupling).
+//! - [`Discretisation::Sampled`] (default) is the paper's law at the sample, O(dt)-accurate;
+//!   [`Discretisation::StepAverage`] uses the mean of ẍr over the held period instead.
+
+pub mod config;
 
 use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
 
-use super::config::{ControllerConfig, Discretisation, SingularityPolicy};
-use super::null_space::NullSpace;
-use super::target::TargetFactorisation;
-use super::task::TaskSpace;
-use super::{ControlError, Singularity, check_dimensions};
+use self::config::{ControllerConfig, Discretisation};
+use crate::control::null_space::NullSpace;
+use crate::control::target::TargetFactorisation;
+use crate::control::task::TaskSpace;
+use crate::control::{ControlError, Singularity, SingularityPolicy, check_dimensions};
 use crate::model::{MatN, PlanarChain, VecN};
 
 /// Everything one control step computed; `Copy`, on the stack, for logs.
@@ -87,7 +135,7 @@ impl StepCoefficients {
     }
 }
 
-/// The controller of Section III on the analytic model, with the sign corrections of NOTES.md
+/// The controller of Section III on the analytic model, with the sign corrections of docs/equations.md
 /// (see the [module documentation](super)).
 ///
 /// `N` joints, `R = N − 2` null-space coordinates (checked by [`ImpedanceController::new`]).
@@ -186,7 +234,7 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
     /// (per impedance axis).
     ///
     /// - `f_filter`: the measured force ON the tip that drives the ξ-filter (15). For a push
-    ///   elsewhere on the arm feed only the tip force here (NOTES.md), so the tip holds and the
+    ///   elsewhere on the arm feed only the tip force here (docs/equations.md), so the tip holds and the
     ///   arm yields in the null space.
     /// - `tau_e`: the measured external joint torque τ̂e of all external forces, with the load
     ///   convention of (7): `τe = −Σ J_pᵀ f_p`. It enters (21) as `+J#ᵀ τ̂e`.
@@ -444,7 +492,8 @@ impl<const N: usize, const R: usize> crate::control::Controller<N> for Impedance
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::config::{Discretisation, Gain};
+    use crate::control::Gain;
+    use crate::control::paper::config::Discretisation;
     use crate::control::test_util::{four_link, table1};
     use crate::control::{IdealImpedance, ImpedanceTarget, Singularity};
     use crate::model::{State, rk4_step};
@@ -512,7 +561,7 @@ mod tests {
     }
 
     /// The force ramped linearly over the first 0.05 s: a step would demand ẍ = Md⁻¹ f =
-    /// 200 m/s² at t = 0 (NOTES.md), and the O(dt) sampling error of the loop with it.
+    /// 200 m/s² at t = 0 (docs/equations.md), and the O(dt) sampling error of the loop with it.
     fn ramp(t: f64, f: Vector2<f64>) -> Vector2<f64> {
         f * (t / 0.05).min(1.0)
     }
@@ -588,7 +637,7 @@ mod tests {
         let q0 = VecN::from(Q0);
         let chain = table1();
         let tip0 = chain.tip_position(&q0);
-        // The start NOTES.md gives: tip at [0.4, 2.0] to the 6 decimals of q0.
+        // The start docs/equations.md gives: tip at [0.4, 2.0] to the 6 decimals of q0.
         assert!((tip0 - Vector2::new(0.4, 2.0)).norm() < 1e-5, "{tip0}");
         let mut ctrl = section_iv_controller(&q0);
         let r = tip_force_run(&chain, &mut ctrl, q0);
@@ -715,7 +764,7 @@ mod tests {
     #[test]
     fn elbow_push_fed_to_the_filter_moves_the_tip() {
         // The paper's fe = J#ᵀ τe fed to the filter: the push looks like a tip force
-        // (NOTES.md: ~0.15 m); here fe is fed as f_filter = −J#ᵀ τ̂e.
+        // (docs/equations.md: ~0.15 m); here fe is fed as f_filter = −J#ᵀ τ̂e.
         let q0 = VecN::from(Q0);
         let chain = table1();
         let mut ctrl = section_iv_controller(&q0);
@@ -746,7 +795,7 @@ mod tests {
 
     #[test]
     fn unmeasured_tip_force_sees_kp_ctrl_times_upsilon() {
-        // NOTES.md "Mismatch": at rest Kp_ctrl z = f_u and ξ → 0, so γ = (Kp_ctrl Υ)⁻¹ f_u.
+        // docs/equations.md §3.4: at rest Kp_ctrl z = f_u and ξ → 0, so γ = (Kp_ctrl Υ)⁻¹ f_u.
         let q0 = VecN::from(Q0);
         let chain = table1();
         let mut ctrl = section_iv_controller(&q0);
