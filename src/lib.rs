@@ -10,7 +10,6 @@
 //! - [`analytic`] is the controller's own rigid-body model; it never touches MuJoCo.
 #![deny(unsafe_code)]
 
-pub mod analysis;
 pub mod bench;
 pub mod control;
 pub mod cosim;
@@ -19,16 +18,13 @@ pub mod mj;
 pub mod mjcf;
 pub mod model;
 pub mod output;
-pub mod perturb;
 pub mod plot;
 pub mod record;
 pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod sim;
-pub mod sweep;
-
-pub mod verify;
+pub mod study;
 
 /// Runs `$body` with the const generic `$N` set to the runtime chain size `$n` (2 to 6 links);
 /// anything else evaluates `$other`.

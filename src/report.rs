@@ -53,7 +53,7 @@ pub struct Summary {
     /// The numbers.
     pub metrics: Metrics,
     /// Realized impedance and null-space audit (extra experiments on the same configuration).
-    pub analysis: Option<crate::analysis::AnalysisReport>,
+    pub analysis: Option<crate::study::analysis::AnalysisReport>,
     /// How to run it again.
     pub reproduce: Reproduce,
 }

@@ -218,7 +218,7 @@ fn stream_run(
     if outcome.abort.is_none()
         && (r.scenario.analysis.realized_impedance || r.scenario.analysis.null_space_audit)
     {
-        summary.analysis = Some(crate::analysis::analyse(r, req.plant, None));
+        summary.analysis = Some(crate::study::analysis::analyse(r, req.plant, None));
     }
     let out = RunOutput {
         log: figure_copy.into_series(),

@@ -7,7 +7,7 @@ use std::path::Path;
 use cosim::mj::Model;
 use cosim::mjcf::{MjcfError, from_mjcf};
 use cosim::model::ChainParams;
-use cosim::verify::{VerifyOptions, verify, verify_model};
+use cosim::study::verify::{VerifyOptions, verify, verify_model};
 
 const PLANAR3: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/planar3.xml");
 
@@ -44,7 +44,7 @@ const FOUR_LINK: &str = r#"<mujoco model="four">
   </actuator>
 </mujoco>"#;
 
-fn assert_all_pass(r: &cosim::verify::VerifyReport) {
+fn assert_all_pass(r: &cosim::study::verify::VerifyReport) {
     for c in &r.checks {
         println!(
             "{:<34} max|Δ| {:.3e} (tol {:.0e})",

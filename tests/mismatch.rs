@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 
 use cosim::cosim::{PlantKind, RunOutput, run};
 use cosim::scenario::{Measurement, Resolved, Scenario};
-use cosim::sweep::{self, Shard, SweepRequest, Vary};
+use cosim::study::sweep::{self, Shard, SweepRequest, Vary};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -195,7 +195,6 @@ fn sweep_req(
         shard,
         out,
         resume: false,
-        progress: false,
         tolerance: 1e-3,
     }
 }
@@ -281,22 +280,22 @@ fn resume_skips_finished_cases_and_gives_the_same_table() {
 
 #[test]
 fn bad_sweep_arguments_are_clear() {
-    let e = "stiffness=0:1:3".parse::<Vary>().unwrap_err();
+    let e = "stiffness=0:1:3".parse::<Vary>().unwrap_err().to_string();
     assert!(
         e.contains("unknown parameter 'stiffness'") && e.contains("payload"),
         "{e}"
     );
-    let e = "payload=0:1:0".parse::<Vary>().unwrap_err();
+    let e = "payload=0:1:0".parse::<Vary>().unwrap_err().to_string();
     assert!(e.contains("empty range"), "{e}");
-    let e = "payload=1:0:3".parse::<Vary>().unwrap_err();
+    let e = "payload=1:0:3".parse::<Vary>().unwrap_err().to_string();
     assert!(e.contains("empty range"), "{e}");
-    let e = "payload=0-1-3".parse::<Vary>().unwrap_err();
+    let e = "payload=0-1-3".parse::<Vary>().unwrap_err().to_string();
     assert!(e.contains("NAME=LO:HI:N"), "{e}");
-    let e = "delay=-1:2:4".parse::<Vary>().unwrap_err();
+    let e = "delay=-1:2:4".parse::<Vary>().unwrap_err().to_string();
     assert!(e.contains("delay") && e.contains(">= 0"), "{e}");
-    let e = "3/2".parse::<Shard>().unwrap_err();
+    let e = "3/2".parse::<Shard>().unwrap_err().to_string();
     assert!(e.contains("out of range") && e.contains("3/2"), "{e}");
-    let e = "0/2".parse::<Shard>().unwrap_err();
+    let e = "0/2".parse::<Shard>().unwrap_err().to_string();
     assert!(e.contains("out of range"), "{e}");
 }
 

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use cosim::mj::{Data, Model, ObjKind};
 use cosim::mjcf::{MjcfChain, from_mjcf};
 use cosim::model::{ChainParams, PlanarChain, VecN};
-use cosim::verify::{VerifyOptions, VerifyReport, verify, verify_model};
+use cosim::study::verify::{VerifyOptions, VerifyReport, verify, verify_model};
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 fn model_path(name: &str) -> PathBuf {

@@ -41,7 +41,7 @@ impl From<PlantArg> for PlantKind {
 }
 use cosim::report::Summary;
 use cosim::runner::{self, RunRequest, RunSet};
-use cosim::verify::{self, VerifyOptions, VerifyReport};
+use cosim::study::verify::{self, VerifyOptions, VerifyReport};
 
 /// Co-simulation of a model-based impedance controller against MuJoCo 2.2.
 #[derive(Debug, Parser)]
@@ -248,39 +248,36 @@ fn run(cli: Cli) -> Result<ExitCode> {
             list,
         }) => {
             if list {
-                for (n, u, d) in cosim::sweep::PARAMETERS {
+                for (n, u, d) in cosim::study::sweep::PARAMETERS {
                     outln!("{n:<20} {u:<10} {d}");
                 }
                 return Ok(ExitCode::SUCCESS);
             }
             let vary = vary
                 .iter()
-                .map(|v| v.parse::<cosim::sweep::Vary>())
-                .collect::<std::result::Result<Vec<_>, String>>()
-                .map_err(anyhow::Error::msg)?;
+                .map(|v| v.parse::<cosim::study::sweep::Vary>())
+                .collect::<std::result::Result<Vec<_>, _>>()?;
             let shard = shard
-                .map(|s| s.parse::<cosim::sweep::Shard>())
-                .transpose()
-                .map_err(anyhow::Error::msg)?;
+                .map(|s| s.parse::<cosim::study::sweep::Shard>())
+                .transpose()?;
             if !(tolerance.is_finite() && tolerance > 0.0) {
                 anyhow::bail!("--tolerance {tolerance}: expected a finite error > 0 m");
             }
-            let req = cosim::sweep::SweepRequest {
+            let req = cosim::study::sweep::SweepRequest {
                 scenario,
                 vary,
                 threads,
                 shard,
                 out,
                 resume,
-                progress: true,
                 tolerance,
             };
-            let o = cosim::sweep::run_sweep(&req)?;
+            let o = cosim::study::sweep::run_sweep_with(&req, &ProgressBar::new())?;
             print_sweep(&o);
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Merge { dirs, out }) => {
-            let o = cosim::sweep::merge(&dirs, &out)?;
+            let o = cosim::study::sweep::merge(&dirs, &out)?;
             print_sweep(&o);
             Ok(ExitCode::SUCCESS)
         }
@@ -648,7 +645,7 @@ fn print_runs(set: &RunSet) {
     }
 }
 
-fn print_sweep(o: &cosim::sweep::SweepOutcome) {
+fn print_sweep(o: &cosim::study::sweep::SweepOutcome) {
     let count = |st: &str| o.rows.iter().filter(|r| r.status == st).count();
     outln!(
         "{} cases: {} ok, {} diverged, {} could not run{}",
@@ -664,5 +661,35 @@ fn print_sweep(o: &cosim::sweep::SweepOutcome) {
     );
     for f in &o.files {
         outln!("  wrote {}", f.display());
+    }
+}
+
+/// The sweep's progress bar on stderr (indicatif).
+struct ProgressBar(indicatif::ProgressBar);
+
+impl ProgressBar {
+    fn new() -> Self {
+        let b = indicatif::ProgressBar::hidden();
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} cases, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        ProgressBar(b)
+    }
+}
+
+impl cosim::study::sweep::Progress for ProgressBar {
+    fn start(&self, cases: usize) {
+        self.0.set_length(cases as u64);
+        self.0
+            .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    }
+    fn case_done(&self) {
+        self.0.inc(1);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
     }
 }

@@ -10,7 +10,7 @@ use crate::control::ControllerConfig;
 use crate::forces::ForceProfile;
 use crate::mj::Integrator;
 pub use crate::model::Elbow;
-use crate::perturb::Perturbation;
+use crate::study::perturb::Perturbation;
 
 /// A scenario as written in JSON. See `scenarios/paper.json` for a complete example.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

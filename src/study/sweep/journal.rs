@@ -1,0 +1,109 @@
+//! The sweep's files on disk: the grid (`sweep-meta.json`) and the journal of finished cases
+//! (`cases.jsonl` or one per shard), one JSON row per case, appended as cases finish.
+
+use std::io::BufRead;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::SweepError;
+use super::params::{Shard, Vary};
+
+/// The metrics of one case (all SI).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct CaseMetrics {
+    /// RMS |x − x_imp| (m).
+    pub rms_e: Option<f64>,
+    /// max |x − x_imp| (m).
+    pub max_e: Option<f64>,
+    /// RMS |w| (N).
+    pub rms_w: Option<f64>,
+    /// max |w| after the transient (N).
+    pub max_w: Option<f64>,
+    /// |x(end) − (x0 + Gd⁻¹ f)|: the steady-state error against the ideal impedance (m).
+    pub steady_state_error: Option<f64>,
+    /// The steady-state error predicted for unmeasured static forces (docs/equations.md §3.4):
+    /// |(Kp_ctrl Υ)⁻¹ f_u| with f_u the task-space part of the plant/model gravity mismatch (m).
+    pub predicted_error: Option<f64>,
+    /// max |τ_i| over joints (N m).
+    pub peak_torque: Option<f64>,
+    /// 2 % settle time (s).
+    pub settle_time: Option<f64>,
+    /// Realized static stiffness along x and y (N/m).
+    pub stiffness_x: Option<f64>,
+    /// See `stiffness_x`.
+    pub stiffness_y: Option<f64>,
+    /// Realized damping along x and y (N s/m).
+    pub damping_x: Option<f64>,
+    /// See `damping_x`.
+    pub damping_y: Option<f64>,
+    /// Null-space audit: posture drift with no force (rad).
+    pub posture_drift: Option<f64>,
+    /// Null-space audit: tip drift while the null space moves (m).
+    pub null_tip_drift: Option<f64>,
+    /// Null-space audit: null-space motion under the push (rad).
+    pub null_motion: Option<f64>,
+}
+
+/// One row of the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseRow {
+    /// Case index in the full grid.
+    pub case: usize,
+    /// The varied parameters' values, in `--vary` order.
+    pub params: Vec<(String, f64)>,
+    /// `ok`, `diverged` (the run stopped early) or `error` (the case could not run).
+    pub status: String,
+    /// Why it diverged or failed.
+    pub reason: Option<String>,
+    /// Time of divergence (s).
+    pub diverged_at: Option<f64>,
+    /// Metrics.
+    pub metrics: CaseMetrics,
+}
+
+/// The grid, written to `sweep-meta.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepMeta {
+    /// Base scenario file.
+    pub scenario: String,
+    /// Varied parameters.
+    pub vary: Vec<Vary>,
+    /// Cases in the full grid.
+    pub cases: usize,
+    /// Shard of this directory, if any.
+    pub shard: Option<Shard>,
+    /// Steady-state error tolerance used by the report (m).
+    pub tolerance: f64,
+}
+
+pub(super) fn io_err(path: &Path, e: impl std::fmt::Display) -> SweepError {
+    SweepError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+pub(super) fn read_rows(path: &Path) -> Result<Vec<CaseRow>, SweepError> {
+    let f = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(io_err(path, e)),
+    };
+    let mut rows = Vec::new();
+    for line in std::io::BufReader::new(f).lines() {
+        let line = line.map_err(|e| io_err(path, e))?;
+        // A line cut short by an interrupted write is ignored: that case is simply run again.
+        if let Ok(r) = serde_json::from_str::<CaseRow>(&line) {
+            rows.push(r);
+        }
+    }
+    Ok(rows)
+}
+
+pub(super) fn stream_name(shard: Option<Shard>) -> String {
+    match shard {
+        Some(s) => format!("shard-{}-of-{}.jsonl", s.k, s.n),
+        None => "cases.jsonl".to_string(),
+    }
+}

@@ -1,0 +1,421 @@
+//! `cosim sweep` and `cosim merge`: a grid of scenario variations run in parallel (one plant
+//! model per plant variant, shared read-only; one MuJoCo data per case), streamed to disk case
+//! by case, then gathered into one table, a figure and a short report.
+//!
+//! Files in the output directory:
+//! - `sweep-meta.json`: the grid (scenario, varied parameters, case count, shard);
+//! - `cases.jsonl` (or `shard-K-of-N.jsonl`): one JSON row per finished case, appended and
+//!   flushed as each case finishes, in completion order, so an interrupted sweep keeps every
+//!   finished case and `--resume` runs only the missing ones;
+//! - `sweep.csv`, `sweep.json`: the table in case order (identical whatever the thread count);
+//! - `sweep.png`: a line plot (one varied parameter) or a heat map (two);
+//! - `report.md`: where the controller stays within tolerance, degrades, or goes unstable.
+
+//!
+//! - [`params`]: the parameter table, `--vary` and `--shard`;
+//! - [`journal`]: the grid and the journal of finished cases on disk;
+//! - [`table`]: the table, the figure and the report.
+
+pub mod journal;
+pub mod params;
+pub mod table;
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use nalgebra::Vector2;
+use rayon::prelude::*;
+
+pub use self::journal::{CaseMetrics, CaseRow, SweepMeta};
+use self::journal::{io_err, read_rows, stream_name};
+pub use self::params::{ArgumentError, PARAMETERS, Shard, UnknownParameter, Vary, apply, grid};
+pub use self::table::report_markdown;
+use self::table::write_table;
+use crate::cosim::{self, PlantKind};
+use crate::model::{PlanarChain, VecN};
+use crate::record::metrics::MetricsSink;
+use crate::report;
+use crate::scenario::{PlantCache, Resolved, Scenario};
+use crate::study::analysis::{self, AnalysisReport};
+
+/// Why a sweep cannot run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// A `--vary`, `--shard` or `--threads` argument is wrong.
+    #[error("{0}")]
+    Argument(String),
+    /// The base scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The output directory cannot be used (the message names it).
+    #[error("{0}")]
+    Output(String),
+    /// Reading or writing results failed.
+    #[error("{}: {message}", .path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}
+
+/// What to sweep.
+#[derive(Debug, Clone)]
+pub struct SweepRequest {
+    /// Base scenario.
+    pub scenario: PathBuf,
+    /// Varied parameters (the grid is their Cartesian product, the last varying fastest).
+    pub vary: Vec<Vary>,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    /// Run only this slice.
+    pub shard: Option<Shard>,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Skip the cases already in the output directory.
+    pub resume: bool,
+    /// Steady-state error tolerance for the report (m).
+    pub tolerance: f64,
+}
+
+/// Everything a finished sweep wrote.
+#[derive(Debug, Clone)]
+pub struct SweepOutcome {
+    /// All rows of this run's slice, in case order.
+    pub rows: Vec<CaseRow>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// Cases skipped because `--resume` found them done.
+    pub resumed: usize,
+}
+
+/// Predicted steady-state error of unmeasured static forces (docs/equations.md §3.4: `m g / (Kp_ctrl Υ)` for
+/// a payload): f_u = −J#ᵀ (g_plant(q) − g_ctrl(q)) at the final configuration, error
+/// (Kp_ctrl Υ)⁻¹ f_u.
+fn predicted_error<const N: usize>(r: &Resolved, q: &VecN<N>) -> Option<f64> {
+    let plant = PlanarChain::<N>::new(&r.plant_chain.params).ok()?;
+    let ctrl = PlanarChain::<N>::new(&r.controller_params).ok()?;
+    let dg = plant.gravity_torque(q) - ctrl.gravity_torque(q);
+    // The missing torque dg acts like an external torque τe = dg on the load side.
+    let f_u: Vector2<f64> = crate::control::task::tip_force_equivalent(&ctrl, q, &(-dg)).ok()?;
+    let kp = r
+        .scenario
+        .controller
+        .kp_ctrl
+        .to_matrix::<2>("kp_ctrl", "", crate::control::gains::Definiteness::Positive)
+        .ok()?;
+    let ups = r.scenario.controller.target.factorise().ok()?.upsilon();
+    Some(((kp * ups).try_inverse()? * f_u).norm())
+}
+
+fn run_case(
+    base: &Scenario,
+    path: &Path,
+    case: usize,
+    params: &[(String, f64)],
+    cache: &PlantCache,
+) -> CaseRow {
+    let mut row = CaseRow {
+        case,
+        params: params.to_vec(),
+        status: "ok".to_string(),
+        reason: None,
+        diverged_at: None,
+        metrics: CaseMetrics::default(),
+    };
+    let mut s = base.clone();
+    for (name, v) in params {
+        if let Err(e) = apply(&mut s, name, *v) {
+            row.status = "error".into();
+            row.reason = Some(e.to_string());
+            return row;
+        }
+    }
+    let r = match s.resolve_cached(path, None, Some(cache)) {
+        Ok(r) => r,
+        Err(e) => {
+            row.status = "error".into();
+            row.reason = Some(e.to_string());
+            return row;
+        }
+    };
+    // A case keeps no log: its numbers are accumulated as the rows pass.
+    let mut acc = MetricsSink::new(report::metrics_spec(&r));
+    let outcome = match cosim::run_into(&r, PlantKind::Mujoco, &mut acc) {
+        Ok(o) => o,
+        Err(e) => {
+            row.status = "error".into();
+            row.reason = Some(e.to_string());
+            return row;
+        }
+    };
+    let sum = report::summarize_metrics(&r, &acc, outcome.abort.as_ref(), PlantKind::Mujoco);
+    let m = &sum.metrics;
+    if let Some(a) = &outcome.abort {
+        row.status = "diverged".into();
+        row.reason = Some(a.reason.clone());
+        row.diverged_at = Some(a.time);
+        row.metrics.peak_torque = m.peak_tau.iter().copied().reduce(f64::max);
+        return row;
+    }
+    let x0 = Vector2::from(r.scenario.controller.x0);
+    let gd_inv = r.scenario.controller.target.gd.try_inverse();
+    let f_final: Option<Vector2<f64>> = r
+        .forces
+        .iter()
+        .filter(|f| f.at_tip)
+        .map(|f| f.spec.profile.final_value())
+        .try_fold(Vector2::zeros(), |acc, v| v.map(|v| acc + v));
+    if let (Some(gi), Some(f), Some(xe)) = (gd_inv, f_final, acc.final_tip()) {
+        row.metrics.steady_state_error = Some((xe - x0 - gi * f).norm());
+    }
+    let q_end = acc.final_q();
+    row.metrics.predicted_error = match r.n() {
+        3 if q_end.len() == 3 => predicted_error::<3>(&r, &VecN::<3>::from_column_slice(&q_end)),
+        4 if q_end.len() == 4 => predicted_error::<4>(&r, &VecN::<4>::from_column_slice(&q_end)),
+        _ => None,
+    };
+    row.metrics.rms_e = Some(m.rms_e);
+    row.metrics.max_e = Some(m.max_e);
+    row.metrics.rms_w = Some(m.rms_w);
+    row.metrics.max_w = m.max_w_after_transient;
+    row.metrics.peak_torque = m.peak_tau.iter().copied().reduce(f64::max);
+    row.metrics.settle_time = m.settle_time;
+    let an: AnalysisReport = analysis::analyse(&r, PlantKind::Mujoco, Some(cache));
+    if let Some(ri) = &an.realized_impedance {
+        row.metrics.stiffness_x = Some(ri.stiffness[0]);
+        row.metrics.stiffness_y = Some(ri.stiffness[1]);
+        row.metrics.damping_x = Some(ri.damping[0]);
+        row.metrics.damping_y = Some(ri.damping[1]);
+    }
+    if let Some(au) = &an.null_space_audit {
+        row.metrics.posture_drift = Some(au.posture_drift);
+        row.metrics.null_tip_drift = Some(au.tip_drift);
+        row.metrics.null_motion = Some(au.null_motion);
+    }
+    row
+}
+
+/// Runs a sweep; see the module docs for the files it writes.
+///
+/// # Errors
+/// A bad argument or scenario (before anything runs), or an I/O error.
+pub fn run_sweep(req: &SweepRequest) -> Result<SweepOutcome, SweepError> {
+    run_sweep_with(req, &Quiet)
+}
+
+/// Told how a sweep advances, from the worker threads (the CLI draws a progress bar).
+pub trait Progress: Sync {
+    /// The sweep is about to run `cases` cases.
+    fn start(&self, _cases: usize) {}
+    /// One more case finished.
+    fn case_done(&self) {}
+    /// Every case finished.
+    fn finish(&self) {}
+}
+
+/// No progress report.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Quiet;
+
+impl Progress for Quiet {}
+
+/// [`run_sweep`], reporting progress to `progress`.
+///
+/// # Errors
+/// As [`run_sweep`].
+pub fn run_sweep_with(
+    req: &SweepRequest,
+    progress: &dyn Progress,
+) -> Result<SweepOutcome, SweepError> {
+    if req.vary.is_empty() {
+        return Err(SweepError::Argument(
+            "give at least one --vary NAME=LO:HI:N".to_string(),
+        ));
+    }
+    let mut seen = std::collections::HashSet::new();
+    for v in &req.vary {
+        if !seen.insert(v.name.as_str()) {
+            return Err(SweepError::Argument(format!(
+                "--vary {} is given twice",
+                v.name
+            )));
+        }
+    }
+    if req.threads == Some(0) {
+        return Err(SweepError::Argument(
+            "--threads 0: expected at least 1 worker thread".to_string(),
+        ));
+    }
+    let base = Scenario::from_file(&req.scenario)?;
+    // Resolve the base once so a broken scenario fails before any case runs.
+    base.clone().resolve(&req.scenario, None)?;
+    crate::output::ensure_writable_dir(&req.out).map_err(|e| SweepError::Output(e.to_string()))?;
+    let cases = grid(&req.vary);
+    let meta = SweepMeta {
+        scenario: req.scenario.display().to_string(),
+        vary: req.vary.clone(),
+        cases: cases.len(),
+        shard: req.shard,
+        tolerance: req.tolerance,
+    };
+    let meta_path = req.out.join("sweep-meta.json");
+    if req.resume
+        && let Ok(text) = std::fs::read_to_string(&meta_path)
+    {
+        {
+            let old: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&meta_path, e))?;
+            if old.vary != meta.vary || old.scenario != meta.scenario || old.shard != meta.shard {
+                return Err(SweepError::Argument(format!(
+                    "--resume: {} describes another sweep ({} with {:?}); use a fresh --out",
+                    meta_path.display(),
+                    old.scenario,
+                    old.vary.iter().map(|v| &v.name).collect::<Vec<_>>()
+                )));
+            }
+        }
+    }
+    std::fs::write(
+        &meta_path,
+        serde_json::to_string_pretty(&meta).unwrap_or_default(),
+    )
+    .map_err(|e| io_err(&meta_path, e))?;
+    let stream_path = req.out.join(stream_name(req.shard));
+    let done: Vec<CaseRow> = if req.resume {
+        read_rows(&stream_path)?
+    } else {
+        Vec::new()
+    };
+    let done_ids: std::collections::HashSet<usize> = done.iter().map(|r| r.case).collect();
+    let todo: Vec<(usize, &Vec<(String, f64)>)> = cases
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| req.shard.is_none_or(|s| s.owns(*i)) && !done_ids.contains(i))
+        .collect();
+    // Start the stream afresh with only the complete rows: a line cut short by an interruption
+    // would otherwise swallow the next row appended after it.
+    let mut clean = String::new();
+    for r in &done {
+        clean.push_str(&serde_json::to_string(r).unwrap_or_default());
+        clean.push('\n');
+    }
+    std::fs::write(&stream_path, clean).map_err(|e| io_err(&stream_path, e))?;
+    let file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&stream_path)
+        .map_err(|e| io_err(&stream_path, e))?;
+    let writer = Mutex::new(std::io::BufWriter::new(file));
+    let cache = PlantCache::default();
+    progress.start(todo.len());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(req.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| SweepError::Argument(format!("cannot start the worker threads: {e}")))?;
+    let write_error: Mutex<Option<SweepError>> = Mutex::new(None);
+    pool.install(|| {
+        todo.par_iter().for_each(|(i, params)| {
+            let row = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                run_case(&base, &req.scenario, *i, params, &cache)
+            })) {
+                Ok(r) => r,
+                Err(p) => CaseRow {
+                    case: *i,
+                    params: params.to_vec(),
+                    status: "error".into(),
+                    reason: Some(format!(
+                        "panic: {}",
+                        p.downcast_ref::<&str>()
+                            .map(|s| s.to_string())
+                            .or_else(|| p.downcast_ref::<String>().cloned())
+                            .unwrap_or_default()
+                    )),
+                    diverged_at: None,
+                    metrics: CaseMetrics::default(),
+                },
+            };
+            let line = serde_json::to_string(&row).unwrap_or_default();
+            if let Ok(mut w) = writer.lock()
+                && let Err(e) = writeln!(w, "{line}").and_then(|_| w.flush())
+                && let Ok(mut we) = write_error.lock()
+            {
+                we.get_or_insert(io_err(&stream_path, e));
+            }
+            progress.case_done();
+        });
+    });
+    progress.finish();
+    if let Some(e) = write_error.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    drop(writer);
+    let mut rows = read_rows(&stream_path)?;
+    rows.sort_by_key(|r| r.case);
+    rows.dedup_by_key(|r| r.case);
+    let mut files = vec![meta_path, stream_path];
+    if req.shard.is_none() {
+        files.extend(write_table(&req.out, &meta, &rows)?);
+    }
+    Ok(SweepOutcome {
+        rows,
+        files,
+        resumed: done_ids.len(),
+    })
+}
+
+/// Joins the shard directories of one sweep into the table the unsharded sweep writes, in
+/// `out`.
+///
+/// # Errors
+/// Directories of different sweeps, missing cases, or I/O errors.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
+    let mut meta: Option<SweepMeta> = None;
+    let mut rows: BTreeMap<usize, CaseRow> = BTreeMap::new();
+    for d in dirs {
+        let mp = d.join("sweep-meta.json");
+        let text = std::fs::read_to_string(&mp)
+            .map_err(|e| io_err(&mp, format!("{e} (is this a sweep output directory?)")))?;
+        let m: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&mp, e))?;
+        if let Some(first) = &meta
+            && (first.vary != m.vary || first.scenario != m.scenario)
+        {
+            return Err(SweepError::Argument(format!(
+                "{} belongs to another sweep than {}",
+                d.display(),
+                dirs[0].display()
+            )));
+        }
+        let stream = d.join(stream_name(m.shard));
+        for r in read_rows(&stream)? {
+            rows.insert(r.case, r);
+        }
+        meta.get_or_insert(m);
+    }
+    let mut meta =
+        meta.ok_or_else(|| SweepError::Argument("merge: give at least one directory".to_string()))?;
+    let missing: Vec<usize> = (0..meta.cases).filter(|i| !rows.contains_key(i)).collect();
+    if !missing.is_empty() {
+        return Err(SweepError::Argument(format!(
+            "merge: {} of {} cases are missing (first: {:?}); run the missing shards or --resume them",
+            missing.len(),
+            meta.cases,
+            &missing[..missing.len().min(10)]
+        )));
+    }
+    meta.shard = None;
+    crate::output::ensure_writable_dir(out).map_err(|e| SweepError::Output(e.to_string()))?;
+    let rows: Vec<CaseRow> = rows.into_values().collect();
+    let mp = out.join("sweep-meta.json");
+    std::fs::write(&mp, serde_json::to_string_pretty(&meta).unwrap_or_default())
+        .map_err(|e| io_err(&mp, e))?;
+    let mut files = vec![mp];
+    files.extend(write_table(out, &meta, &rows)?);
+    Ok(SweepOutcome {
+        rows,
+        files,
+        resumed: 0,
+    })
+}

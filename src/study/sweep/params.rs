@@ -1,0 +1,277 @@
+//! The sweep's parameters: the table of names a `--vary` may use ([`PARAMETERS`]), what each
+//! sets on a scenario ([`apply`]), and the `--vary` and `--shard` arguments.
+
+use std::str::FromStr;
+
+use nalgebra::Matrix2;
+use serde::{Deserialize, Serialize};
+
+use crate::forces::ForceProfile;
+use crate::scenario::Scenario;
+
+/// A name that is not in [`PARAMETERS`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown sweep parameter '{name}'")]
+pub struct UnknownParameter {
+    /// The name given.
+    pub name: String,
+}
+
+/// An argument that does not parse; the message says what was expected.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ArgumentError(pub String);
+
+/// The parameters a sweep can vary: name, unit, meaning.
+pub const PARAMETERS: &[(&str, &str, &str)] = &[
+    ("payload", "kg", "unmodelled point mass at the tip (plant)"),
+    ("mass_scale", "", "plant link masses × this"),
+    ("inertia_scale", "", "plant link inertias × this"),
+    ("com_shift_x", "m", "plant COM shift along each link"),
+    ("com_shift_y", "m", "plant COM shift across each link"),
+    ("damping", "N m s/rad", "plant joint damping added"),
+    (
+        "friction",
+        "N m",
+        "plant joint dry friction (frictionloss) added",
+    ),
+    ("armature", "kg m²", "plant rotor armature added"),
+    ("gravity_scale", "", "plant gravity × this"),
+    (
+        "ctrl_payload",
+        "kg",
+        "payload the controller's model assumes",
+    ),
+    ("ctrl_mass_scale", "", "controller model link masses × this"),
+    (
+        "ctrl_inertia_scale",
+        "",
+        "controller model link inertias × this",
+    ),
+    ("force_scale", "", "every force profile × this"),
+    ("kp_ctrl", "N s/m", "controller gain Kp_ctrl (× I)"),
+    ("kv", "N m s", "null-space damping Kv (× I)"),
+    ("kq", "N m/rad", "posture stiffness Kq (× I)"),
+    ("gd", "N/m", "target stiffness Gd (× I)"),
+    ("cd", "N s/m", "target damping Cd (× I)"),
+    ("md", "kg", "target inertia Md (× I)"),
+    (
+        "control_period",
+        "s",
+        "control period (a multiple of the physics step)",
+    ),
+    ("delay", "ticks", "actuation delay (whole number >= 0)"),
+    ("noise_q", "rad", "joint angle noise std"),
+    ("noise_qd", "rad/s", "joint velocity noise std"),
+    ("noise_f", "N", "force measurement noise std"),
+    ("seed", "", "noise seed (whole number)"),
+];
+
+/// One `--vary NAME=LO:HI:N`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Vary {
+    /// Parameter name (see [`PARAMETERS`]).
+    pub name: String,
+    /// First value.
+    pub lo: f64,
+    /// Last value.
+    pub hi: f64,
+    /// Number of values (>= 1; 1 means just `lo`).
+    pub n: usize,
+}
+
+impl Vary {
+    /// The grid values, evenly spaced from `lo` to `hi`.
+    pub fn values(&self) -> Vec<f64> {
+        if self.n == 1 {
+            return vec![self.lo];
+        }
+        (0..self.n)
+            .map(|i| self.lo + (self.hi - self.lo) * i as f64 / (self.n - 1) as f64)
+            .collect()
+    }
+}
+
+impl FromStr for Vary {
+    type Err = ArgumentError;
+    fn from_str(s: &str) -> Result<Self, ArgumentError> {
+        let bad = |why: &str| {
+            ArgumentError(format!(
+                "--vary '{s}': {why}; expected NAME=LO:HI:N, e.g. payload=0:2:9"
+            ))
+        };
+        let (name, range) = s.split_once('=').ok_or_else(|| bad("no '='"))?;
+        let name = name.trim();
+        let Some((_, unit, _)) = PARAMETERS.iter().find(|(p, _, _)| *p == name) else {
+            let names: Vec<&str> = PARAMETERS.iter().map(|p| p.0).collect();
+            return Err(ArgumentError(format!(
+                "--vary '{s}': unknown parameter '{name}'; known: {}",
+                names.join(", ")
+            )));
+        };
+        let parts: Vec<&str> = range.split(':').collect();
+        if parts.len() != 3 {
+            return Err(bad("the range needs three ':'-separated fields"));
+        }
+        let num = |p: &str, what: &str| {
+            p.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(&format!("{what} '{p}' is not a finite number")))
+        };
+        let lo = num(parts[0], "LO")?;
+        let hi = num(parts[1], "HI")?;
+        let n: usize = parts[2]
+            .trim()
+            .parse()
+            .map_err(|_| bad(&format!("N '{}' is not a whole number", parts[2])))?;
+        if n == 0 {
+            return Err(bad("N = 0 gives an empty range"));
+        }
+        if hi < lo {
+            return Err(bad(&format!(
+                "HI = {hi} is below LO = {lo} (an empty range)"
+            )));
+        }
+        if n > 1 && hi == lo {
+            return Err(bad("LO = HI with N > 1 repeats one value"));
+        }
+        let v = Vary {
+            name: name.to_string(),
+            lo,
+            hi,
+            n,
+        };
+        if *unit == "ticks" || name == "seed" {
+            for x in v.values() {
+                if x < 0.0 || x.fract() != 0.0 {
+                    return Err(bad(&format!(
+                        "{name} must take whole values >= 0, and {x} is not"
+                    )));
+                }
+            }
+        }
+        Ok(v)
+    }
+}
+
+/// `--shard K/N`: the K-th of N interleaved slices of the grid (case i belongs to shard
+/// i mod N + 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based shard index.
+    pub k: usize,
+    /// Number of shards.
+    pub n: usize,
+}
+
+impl FromStr for Shard {
+    type Err = ArgumentError;
+    fn from_str(s: &str) -> Result<Self, ArgumentError> {
+        let bad = |why: String| {
+            ArgumentError(format!(
+                "--shard '{s}': {why}; expected K/N with 1 <= K <= N, e.g. 1/4"
+            ))
+        };
+        let (k, n) = s.split_once('/').ok_or_else(|| bad("no '/'".to_string()))?;
+        let k: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("K '{k}' is not a whole number")))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("N '{n}' is not a whole number")))?;
+        if n == 0 || k == 0 || k > n {
+            return Err(bad(format!("shard {k} of {n} is out of range")));
+        }
+        Ok(Shard { k, n })
+    }
+}
+
+impl Shard {
+    pub(super) fn owns(&self, case: usize) -> bool {
+        case % self.n + 1 == self.k
+    }
+}
+
+/// Sets one varied parameter on a scenario.
+///
+/// # Errors
+/// [`UnknownParameter`] (the CLI checks names first, so only programmatic callers see this).
+pub fn apply(s: &mut Scenario, name: &str, v: f64) -> Result<(), UnknownParameter> {
+    let gain = |x: f64| crate::control::Gain::Scalar(x);
+    let scale_force = |p: &mut ForceProfile, k: f64| match p {
+        ForceProfile::Constant { value, .. }
+        | ForceProfile::OnOff { value, .. }
+        | ForceProfile::Ramp { value, .. } => *value = value.map(|x| x * k),
+        ForceProfile::Sinusoid {
+            amplitude, offset, ..
+        } => {
+            *amplitude = amplitude.map(|x| x * k);
+            *offset = offset.map(|x| x * k);
+        }
+    };
+    match name {
+        "payload" => s.plant_perturbation.payload = v,
+        "mass_scale" => s.plant_perturbation.mass_scale = v,
+        "inertia_scale" => s.plant_perturbation.inertia_scale = v,
+        "com_shift_x" => s.plant_perturbation.com_shift[0] = v,
+        "com_shift_y" => s.plant_perturbation.com_shift[1] = v,
+        "damping" => s.plant_perturbation.damping = v,
+        "friction" => s.plant_perturbation.friction = v,
+        "armature" => s.plant_perturbation.armature = v,
+        "gravity_scale" => s.plant_perturbation.gravity_scale = v,
+        "ctrl_payload" => s.controller_perturbation.payload = v,
+        "ctrl_mass_scale" => s.controller_perturbation.mass_scale = v,
+        "ctrl_inertia_scale" => s.controller_perturbation.inertia_scale = v,
+        "force_scale" => {
+            s.forces
+                .iter_mut()
+                .for_each(|f| scale_force(&mut f.profile, v));
+            for var in &mut s.variants {
+                var.forces
+                    .iter_mut()
+                    .for_each(|f| scale_force(&mut f.profile, v));
+            }
+        }
+        "kp_ctrl" => s.controller.kp_ctrl = gain(v),
+        "kv" => s.controller.kv = gain(v),
+        "kq" => s.controller.kq = gain(v),
+        "gd" => s.controller.target.gd = Matrix2::identity() * v,
+        "cd" => s.controller.target.cd = Matrix2::identity() * v,
+        "md" => s.controller.target.md = Matrix2::identity() * v,
+        "control_period" => s.control_period = Some(v),
+        "delay" => s.delay_ticks = v as usize,
+        "noise_q" => s.noise.q = v,
+        "noise_qd" => s.noise.qd = v,
+        "noise_f" => s.noise.force = v,
+        "seed" => s.noise.seed = v as u64,
+        _ => {
+            return Err(UnknownParameter {
+                name: name.to_string(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The grid points in case order (the last `--vary` varies fastest).
+pub fn grid(vary: &[Vary]) -> Vec<Vec<(String, f64)>> {
+    let mut cases: Vec<Vec<(String, f64)>> = vec![vec![]];
+    for v in vary {
+        let vals = v.values();
+        cases = cases
+            .into_iter()
+            .flat_map(|c| {
+                vals.iter().map(move |&x| {
+                    let mut c2 = c.clone();
+                    c2.push((v.name.clone(), x));
+                    c2
+                })
+            })
+            .collect();
+    }
+    cases
+}

@@ -1,0 +1,245 @@
+//! The sweep's table and report: `sweep.csv`, `sweep.json`, the figure and `report.md`, in case
+//! order.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::SweepError;
+use super::journal::{CaseMetrics, CaseRow, SweepMeta, io_err};
+use super::params::PARAMETERS;
+
+/// A metric column: header (name and unit) and how to read it from a row.
+type MetricColumn = (&'static str, fn(&CaseMetrics) -> Option<f64>);
+
+fn metric_columns() -> Vec<MetricColumn> {
+    vec![
+        ("rms_e_m", |m| m.rms_e),
+        ("max_e_m", |m| m.max_e),
+        ("rms_w_N", |m| m.rms_w),
+        ("max_w_after_transient_N", |m| m.max_w),
+        ("steady_state_error_m", |m| m.steady_state_error),
+        ("predicted_error_m", |m| m.predicted_error),
+        ("peak_torque_Nm", |m| m.peak_torque),
+        ("settle_time_s", |m| m.settle_time),
+        ("stiffness_x_N_per_m", |m| m.stiffness_x),
+        ("stiffness_y_N_per_m", |m| m.stiffness_y),
+        ("damping_x_Ns_per_m", |m| m.damping_x),
+        ("damping_y_Ns_per_m", |m| m.damping_y),
+        ("posture_drift_rad", |m| m.posture_drift),
+        ("null_tip_drift_m", |m| m.null_tip_drift),
+        ("null_motion_rad", |m| m.null_motion),
+    ]
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or_else(String::new, |x| format!("{x:e}"))
+}
+
+pub(super) fn write_table(
+    out: &Path,
+    meta: &SweepMeta,
+    rows: &[CaseRow],
+) -> Result<Vec<PathBuf>, SweepError> {
+    let csv_path = out.join("sweep.csv");
+    let mut w = csv::Writer::from_path(&csv_path).map_err(|e| io_err(&csv_path, e))?;
+    let mut header: Vec<String> = vec!["case".into()];
+    header.extend(meta.vary.iter().map(|v| v.name.clone()));
+    header.extend(["status".into(), "diverged_at_s".into()]);
+    header.extend(metric_columns().iter().map(|(n, _)| n.to_string()));
+    header.push("reason".into());
+    w.write_record(&header).map_err(|e| io_err(&csv_path, e))?;
+    for r in rows {
+        let mut rec: Vec<String> = vec![r.case.to_string()];
+        rec.extend(r.params.iter().map(|(_, v)| format!("{v}")));
+        rec.push(r.status.clone());
+        rec.push(fmt(r.diverged_at));
+        rec.extend(metric_columns().iter().map(|(_, f)| fmt(f(&r.metrics))));
+        rec.push(r.reason.clone().unwrap_or_default());
+        w.write_record(&rec).map_err(|e| io_err(&csv_path, e))?;
+    }
+    w.flush().map_err(|e| io_err(&csv_path, e))?;
+    let json_path = out.join("sweep.json");
+    let doc = serde_json::json!({ "meta": meta, "rows": rows });
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n",
+    )
+    .map_err(|e| io_err(&json_path, e))?;
+    let png = out.join("sweep.png");
+    let mut files = vec![csv_path, json_path];
+    let ok = |r: &CaseRow, f: fn(&CaseMetrics) -> Option<f64>| {
+        if r.status == "ok" {
+            f(&r.metrics)
+        } else {
+            None
+        }
+    };
+    let drew = match meta.vary.as_slice() {
+        [v] => {
+            let x: Vec<f64> = rows.iter().map(|r| r.params[0].1).collect();
+            let mut series = vec![
+                (
+                    "steady-state error |x − x_ss|".to_string(),
+                    rows.iter()
+                        .map(|r| ok(r, |m| m.steady_state_error))
+                        .collect(),
+                ),
+                (
+                    "max |x − x_imp|".to_string(),
+                    rows.iter().map(|r| ok(r, |m| m.max_e)).collect::<Vec<_>>(),
+                ),
+            ];
+            if rows
+                .iter()
+                .any(|r| r.metrics.predicted_error.is_some_and(|p| p > 0.0))
+            {
+                series.push((
+                    "predicted (Kp_ctrl Υ)⁻¹ f_u".to_string(),
+                    rows.iter().map(|r| ok(r, |m| m.predicted_error)).collect(),
+                ));
+            }
+            crate::plot::sweep_line_figure(
+                &x,
+                &series,
+                &axis_label(&v.name),
+                "error (m)",
+                &format!("sweep of {}", v.name),
+                &png,
+                true,
+            )
+        }
+        [a, b, ..] => {
+            let xs = b.values();
+            let ys = a.values();
+            let values: Vec<Vec<Option<f64>>> = (0..ys.len())
+                .map(|iy| {
+                    (0..xs.len())
+                        .map(|ix| {
+                            rows.iter()
+                                .find(|r| r.params[0].1 == ys[iy] && r.params[1].1 == xs[ix])
+                                .and_then(|r| ok(r, |m| m.steady_state_error))
+                                .map(|v| v * 1e3)
+                        })
+                        .collect()
+                })
+                .collect();
+            crate::plot::heatmap_figure(
+                &xs,
+                &ys,
+                &values,
+                &axis_label(&b.name),
+                &axis_label(&a.name),
+                "steady-state error (mm)",
+                &format!("sweep of {} × {}", a.name, b.name),
+                &png,
+            )
+        }
+        [] => Ok(()),
+    };
+    if let Err(e) = drew {
+        return Err(io_err(&png, e));
+    }
+    files.push(png);
+    let md = out.join("report.md");
+    std::fs::write(&md, report_markdown(meta, rows)).map_err(|e| io_err(&md, e))?;
+    files.push(md);
+    Ok(files)
+}
+
+fn axis_label(name: &str) -> String {
+    match PARAMETERS.iter().find(|p| p.0 == name) {
+        Some((n, u, _)) if !u.is_empty() => format!("{n} ({u})"),
+        _ => name.to_string(),
+    }
+}
+
+/// The short markdown report: how many cases are within tolerance, degraded, unstable; where
+/// the boundaries lie; prediction and measurement side by side.
+pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
+    let tol = meta.tolerance;
+    let class = |r: &CaseRow| match (r.status.as_str(), r.metrics.steady_state_error) {
+        ("ok", Some(e)) if e <= tol => "within tolerance",
+        ("ok", _) => "degraded",
+        ("diverged", _) => "unstable",
+        _ => "error",
+    };
+    let mut s = String::new();
+    let _ = writeln!(s, "# Sweep report\n");
+    let _ = writeln!(
+        s,
+        "Scenario `{}`; {} cases over {}.",
+        meta.scenario,
+        rows.len(),
+        meta.vary
+            .iter()
+            .map(|v| format!("`{}` = {}..{} ({} values)", v.name, v.lo, v.hi, v.n))
+            .collect::<Vec<_>>()
+            .join(" × ")
+    );
+    let _ = writeln!(
+        s,
+        "Tolerance: steady-state error against the ideal impedance (|x(end) − x0 − Gd⁻¹ f|) ≤ {tol} m.\n"
+    );
+    for c in ["within tolerance", "degraded", "unstable", "error"] {
+        let n = rows.iter().filter(|r| class(r) == c).count();
+        let _ = writeln!(s, "- **{c}**: {n} case(s)");
+    }
+    let _ = writeln!(s);
+    if let Some(first_bad) = rows.iter().find(|r| class(r) != "within tolerance") {
+        let _ = writeln!(
+            s,
+            "First case outside tolerance (grid order): {} ({}): {}.\n",
+            first_bad.case,
+            first_bad
+                .params
+                .iter()
+                .map(|(n, v)| format!("{n} = {v}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            first_bad.reason.clone().unwrap_or_else(|| format!(
+                "steady-state error {}",
+                fmt(first_bad.metrics.steady_state_error)
+            ))
+        );
+    }
+    let _ = writeln!(
+        s,
+        "| case | {} | class | steady-state error (m) | predicted (m) | max e (m) | stiffness x, y (N/m) | posture drift (rad) | null-space tip drift (m) |",
+        meta.vary
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    let _ = writeln!(
+        s,
+        "|---|{}---|---|---|---|---|---|---|",
+        "---|".repeat(meta.vary.len())
+    );
+    let g = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{x:.3e}"));
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {}, {} | {} | {} |",
+            r.case,
+            r.params
+                .iter()
+                .map(|(_, v)| format!("{v}"))
+                .collect::<Vec<_>>()
+                .join(" | "),
+            class(r),
+            g(r.metrics.steady_state_error),
+            g(r.metrics.predicted_error),
+            g(r.metrics.max_e),
+            g(r.metrics.stiffness_x),
+            g(r.metrics.stiffness_y),
+            g(r.metrics.posture_drift),
+            g(r.metrics.null_tip_drift)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n`predicted` is the estimate of docs/equations.md §3.4 for unmeasured static forces, (Kp_ctrl Υ)⁻¹ f_u with f_u = −J#ᵀ(g_plant − g_model) at the final configuration (m g / (Kp_ctrl Υ) for a tip payload); dry friction and dynamics are not in it."
+    );
+    s
+}
