@@ -101,6 +101,170 @@ fn engine_error_becomes_a_rust_error_and_poisons_the_data() {
     assert!(!std::path::Path::new("MUJOCO_LOG.TXT").exists());
 }
 
+/// `mj_applyFT` takes jacp (3·nv), jacr (3·nv) and J'f (nv) from the data's MuJoCo stack, 21
+/// numbers for the arm. One number short, `mj_stackAlloc` calls `mju_error("Stack overflow")`,
+/// whose default handler exits the process; the wrapper must return it as an engine error and
+/// poison the data instead.
+///
+/// The stack is cut on the compiled model: `<size nstack="20"/>` in the MJCF cannot get there,
+/// because MuJoCo 2.2.2's compiler runs the engine on a data of that size and itself fails
+/// below 114 numbers for planar3 ("Error: engine error: Stack overflow", a load error).
+#[test]
+fn apply_ft_stack_overflow_is_an_engine_error_and_poisons_the_data() {
+    let overflow = MjError::Engine("Stack overflow".to_string());
+    let mut m = planar3();
+    assert_eq!(m.stack_size(), 20_000, "<size nstack> of planar3.xml");
+    m.set_stack_size(20);
+    assert_eq!(m.stack_size(), 20);
+    let mut d = Data::new(&m).expect("mj_makeData needs no stack");
+    let link2 = m.id(ObjKind::Body, "link2").unwrap();
+    let ft = |d: &mut Data<'_>| d.apply_ft(link2, [1.0, 0.0, 0.0], [3.0, -4.0, 0.0], [0.0; 3]);
+    assert_eq!(ft(&mut d), Err(overflow.clone()));
+    // The overflow comes before the sum: nothing was added.
+    assert_eq!(d.qfrc_applied(), &[0.0; 3]);
+    assert_eq!(ft(&mut d), Err(MjError::Poisoned));
+    assert_eq!(d.step(), Err(MjError::Poisoned));
+    d.reset();
+    // The flag is cleared, so MuJoCo runs again and overflows again: the engine error, not the
+    // poison, and no unwinding out of the wrapper.
+    assert_eq!(ft(&mut d), Err(overflow));
+    assert_eq!(ft(&mut d), Err(MjError::Poisoned));
+
+    drop(d);
+
+    // With exactly the 21 numbers it needs, the same call succeeds and does not poison.
+    m.set_stack_size(21);
+    let mut d = Data::new(&m).unwrap();
+    d.kinematics()
+        .expect("the position stage fits in 21 numbers");
+    ft(&mut d).expect("21 stack numbers are enough for mj_applyFT on 3 dofs");
+    ft(&mut d).expect("the stack mark was restored");
+    let mut jac = vec![0.0; 9];
+    d.jac_point_into(link2, [1.0, 0.0, 0.0], &mut jac).unwrap();
+    for i in 0..3 {
+        let jtf = jac[i] * 3.0 - jac[3 + i] * 4.0;
+        // Joint 3 is outboard of link2 and carries none of it.
+        assert_eq!(jtf == 0.0, i == 2, "dof {i}: {jtf}");
+        assert!((d.qfrc_applied()[i] - 2.0 * jtf).abs() < 1e-12, "dof {i}");
+    }
+    // A full forward pass needs more than that: the guard catches it inside mj_forward too.
+    assert_eq!(
+        d.forward(),
+        Err(MjError::Engine("Stack overflow".to_string()))
+    );
+    assert_eq!(
+        d.apply_ft(0, [0.0; 3], [0.0; 3], [0.0; 3]),
+        Err(MjError::Poisoned)
+    );
+}
+
+type DataCall = Box<dyn Fn(&mut Data<'_>) -> Result<(), MjError>>;
+
+/// Every `Data` method that calls into MuJoCo, with valid arguments for planar3.
+fn checked_calls(m: &Model) -> Vec<(&'static str, DataCall)> {
+    let nv = m.nv();
+    let link2 = m.id(ObjKind::Body, "link2").unwrap();
+    let tip = m.id(ObjKind::Site, "tip").unwrap();
+    vec![
+        ("step", Box::new(|d: &mut Data<'_>| d.step())),
+        ("step1", Box::new(|d: &mut Data<'_>| d.step1())),
+        ("step2", Box::new(|d: &mut Data<'_>| d.step2())),
+        ("forward", Box::new(|d: &mut Data<'_>| d.forward())),
+        ("inverse", Box::new(|d: &mut Data<'_>| d.inverse())),
+        ("kinematics", Box::new(|d: &mut Data<'_>| d.kinematics())),
+        (
+            "rne_post_constraint",
+            Box::new(|d: &mut Data<'_>| d.rne_post_constraint()),
+        ),
+        (
+            "mass_matrix_into",
+            Box::new(move |d: &mut Data<'_>| d.mass_matrix_into(&mut vec![0.0; nv * nv])),
+        ),
+        (
+            "jac_site_into",
+            Box::new(move |d: &mut Data<'_>| d.jac_site_into(tip, &mut vec![0.0; 3 * nv])),
+        ),
+        (
+            "jac_point_into",
+            Box::new(move |d: &mut Data<'_>| {
+                d.jac_point_into(link2, [1.0, 0.5, 0.0], &mut vec![0.0; 3 * nv])
+            }),
+        ),
+        (
+            "apply_ft",
+            Box::new(move |d: &mut Data<'_>| {
+                d.apply_ft(link2, [1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0; 3])
+            }),
+        ),
+        (
+            "object_velocity",
+            Box::new(move |d: &mut Data<'_>| {
+                d.object_velocity(ObjKind::Site, tip, false).map(drop)
+            }),
+        ),
+        (
+            "object_acceleration",
+            Box::new(move |d: &mut Data<'_>| {
+                d.object_acceleration(ObjKind::Body, link2, true).map(drop)
+            }),
+        ),
+    ]
+}
+
+#[test]
+fn every_checked_method_refuses_a_poisoned_data_and_works_after_reset() {
+    let m = planar3();
+    let mut d = Data::new(&m).unwrap();
+    d.qpos_mut().copy_from_slice(&[0.4, -0.7, 1.1]);
+    d.forward().unwrap();
+    // Poison it: mj_objectVelocity does not take joints.
+    let e = d.object_velocity(ObjKind::Joint, 0, false).unwrap_err();
+    assert_eq!(
+        e,
+        MjError::Engine("Invalid object type 3 in mj_objectVelocity".to_string())
+    );
+    let (time, qpos) = (d.time(), d.qpos().to_vec());
+    let calls = checked_calls(&m);
+    assert_eq!(calls.len(), 13);
+    for (name, call) in &calls {
+        assert_eq!(call(&mut d), Err(MjError::Poisoned), "{name}");
+    }
+    // Refused before anything ran or was validated: no step taken, nothing added or written,
+    // and bad arguments get the poison error too.
+    assert_eq!((d.time(), d.qpos()), (time, &qpos[..]));
+    assert_eq!(d.qfrc_applied(), &[0.0; 3]);
+    let mut buf = vec![7.0; 9];
+    assert_eq!(d.mass_matrix_into(&mut buf), Err(MjError::Poisoned));
+    assert_eq!(d.jac_site_into(0, &mut buf), Err(MjError::Poisoned));
+    assert_eq!(buf, vec![7.0; 9]);
+    assert_eq!(d.jac_site_into(99, &mut buf), Err(MjError::Poisoned));
+    assert_eq!(d.mass_matrix_into(&mut [0.0; 2]), Err(MjError::Poisoned));
+    assert_eq!(
+        d.apply_ft(99, [0.0; 3], [0.0; 3], [0.0; 3]),
+        Err(MjError::Poisoned)
+    );
+    assert_eq!(
+        d.object_acceleration(ObjKind::Joint, 0, false),
+        Err(MjError::Poisoned)
+    );
+    // Slice accessors are not checked: the numbers stay readable (and writable).
+    assert_eq!(d.qpos(), &qpos[..]);
+    d.ctrl_mut()[0] = 1.0;
+
+    d.reset();
+    assert_eq!((d.time(), d.ctrl()), (0.0, &[0.0; 3][..]));
+    for (name, call) in &calls {
+        call(&mut d).unwrap_or_else(|e| panic!("{name} after reset: {e:?}"));
+    }
+    assert!(d.time() > 0.0, "step and step2 advanced time");
+    assert!(d.qfrc_applied().iter().any(|&x| x != 0.0), "apply_ft added");
+    d.mass_matrix_into(&mut buf).unwrap();
+    assert!(
+        (0..3).all(|i| buf[4 * i] > 0.0),
+        "M has a positive diagonal: {buf:?}"
+    );
+}
+
 #[test]
 fn instability_reset_is_reported_not_silent() {
     let m = planar3();

@@ -1,4 +1,15 @@
 //! [`Data`]: an owned `mjData` tied to its [`Model`].
+//!
+//! # The error guard and the poison flag
+//! Every MuJoCo call that is handed this `mjData` runs inside `Data::guarded`: it refuses a
+//! poisoned data with [`MjError::Poisoned`], catches an engine error (`mju_error` unwinding from
+//! `handlers::on_error`) as [`MjError::Engine`], poisons the data (the unwind skipped MuJoCo's
+//! `mjFREESTACK`, so `pstack` is left raised and the outputs half written), and turns warnings
+//! into [`MjError::Warning`]. The two calls outside it are `mj_resetData` in [`Data::reset`],
+//! which has no error path and is the way out of the poisoned state, and `mj_fullM` in
+//! [`Data::mass_matrix_into`], which is not given the data at all (only the model and `qM`)
+//! and has no error path; that method checks the poison flag itself. Which methods check and
+//! why the slice accessors do not is listed in the `crate::mj` docs, under "Errors".
 
 use std::ptr::NonNull;
 
@@ -201,11 +212,21 @@ impl<'m> Data<'m> {
         self.guarded(|| unsafe { f(m, d) })
     }
 
-    /// Runs `f` (a MuJoCo call on this data) under the error guard, then checks warnings.
-    fn guarded<R>(&mut self, f: impl FnOnce() -> R) -> Result<R, MjError> {
+    /// [`MjError::Poisoned`] if an earlier engine error left this data inconsistent. Methods
+    /// that validate arguments call it first, so a poisoned data refuses with the same error
+    /// whatever the arguments.
+    fn check_poisoned(&self) -> Result<(), MjError> {
         if self.poisoned {
-            return Err(MjError::Poisoned);
+            Err(MjError::Poisoned)
+        } else {
+            Ok(())
         }
+    }
+
+    /// Runs `f` (a MuJoCo call on this data) under the error guard, then checks warnings. A
+    /// poisoned data is refused before `f` runs; an engine error inside `f` poisons it.
+    fn guarded<R>(&mut self, f: impl FnOnce() -> R) -> Result<R, MjError> {
+        self.check_poisoned()?;
         let time = self.time();
         match handlers::guard(f) {
             Ok(r) => {
@@ -225,7 +246,8 @@ impl<'m> Data<'m> {
     /// bodies (at the COM) and sites; any other kind is an engine error.
     ///
     /// # Errors
-    /// [`MjError::IdOutOfRange`], [`MjError::Engine`] for an unsupported kind.
+    /// [`MjError::IdOutOfRange`], [`MjError::Engine`] for an unsupported kind (the data is then
+    /// poisoned), or [`MjError::Poisoned`].
     pub fn object_velocity(
         &mut self,
         kind: ObjKind,
@@ -250,6 +272,7 @@ impl<'m> Data<'m> {
         id: usize,
         local: bool,
     ) -> Result<[f64; 6], MjError> {
+        self.check_poisoned()?;
         self.model.check_id(kind, id)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
         let mut res = [0.0; 6];
@@ -327,8 +350,9 @@ impl<'m> Data<'m> {
     /// position stage of the current state ([`Data::forward`]).
     ///
     /// # Errors
-    /// [`MjError::LengthMismatch`] if `dst.len() != nv²`.
+    /// [`MjError::LengthMismatch`] if `dst.len() != nv²`, or [`MjError::Poisoned`].
     pub fn mass_matrix_into(&self, dst: &mut [f64]) -> Result<(), MjError> {
+        self.check_poisoned()?;
         let nv = self.model.nv();
         if dst.len() != nv * nv {
             return Err(MjError::LengthMismatch {
@@ -338,7 +362,9 @@ impl<'m> Data<'m> {
             });
         }
         // SAFETY: `dst` holds nv² doubles (checked), `qM` is the model-sized sparse inertia of
-        // this data; `mj_fullM` only reads the model and `qM`.
+        // this data; `mj_fullM` only reads the model and `qM`. It is not given the data, uses no
+        // MuJoCo stack and has no `mju_error` path in 2.2.2, so it needs no guard (and no
+        // `&mut self`); the poison flag is checked above.
         unsafe { sys::mj_fullM(self.model.raw(), dst.as_mut_ptr(), self.d().qM) };
         Ok(())
     }
@@ -359,50 +385,51 @@ impl<'m> Data<'m> {
     /// stage of the current state.
     ///
     /// # Errors
-    /// [`MjError::IdOutOfRange`] or [`MjError::LengthMismatch`].
+    /// [`MjError::IdOutOfRange`], [`MjError::LengthMismatch`] or [`MjError::Poisoned`].
     pub fn jac_site_into(&mut self, site: usize, jacp: &mut [f64]) -> Result<(), MjError> {
+        self.check_poisoned()?;
         self.model.check_id(ObjKind::Site, site)?;
         self.check_jac(jacp)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
-        // SAFETY: ids and buffer length are checked above; the rotational part is not requested
-        // (NULL is allowed); the call only reads positions and writes `jacp`.
-        unsafe { sys::mj_jacSite(m, d, jacp.as_mut_ptr(), std::ptr::null_mut(), site as i32) };
-        Ok(())
+        let out = jacp.as_mut_ptr();
+        // SAFETY: the site id and the buffer length (3 × nv) are checked above; the rotational
+        // part is not requested (NULL is allowed); the call only reads positions and writes
+        // `out`. It has no error path in 2.2.2, but it is handed the data, so it runs under the
+        // guard like every such call.
+        self.guarded(|| unsafe { sys::mj_jacSite(m, d, out, std::ptr::null_mut(), site as i32) })
     }
 
     /// Translational Jacobian of a world point rigidly attached to `body`, row-major `3 × nv`
     /// (`mj_jac`). Needs the position stage of the current state.
     ///
     /// # Errors
-    /// [`MjError::IdOutOfRange`] or [`MjError::LengthMismatch`].
+    /// As [`Data::jac_site_into`].
     pub fn jac_point_into(
         &mut self,
         body: usize,
         point: [f64; 3],
         jacp: &mut [f64],
     ) -> Result<(), MjError> {
+        self.check_poisoned()?;
         self.model.check_id(ObjKind::Body, body)?;
         self.check_jac(jacp)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
-        // SAFETY: ids and buffer length are checked above; `point` is a 3-vector on our stack.
-        unsafe {
-            sys::mj_jac(
-                m,
-                d,
-                jacp.as_mut_ptr(),
-                std::ptr::null_mut(),
-                point.as_ptr(),
-                body as i32,
-            )
-        };
-        Ok(())
+        let (out, p) = (jacp.as_mut_ptr(), point.as_ptr());
+        // SAFETY: the body id and the buffer length (3 × nv) are checked above; `p` points at a
+        // 3-vector on our stack that outlives the call; NULL for the rotational part is allowed.
+        // No error path in 2.2.2, guarded as every call handed the data.
+        self.guarded(|| unsafe { sys::mj_jac(m, d, out, std::ptr::null_mut(), p, body as i32) })
     }
 
     /// Adds the generalized force of a world-frame force and torque acting at world `point` on
     /// `body` into `qfrc_applied` (`mj_applyFT`). Needs the position stage of the current state.
     ///
+    /// `mj_applyFT` takes 7·nv numbers from the data's MuJoCo stack (`<size nstack>`); if they
+    /// do not fit, MuJoCo raises "Stack overflow", which is returned as [`MjError::Engine`] and
+    /// poisons the data (`qfrc_applied` is left untouched: the overflow comes before the sum).
+    ///
     /// # Errors
-    /// [`MjError::IdOutOfRange`].
+    /// [`MjError::IdOutOfRange`], [`MjError::Engine`] or [`MjError::Poisoned`].
     pub fn apply_ft(
         &mut self,
         body: usize,
@@ -410,22 +437,15 @@ impl<'m> Data<'m> {
         force: [f64; 3],
         torque: [f64; 3],
     ) -> Result<(), MjError> {
+        self.check_poisoned()?;
         self.model.check_id(ObjKind::Body, body)?;
         let (m, d) = (self.model.raw(), self.raw.as_ptr());
-        // SAFETY: the body id is checked; `qfrc_applied` is this data's nv-vector, which
-        // `mj_applyFT` only adds into; the other inputs are 3-vectors on our stack.
-        unsafe {
-            sys::mj_applyFT(
-                m,
-                d,
-                force.as_ptr(),
-                torque.as_ptr(),
-                point.as_ptr(),
-                body as i32,
-                (*d).qfrc_applied,
-            )
-        };
-        Ok(())
+        let (f, t, p) = (force.as_ptr(), torque.as_ptr(), point.as_ptr());
+        // SAFETY: `m` and `d` are valid and belong together; the body id is checked; `f`, `t`
+        // and `p` point at 3-vectors on our stack that outlive the call; `qfrc_applied` is this
+        // data's nv-vector, which `mj_applyFT` only adds into. Its stack allocation can raise
+        // `mju_error` ("Stack overflow"), which unwinds to the guard.
+        self.guarded(|| unsafe { sys::mj_applyFT(m, d, f, t, p, body as i32, (*d).qfrc_applied) })
     }
 
     /// Body accelerations `cacc` for the current `qacc` (`mj_rnePostConstraint`), the input of
@@ -442,7 +462,7 @@ impl<'m> Data<'m> {
     /// gravity offset: the world's own acceleration is −gravity.
     ///
     /// # Errors
-    /// [`MjError::IdOutOfRange`], [`MjError::Engine`] for an unsupported kind.
+    /// As [`Data::object_velocity`].
     pub fn object_acceleration(
         &mut self,
         kind: ObjKind,

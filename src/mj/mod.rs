@@ -84,6 +84,26 @@
 //! [`MjError::Engine`] (the data is then marked poisoned until [`Data::reset`]), and any warning
 //! raised during a step or forward pass becomes [`MjError::Warning`] with MuJoCo's text and the
 //! simulation time at which it happened.
+//!
+//! ## Which methods check the poison flag
+//! A poisoned [`Data`] refuses, with [`MjError::Poisoned`] and before looking at its arguments,
+//! every method that calls into MuJoCo: [`Data::step`], [`Data::step1`], [`Data::step2`],
+//! [`Data::forward`], [`Data::inverse`], [`Data::kinematics`], [`Data::rne_post_constraint`],
+//! [`Data::mass_matrix_into`], [`Data::jac_site_into`], [`Data::jac_point_into`],
+//! [`Data::apply_ft`], [`Data::object_velocity`] and [`Data::object_acceleration`]. Each of them
+//! except `mass_matrix_into` (whose `mj_fullM` is not given the data and has no error path)
+//! runs its MuJoCo call under the error guard, so an engine error in any of them, such as
+//! `mj_applyFT` overflowing a small `<size nstack>`, is returned as [`MjError::Engine`] and
+//! poisons the data. Computing on a poisoned state would use MuJoCo's leaked stack mark and
+//! half-written derived quantities, so it is refused.
+//!
+//! Methods that only read or write the data's memory from Rust do not check: the slice accessors
+//! ([`Data::qpos`], [`Data::xfrc_applied_mut`], ... and [`Data::sensor`] /
+//! [`Data::sensor_by_name`], which are slices of `sensordata`), [`Data::time`],
+//! [`Data::set_time`] and [`Data::ncon`]. The arrays stay allocated and valid as memory, so
+//! reading a poisoned state's numbers (for example to report them) is harmless; they are simply
+//! not a consistent state. [`Data::reset`] (`mj_resetData`, which has no error path) clears the
+//! flag.
 #![allow(unsafe_code)]
 
 mod data;

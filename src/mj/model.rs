@@ -343,6 +343,23 @@ impl Model {
         } as c_int;
     }
 
+    /// Size of the MuJoCo stack, in mjtNums, that each [`Data`](super::Data) made from this
+    /// model gets (`<size nstack>`, `mjModel::nstack`).
+    pub fn stack_size(&self) -> usize {
+        usize::try_from(self.m().nstack).unwrap_or(0)
+    }
+
+    /// Sets the MuJoCo stack size (mjtNums) of data made from this model from now on (no data
+    /// can exist while the model is borrowed mutably, so all data alive at once share one
+    /// size). `<size nstack>` cannot go as low: the compiler runs the engine on a temporary
+    /// data of that size and fails below a minimum (114 for `models/planar3.xml`), while single
+    /// calls may need much less. A stack too small for a call is never a memory error: MuJoCo
+    /// checks every allocation against the data's own size and raises "Stack overflow",
+    /// returned as [`MjError::Engine`]. Sizes above `i32::MAX` are clamped to it.
+    pub fn set_stack_size(&mut self, n: usize) {
+        self.m_mut().nstack = c_int::try_from(n).unwrap_or(c_int::MAX);
+    }
+
     fn count(&self, kind: ObjKind) -> usize {
         match kind {
             ObjKind::Body => self.nbody(),
