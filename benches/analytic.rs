@@ -8,7 +8,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use cosim::bench::{Q3, Q4, four_link_params};
+use cosim::fixtures::{PLANAR4_Q0 as Q4, SECTION_IV_Q0 as Q3, planar4_params as four_link_params};
 use cosim::model::{ChainParams, PlanarChain, VecN};
 
 fn dynamics<const N: usize>(c: &mut Criterion, name: &str, params: &ChainParams, q: [f64; N]) {

@@ -9,7 +9,10 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
 
-use cosim::bench::{Q3, Q4, four_link_params, micro_controller};
+use cosim::fixtures::{
+    PLANAR4_Q0 as Q4, SECTION_IV_Q0 as Q3, planar4_params as four_link_params,
+    section_iv_controller as micro_controller,
+};
 use cosim::model::{ChainParams, VecN};
 
 fn tick<const N: usize, const R: usize>(

@@ -10,9 +10,9 @@
 //! - [`analytic`] is the controller's own rigid-body model; it never touches MuJoCo.
 #![deny(unsafe_code)]
 
-pub mod bench;
 pub mod control;
 pub mod cosim;
+pub mod fixtures;
 pub mod forces;
 pub mod mj;
 pub mod mjcf;

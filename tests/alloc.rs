@@ -12,9 +12,12 @@ use std::path::PathBuf;
 
 use nalgebra::Vector2;
 
-use cosim::bench::{Q3, Q4, four_link_params, micro_controller};
 use cosim::control::{ControllerConfig, IdealImpedance};
 use cosim::cosim::{PlantKind, run};
+use cosim::fixtures::{
+    PLANAR4_Q0 as Q4, SECTION_IV_Q0 as Q3, planar4_params as four_link_params,
+    section_iv_controller as micro_controller,
+};
 use cosim::model::{ChainParams, PlanarChain, VecN};
 use cosim::scenario::{Resolved, Scenario};
 

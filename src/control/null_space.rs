@@ -152,7 +152,7 @@ impl<const N: usize, const R: usize> NullSpace<N, R> {
 mod tests {
     use super::*;
     use crate::control::TaskSpace;
-    use crate::control::test_util::{Rng, four_link, max_abs, random_state, table1};
+    use crate::control::test_util::{Rng, irregular4, max_abs, random_state, table1};
     use crate::model::PlanarChain;
 
     struct Worst {
@@ -268,7 +268,7 @@ mod tests {
 
     #[test]
     fn decoupling_identities_and_derivatives_four_link() {
-        let w = check::<4, 2>(&four_link(), &mut Rng::new(0xfeed_0004));
+        let w = check::<4, 2>(&irregular4(), &mut Rng::new(0xfeed_0004));
         println!(
             "four-link: identities {:.1e}, L̇ {:.1e}, L̇# {:.1e}, Ṁv−2Cv {:.1e}",
             w.identity, w.l_dot, w.l_sharp_dot, w.skew_v

@@ -219,7 +219,7 @@ impl<const N: usize> MomentumObserver<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::test_util::{four_link, table1};
+    use crate::control::test_util::{irregular4, table1};
     use crate::model::{ChainParams, State, rk4_step};
 
     /// The control period of the harness, s.
@@ -350,7 +350,7 @@ mod tests {
         let k = [40.0, 50.0, 60.0, 80.0];
         let f = Vector2::from(F);
         let q0 = VecN::<4>::from([0.3, 0.8, -0.6, 0.9]);
-        let trace = run(&four_link(), four_link(), k, q0, f, 3.0, true);
+        let trace = run(&irregular4(), irregular4(), k, q0, f, 3.0, true);
         let (e_tau, e_f) = trace.errors_after(5.0 / 40.0, &f);
         println!(
             "four-link, K_O = {k:?}/s, swinging arm: after 5/min K_O max |r − Jᵀf|/max|Jᵀf| = \

@@ -165,7 +165,7 @@ pub fn tip_force_equivalent<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::test_util::{Rng, four_link, max_abs, random_state, table1};
+    use crate::control::test_util::{Rng, irregular4, max_abs, random_state, table1};
 
     #[test]
     fn condition_number_of_2x2() {
@@ -237,7 +237,7 @@ mod tests {
     fn mx_dot_minus_2cx_is_skew_symmetric() {
         let mut rng = Rng::new(0x5eed_0001);
         let w3 = check_task(&table1(), &mut rng);
-        let w4 = check_task(&four_link(), &mut rng);
+        let w4 = check_task(&irregular4(), &mut rng);
         println!("max |S + Sᵀ|/|Ṁx| with S = Ṁx − 2Cx: Table I {w3:.2e}, four-link {w4:.2e}");
     }
 

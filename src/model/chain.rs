@@ -409,7 +409,7 @@ impl<const N: usize> PlanarChain<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::params::LinkParams;
+    use crate::fixtures::{irregular4, irregular4_params};
     use nalgebra::Cholesky;
     use std::f64::consts::FRAC_PI_2;
 
@@ -430,35 +430,6 @@ mod tests {
 
     fn table1() -> PlanarChain<3> {
         PlanarChain::new(&ChainParams::table1()).expect("Table I is valid")
-    }
-
-    /// Four links with COMs off the link axes, joint offsets, armature and damping, so that none
-    /// of the Table I simplifications (com.y = 0, offset = 0) hide an error.
-    fn four_link_params() -> ChainParams {
-        let link =
-            |mass, inertia, com: [f64; 2], next: [f64; 2], offset, armature, damping| LinkParams {
-                mass,
-                inertia,
-                com,
-                next,
-                offset,
-                armature,
-                damping,
-            };
-        ChainParams {
-            gravity: [1.5, -9.81],
-            base: [0.2, -0.1],
-            links: vec![
-                link(3.0, 0.4, [0.3, 0.12], [0.9, 0.05], 0.3, 0.05, 0.2),
-                link(2.0, 0.2, [0.25, -0.08], [0.7, -0.1], -0.7, 0.0, 0.1),
-                link(1.5, 0.1, [0.2, 0.05], [0.5, 0.2], 1.1, 0.02, 0.0),
-                link(0.8, 0.03, [0.1, -0.04], [0.3, 0.0], 0.0, 0.01, 0.3),
-            ],
-        }
-    }
-
-    fn four_link() -> PlanarChain<4> {
-        PlanarChain::new(&four_link_params()).expect("four-link chain is valid")
     }
 
     fn max_abs<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
@@ -558,7 +529,7 @@ mod tests {
     fn jacobian_and_jacobian_dot_match_finite_differences() {
         let mut rng = Rng(0x1234_5678_9abc_def1);
         check_jacobians(&table1(), &mut rng);
-        check_jacobians(&four_link(), &mut rng);
+        check_jacobians(&irregular4(), &mut rng);
     }
 
     fn check_mass_matrix<const N: usize>(chain: &PlanarChain<N>, rng: &mut Rng) {
@@ -576,7 +547,7 @@ mod tests {
     fn mass_matrix_is_symmetric_positive_definite() {
         let mut rng = Rng(0xdead_beef_cafe_f00d);
         check_mass_matrix(&table1(), &mut rng);
-        check_mass_matrix(&four_link(), &mut rng);
+        check_mass_matrix(&irregular4(), &mut rng);
     }
 
     fn check_skew<const N: usize>(chain: &PlanarChain<N>, rng: &mut Rng) -> f64 {
@@ -599,7 +570,7 @@ mod tests {
     fn mdot_minus_2c_is_skew_symmetric() {
         let mut rng = Rng(0x0bad_5eed_1234_4321);
         let w3 = check_skew(&table1(), &mut rng);
-        let w4 = check_skew(&four_link(), &mut rng);
+        let w4 = check_skew(&irregular4(), &mut rng);
         println!("max |S + Sᵀ| with S = Ṁ − 2C: Table I {w3:.2e}, four-link {w4:.2e}");
     }
 
@@ -630,7 +601,7 @@ mod tests {
     fn coriolis_matches_lagrangian_bias() {
         let mut rng = Rng(0x5151_7272_9393_a4a4);
         let w3 = check_lagrangian_bias(&table1(), &mut rng);
-        let w4 = check_lagrangian_bias(&four_link(), &mut rng);
+        let w4 = check_lagrangian_bias(&irregular4(), &mut rng);
         println!("max |C q̇ − (Ṁ q̇ − ∂T/∂q)|: Table I {w3:.2e}, four-link {w4:.2e}");
     }
 
@@ -653,7 +624,7 @@ mod tests {
     fn gravity_torque_is_gradient_of_potential() {
         let mut rng = Rng(0x7777_1111_3333_5555);
         check_gravity_gradient(&table1(), &mut rng);
-        check_gravity_gradient(&four_link(), &mut rng);
+        check_gravity_gradient(&irregular4(), &mut rng);
     }
 
     fn check_power_balance<const N: usize>(chain: &PlanarChain<N>, rng: &mut Rng) {
@@ -683,7 +654,7 @@ mod tests {
     fn forward_dynamics_satisfies_power_balance() {
         let mut rng = Rng(0x2468_ace0_1357_9bdf);
         check_power_balance(&table1(), &mut rng);
-        check_power_balance(&four_link(), &mut rng);
+        check_power_balance(&irregular4(), &mut rng);
     }
 
     fn check_inverse_forward<const N: usize>(chain: &PlanarChain<N>, rng: &mut Rng) {
@@ -712,7 +683,7 @@ mod tests {
     fn inverse_and_forward_dynamics_agree() {
         let mut rng = Rng(0x1111_2222_3333_4444);
         check_inverse_forward(&table1(), &mut rng);
-        check_inverse_forward(&four_link(), &mut rng);
+        check_inverse_forward(&irregular4(), &mut rng);
     }
 
     #[test]
@@ -729,12 +700,12 @@ mod tests {
         }
         let mut rng = Rng(0x0f0f_1e1e_2d2d_3c3c);
         check(&table1(), &mut rng);
-        check(&four_link(), &mut rng);
+        check(&irregular4(), &mut rng);
     }
 
     #[test]
     fn dynamics_matches_the_separate_methods() {
-        let c = four_link();
+        let c = irregular4();
         let mut rng = Rng(0x9999_8888_7777_6666);
         let q = rng.vec::<4>(3.0);
         let qd = rng.vec::<4>(2.0);
@@ -743,10 +714,10 @@ mod tests {
         assert_eq!(d.mass_matrix, c.mass_matrix(&q));
         assert_eq!(d.coriolis, c.coriolis_matrix(&q, &qd));
         assert_eq!(d.gravity, c.gravity_torque(&q));
-        assert_eq!(d.damping, VecN::from([0.2, 0.1, 0.0, 0.3]));
+        assert_eq!(d.damping, VecN::from([0.4, 0.2, 0.0, 0.3]));
         assert_eq!(d.kin.x, c.tip_position(&q));
-        assert_eq!(c.gravity(), Vector2::new(1.5, -9.81));
-        assert_eq!(c.params(), &four_link_params());
+        assert_eq!(c.gravity(), Vector2::new(0.8, -9.81));
+        assert_eq!(c.params(), &irregular4_params());
     }
 
     fn check_points<const N: usize>(chain: &PlanarChain<N>, rng: &mut Rng) {
@@ -791,7 +762,7 @@ mod tests {
     fn point_methods_agree_with_tip_kinematics() {
         let mut rng = Rng(0xabcd_ef01_2345_6789);
         check_points(&table1(), &mut rng);
-        check_points(&four_link(), &mut rng);
+        check_points(&irregular4(), &mut rng);
     }
 
     #[test]

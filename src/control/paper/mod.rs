@@ -494,7 +494,7 @@ mod tests {
     use super::*;
     use crate::control::Gain;
     use crate::control::paper::config::Discretisation;
-    use crate::control::test_util::{four_link, table1};
+    use crate::control::test_util::{irregular4, table1};
     use crate::control::{IdealImpedance, ImpedanceTarget, Singularity};
     use crate::model::{State, rk4_step};
 
@@ -680,7 +680,7 @@ mod tests {
 
     #[test]
     fn four_link_tip_force_reaches_the_target_impedance() {
-        let chain = four_link();
+        let chain = irregular4();
         let q0 = VecN::<4>::from([0.9, 0.7, 0.6, -0.8]);
         let d = chain.dynamics(&q0, &VecN::zeros());
         let policy = SingularityPolicy::default();
@@ -944,7 +944,7 @@ mod tests {
 
     #[test]
     fn wrong_sizes_and_bad_inputs() {
-        let chain = four_link();
+        let chain = irregular4();
         let q = VecN::<4>::from([0.9, 0.7, 0.6, -0.8]);
         let config = ControllerConfig::section_iv(chain.tip_position(&q));
         let err = ImpedanceController::<4, 1>::new(chain, config, &q, &VecN::zeros())
@@ -1035,7 +1035,7 @@ mod tests {
         }
         let q0 = VecN::from(Q0);
         let t3 = time(&mut section_iv_controller(&q0), q0);
-        let chain = four_link();
+        let chain = irregular4();
         let q4 = VecN::<4>::from([0.9, 0.7, 0.6, -0.8]);
         let mut config = ControllerConfig::section_iv(chain.tip_position(&q4));
         config.kv = Gain::Scalar(20.0);

@@ -5,6 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 
+mod bench;
+
 /// `outln!` that ends the process quietly when stdout is closed (e.g. piped into `head`),
 /// instead of panicking.
 macro_rules! outln {
@@ -176,13 +178,13 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Physics steps of each bare and full loop.
-        #[arg(long, default_value_t = cosim::bench::BenchOptions::default().steps)]
+        #[arg(long, default_value_t = bench::BenchOptions::default().steps)]
         steps: usize,
         /// Interleaved repetitions of each bare and full loop.
-        #[arg(long, default_value_t = cosim::bench::BenchOptions::default().reps)]
+        #[arg(long, default_value_t = bench::BenchOptions::default().reps)]
         reps: usize,
         /// Physics steps of each of the 64 sweep cases.
-        #[arg(long, default_value_t = cosim::bench::BenchOptions::default().sweep_steps)]
+        #[arg(long, default_value_t = bench::BenchOptions::default().sweep_steps)]
         sweep_steps: usize,
         /// The scenario of the full loop and the sweep.
         #[arg(long, default_value = "scenarios/paper.json")]
@@ -345,14 +347,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             sweep_steps,
             scenario,
         }) => {
-            let opts = cosim::bench::BenchOptions {
+            let opts = bench::BenchOptions {
                 scenario,
                 steps,
                 reps,
                 sweep_steps,
-                ..cosim::bench::BenchOptions::default()
+                ..bench::BenchOptions::default()
             };
-            let r = cosim::bench::run(&opts)?;
+            let r = bench::run(&opts)?;
             if json {
                 outln!("{}", serde_json::to_string_pretty(&r)?);
             } else {
