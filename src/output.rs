@@ -136,9 +136,9 @@ pub fn write_report(
         } else {
             ""
         };
-        let plot = |e: crate::plot::PlotError| OutputError::Plot(e.to_string());
+        let plot = |e: crate::io::figures::PlotError| OutputError::Plot(e.to_string());
         let p = dir.join("errors.png");
-        crate::plot::errors_figure(
+        crate::io::figures::errors_figure(
             &out.log,
             &format!("{title}: tracking error e and impedance error w{status}"),
             &p,
@@ -146,7 +146,7 @@ pub fn write_report(
         .map_err(plot)?;
         written.files.push(p);
         let p = dir.join("torques.png");
-        crate::plot::torques_figure(
+        crate::io::figures::torques_figure(
             &out.log,
             &format!("{title}: task force τx, null-space torque τn, joint torque τ{status}"),
             &p,
@@ -155,7 +155,7 @@ pub fn write_report(
         written.files.push(p);
         let p = dir.join("poses.png");
         let x0 = summary.reproduce.scenario.controller.x0;
-        crate::plot::poses_figure(
+        crate::io::figures::poses_figure(
             &out.poses,
             Some(x0),
             &format!("{title}: arm poses{status}"),

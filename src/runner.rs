@@ -170,7 +170,7 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
         let p = req.out.join("force_levels.png");
         let refs: Vec<(String, &crate::record::TimeSeries)> =
             logs.iter().map(|(l, o)| (l.clone(), &o.log)).collect();
-        crate::plot::force_levels_figure(
+        crate::io::figures::force_levels_figure(
             &refs,
             "Force-level comparison (Figs. 6-7): e, w and tip displacement",
             &p,

@@ -829,7 +829,7 @@ fn write_table(out: &Path, meta: &SweepMeta, rows: &[CaseRow]) -> Result<Vec<Pat
                     rows.iter().map(|r| ok(r, |m| m.predicted_error)).collect(),
                 ));
             }
-            crate::plot::sweep_line_figure(
+            crate::io::figures::sweep_line_figure(
                 &x,
                 &series,
                 &axis_label(&v.name),
@@ -854,7 +854,7 @@ fn write_table(out: &Path, meta: &SweepMeta, rows: &[CaseRow]) -> Result<Vec<Pat
                         .collect()
                 })
                 .collect();
-            crate::plot::heatmap_figure(
+            crate::io::figures::heatmap_figure(
                 &xs,
                 &ys,
                 &values,

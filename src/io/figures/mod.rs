@@ -83,7 +83,7 @@ const SWEEP_SIZE: (u32, u32) = (1200, 800);
 const HEATMAP_SIZE: (u32, u32) = (1200, 900);
 
 const FONT: &str = "sans-serif";
-static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT_BYTES: &[u8] = include_bytes!("../../../assets/DejaVuSans.ttf");
 
 const TITLE_PX: f64 = 26.0;
 const CAPTION_PX: f64 = 19.0;

@@ -1,0 +1,3 @@
+//! Outputs: what a run or a study writes for a reader.
+
+pub mod figures;
