@@ -1,0 +1,592 @@
+//! Run figures: one run's log drawn for a reader — tracking and impedance errors, torques, the
+//! stroboscopic arm poses, and the force-level comparison of several runs (the paper's Figs.
+//! 6-7). The toolkit they are drawn with is in the parent module.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::{
+    Axes, Curve, Entry, Fail, KEY_GREY, PALETTE, Panel, PlotError, Swatch, chart_builder,
+    draw_legend, draw_mesh, draw_time_panels, finite_range, finite_runs, interpolate, legend_width,
+    padded, plot_pixels, render, tick_label, titled,
+};
+use crate::record::TimeSeries;
+use crate::record::channels::Q;
+
+// Figure sizes (width, height) in pixels; stacked figures are taller so each panel keeps a
+// readable height.
+const ERRORS_SIZE: (u32, u32) = (1200, 900);
+const TORQUES_SIZE: (u32, u32) = (1200, 1200);
+const FORCE_LEVELS_SIZE: (u32, u32) = (1200, 1200);
+const POSES_SIZE: (u32, u32) = (1200, 1000);
+
+const TIP_TRACE: RGBColor = RGBColor(230, 85, 13);
+const TARGET_RED: RGBColor = RGBColor(200, 20, 20);
+
+// ---------------------------------------------------------------------------------------------
+// Run-log helpers.
+
+/// Number of joints: the width of the joint-angle channel.
+fn joint_count(ts: &TimeSeries) -> usize {
+    ts.count(&Q).unwrap_or(0)
+}
+
+fn time_column(ts: &TimeSeries) -> Result<Vec<f64>, Fail> {
+    if ts.is_empty() {
+        return Err(Fail::NoData);
+    }
+    ts.column("t")
+        .ok_or_else(|| Fail::Invalid("the run log has no time column `t`".into()))
+}
+
+/// The curve of column `name` against `t`, or `None` if the log lacks that column.
+fn column_curve(
+    ts: &TimeSeries,
+    t: &[f64],
+    name: &str,
+    label: &str,
+    color: RGBColor,
+    dashed: bool,
+) -> Option<Curve> {
+    let v = ts.column(name)?;
+    Some(Curve {
+        label: label.into(),
+        color,
+        dashed,
+        points: t.iter().copied().zip(v).collect(),
+    })
+}
+
+fn xy_curves(ts: &TimeSeries, t: &[f64], prefix: &str) -> Vec<Curve> {
+    [
+        ("x", "x component", PALETTE[0]),
+        ("y", "y component", PALETTE[1]),
+    ]
+    .into_iter()
+    .filter_map(|(axis, label, color)| {
+        column_curve(ts, t, &format!("{prefix}_{axis}"), label, color, false)
+    })
+    .collect()
+}
+
+fn joint_curves(ts: &TimeSeries, t: &[f64], prefix: &str, n: usize) -> Vec<Curve> {
+    (1..=n)
+        .filter_map(|k| {
+            let color = PALETTE[(k - 1) % PALETTE.len()];
+            column_curve(
+                ts,
+                t,
+                &format!("{prefix}{k}"),
+                &format!("joint {k}"),
+                color,
+                false,
+            )
+        })
+        .collect()
+}
+
+const E_CAPTION: &str = "tracking error e = x − x_imp";
+const W_CAPTION: &str = "impedance error w";
+
+// ---------------------------------------------------------------------------------------------
+// Public figures.
+
+/// Tracking error `e = x − x_imp` (m) and impedance error `w` (N) against time, in two stacked
+/// panels (1200 × 900 px). Missing columns are skipped; a log with no rows is
+/// [`PlotError::NoData`], one without a `t` column [`PlotError::InvalidInput`].
+pub fn errors_figure(ts: &TimeSeries, title: &str, path: &Path) -> Result<(), PlotError> {
+    render(path, ERRORS_SIZE, |root| {
+        let t = time_column(ts)?;
+        let panels = [
+            Panel::new(E_CAPTION, "e", "m", xy_curves(ts, &t, "e")),
+            Panel::new(W_CAPTION, "w", "N", xy_curves(ts, &t, "w")),
+        ];
+        let area = titled(root, title)?;
+        draw_time_panels(&area, &panels, "t (s)")
+    })
+}
+
+/// Task-space force `τx` (N), null-space torque `τn` (N m, one curve per joint) and joint torque
+/// `τ` (N m) against time, in three stacked panels (1200 × 1200 px). The joint count is the
+/// number of `q<k>` columns; missing columns are skipped.
+pub fn torques_figure(ts: &TimeSeries, title: &str, path: &Path) -> Result<(), PlotError> {
+    render(path, TORQUES_SIZE, |root| {
+        let t = time_column(ts)?;
+        let n = joint_count(ts);
+        let panels = [
+            Panel::new("task-space force τx", "τx", "N", xy_curves(ts, &t, "taux")),
+            Panel::new(
+                "null-space torque τn",
+                "τn",
+                "N m",
+                joint_curves(ts, &t, "taun", n),
+            ),
+            Panel::new("joint torque τ", "τ", "N m", joint_curves(ts, &t, "tau", n)),
+        ];
+        let area = titled(root, title)?;
+        draw_time_panels(&area, &panels, "t (s)")
+    })
+}
+
+/// Force-level comparison (the paper's Figs. 6-7), 1200 × 1200 px: tracking error `e`,
+/// impedance error `w` and tip displacement from the start `(x − x(0), y − y(0))`, one colour
+/// per run, x components solid and y components dashed. `runs` pairs a legend label (e.g.
+/// `"f = [20, 10] N"`) with its log.
+pub fn force_levels_figure(
+    runs: &[(String, &TimeSeries)],
+    title: &str,
+    path: &Path,
+) -> Result<(), PlotError> {
+    render(path, FORCE_LEVELS_SIZE, |root| {
+        if runs.is_empty() {
+            return Err(Fail::NoData);
+        }
+        let mut e = Vec::new();
+        let mut w = Vec::new();
+        let mut d = Vec::new();
+        for (i, (label, ts)) in runs.iter().enumerate() {
+            if ts.is_empty() {
+                continue;
+            }
+            let t = ts
+                .column("t")
+                .ok_or_else(|| Fail::Invalid(format!("run \"{label}\" has no time column `t`")))?;
+            let color = PALETTE[i % PALETTE.len()];
+            for (axis, dashed) in [("x", false), ("y", true)] {
+                e.extend(column_curve(
+                    ts,
+                    &t,
+                    &format!("e_{axis}"),
+                    label,
+                    color,
+                    dashed,
+                ));
+                w.extend(column_curve(
+                    ts,
+                    &t,
+                    &format!("w_{axis}"),
+                    label,
+                    color,
+                    dashed,
+                ));
+                if let Some(p) = ts.column(axis) {
+                    // The displacement is measured from the first usable sample, so a NaN in
+                    // the very first row does not blank the whole curve.
+                    let p0 = p
+                        .iter()
+                        .copied()
+                        .find(|v| v.is_finite())
+                        .unwrap_or(f64::NAN);
+                    let points = t.iter().copied().zip(p.iter().map(|v| v - p0)).collect();
+                    d.push(Curve {
+                        label: label.clone(),
+                        color,
+                        dashed,
+                        points,
+                    });
+                }
+            }
+        }
+        let legend = |x_key: &str, y_key: &str| {
+            let mut entries: Vec<Entry> = runs
+                .iter()
+                .enumerate()
+                .map(|(i, (label, _))| {
+                    Entry::new(label.clone(), Swatch::Line(PALETTE[i % PALETTE.len()]))
+                })
+                .collect();
+            entries.push(Entry::new("", Swatch::Heading));
+            entries.push(Entry::new(x_key, Swatch::Line(KEY_GREY)));
+            entries.push(Entry::new(y_key, Swatch::Dashed(KEY_GREY)));
+            Some(entries)
+        };
+        let mut pe = Panel::new(E_CAPTION, "e", "m", e);
+        pe.legend = legend("e_x (solid)", "e_y (dashed)");
+        let mut pw = Panel::new(W_CAPTION, "w", "N", w);
+        pw.legend = legend("w_x (solid)", "w_y (dashed)");
+        let mut pd = Panel::new("tip displacement from the start", "displacement", "m", d);
+        pd.legend = legend("x − x(0) (solid)", "y − y(0) (dashed)");
+        let area = titled(root, title)?;
+        draw_time_panels(&area, &[pe, pw, pd], "t (s)")
+    })
+}
+
+/// Light-to-dark blue ramp for pose times: early poses stay visible on white, late ones read as
+/// "on top".
+fn pose_color(f: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 3] = [
+        (0.0, [170.0, 205.0, 235.0]),
+        (0.5, [49.0, 130.0, 189.0]),
+        (1.0, [8.0, 40.0, 100.0]),
+    ];
+    interpolate(&STOPS, f)
+}
+
+/// Stroboscopic picture of the arm (1200 × 1000 px): each `(time s, points base → joints →
+/// tip)` pose as a polyline with joint dots, coloured light (early) to dark (late), with the tip
+/// trace and, if given, the target `x0` as a cross. Both axes are in metres at equal scale.
+pub fn poses_figure(
+    poses: &[(f64, Vec<[f64; 2]>)],
+    target: Option<[f64; 2]>,
+    title: &str,
+    path: &Path,
+) -> Result<(), PlotError> {
+    render(path, POSES_SIZE, |root| {
+        let finite = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
+        let target = target.filter(finite);
+        let pts = || {
+            poses
+                .iter()
+                .flat_map(|(_, pose)| pose.iter())
+                .chain(target.iter())
+                .filter(|p| finite(p))
+        };
+        let (Some(xr), Some(yr)) = (
+            finite_range(pts().map(|p| p[0])),
+            finite_range(pts().map(|p| p[1])),
+        ) else {
+            return Err(Fail::NoData);
+        };
+
+        // Colour by time where times are usable, else by order.
+        let tr = finite_range(poses.iter().map(|p| p.0));
+        let frac = |i: usize, t: f64| match tr {
+            Some((lo, hi)) if hi > lo && t.is_finite() => (t - lo) / (hi - lo),
+            _ if poses.len() > 1 => i as f64 / (poses.len() - 1) as f64,
+            _ => 1.0,
+        };
+        let mut order: Vec<usize> = (0..poses.len()).collect();
+        order.sort_by(|&a, &b| frac(a, poses[a].0).total_cmp(&frac(b, poses[b].0)));
+
+        let mut legend = vec![Entry::new("pose at", Swatch::Heading)];
+        let tspan = tr.map_or(0.0, |(lo, hi)| hi - lo);
+        let samples: Vec<usize> = if poses.len() <= 6 {
+            order.clone()
+        } else {
+            (0..5).map(|k| order[k * (order.len() - 1) / 4]).collect()
+        };
+        for &i in &samples {
+            let t = poses[i].0;
+            let label = if t.is_finite() {
+                format!("t = {} s", tick_label(t, tspan.max(1e-9)))
+            } else {
+                format!("pose {}", i + 1)
+            };
+            legend.push(Entry::new(label, Swatch::LineDot(pose_color(frac(i, t)))));
+        }
+        legend.push(Entry::new("", Swatch::Heading));
+        legend.push(Entry::new("base", Swatch::Square(BLACK)));
+        legend.push(Entry::new("tip trace", Swatch::Line(TIP_TRACE)));
+        if target.is_some() {
+            legend.push(Entry::new("target x₀", Swatch::Cross(TARGET_RED)));
+        }
+
+        let area = titled(root, title)?;
+        let band = legend_width(&area, &legend)?;
+        let (w, _) = area.dim_in_pixel();
+        let (plot, side) = area.split_horizontally(w.saturating_sub(band));
+
+        // Equal aspect: find the plotting area's pixel size with a throw-away chart (building
+        // one draws nothing without a caption), then widen the shorter data span to match.
+        let (pw, ph) = {
+            let probe = chart_builder(&plot, None).build_cartesian_2d(0.0..1.0, 0.0..1.0)?;
+            let (px, py) = plot_pixels(&probe);
+            (
+                (px.end - px.start).max(1) as f64,
+                (py.end - py.start).max(1) as f64,
+            )
+        };
+        let (xr, yr) = (padded(xr, 0.08), padded(yr, 0.08));
+        let m_per_px = ((xr.1 - xr.0) / pw).max((yr.1 - yr.0) / ph);
+        let (cx, cy) = ((xr.0 + xr.1) / 2.0, (yr.0 + yr.1) / 2.0);
+        let (hx, hy) = (m_per_px * pw / 2.0, m_per_px * ph / 2.0);
+        let (x0, x1, y0, y1) = (cx - hx, cx + hx, cy - hy, cy + hy);
+
+        let mut chart = chart_builder(&plot, None).build_cartesian_2d(x0..x1, y0..y1)?;
+        let (xspan, yspan) = (x1 - x0, y1 - y0);
+        let xfmt = move |v: &f64| tick_label(*v, xspan);
+        let yfmt = move |v: &f64| tick_label(*v, yspan);
+        let axes = Axes {
+            xlabel: "x (m)",
+            ylabel: "y (m)",
+            xfmt: &xfmt,
+            yfmt: &yfmt,
+            grid: true,
+        };
+        draw_mesh(&mut chart, &axes)?;
+
+        for &i in &order {
+            let (t, pose) = &poses[i];
+            let color = pose_color(frac(i, *t));
+            let line: Vec<(f64, f64)> = pose.iter().map(|p| (p[0], p[1])).collect();
+            for seg in finite_runs(&line) {
+                chart.draw_series(std::iter::once(PathElement::new(
+                    seg,
+                    color.stroke_width(2),
+                )))?;
+            }
+            let dots = pose
+                .iter()
+                .skip(1)
+                .filter(|p| finite(p))
+                .map(|p| Circle::new((p[0], p[1]), 4, color.filled()));
+            chart.draw_series(dots)?;
+        }
+        let tips: Vec<(f64, f64)> = order
+            .iter()
+            .filter_map(|&i| poses[i].1.last())
+            .map(|p| (p[0], p[1]))
+            .collect();
+        for seg in finite_runs(&tips) {
+            chart.draw_series(std::iter::once(PathElement::new(
+                seg,
+                TIP_TRACE.stroke_width(2),
+            )))?;
+        }
+        if let Some(base) = order
+            .iter()
+            .filter_map(|&i| poses[i].1.first())
+            .find(|p| finite(p))
+        {
+            let (bx, by) = chart.backend_coord(&(base[0], base[1]));
+            root.draw(&Rectangle::new(
+                [(bx - 6, by - 6), (bx + 6, by + 6)],
+                BLACK.filled(),
+            ))?;
+        }
+        if let Some(x0) = target {
+            chart.draw_series(std::iter::once(Cross::new(
+                (x0[0], x0[1]),
+                9,
+                TARGET_RED.stroke_width(3),
+            )))?;
+        }
+        let top = plot_pixels(&chart).1.start;
+        draw_legend(&side, &legend, top - side.get_base_pixel().1)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::{Scratch, assert_png};
+    use super::*;
+
+    fn run_columns(n: usize) -> Vec<String> {
+        let mut c = vec!["t".to_string()];
+        let joint = |p: &'static str| (1..=n).map(move |k| format!("{p}{k}"));
+        c.extend(joint("q"));
+        c.extend(joint("qd"));
+        for s in [
+            "x", "y", "xd", "yd", "ximp_x", "ximp_y", "e_x", "e_y", "w_x", "w_y", "z_x", "z_y",
+            "xi_x", "xi_y",
+        ] {
+            c.push(s.into());
+        }
+        c.extend((1..=n - 2).map(|k| format!("theta{k}")));
+        c.extend(["taux_x".into(), "taux_y".into()]);
+        c.extend(joint("taun"));
+        c.extend(joint("tau"));
+        for s in ["f_x", "f_y", "fo_x", "fo_y", "cond"] {
+            c.push(s.into());
+        }
+        c
+    }
+
+    /// A plausible damped response to a tip force of size `gain`, with a NaN and an infinity
+    /// planted in the error columns.
+    fn synthetic_run(n: usize, rows: usize, gain: f64) -> TimeSeries {
+        let columns = run_columns(n);
+        let mut ts = TimeSeries::with_capacity(crate::record::Layout::from_names(&columns), rows);
+        for i in 0..rows {
+            let t = i as f64 * 0.002;
+            let decay = (-3.0 * t).exp();
+            let row: Vec<f64> = columns
+                .iter()
+                .map(|c| {
+                    let k = c
+                        .trim_start_matches(|ch: char| ch.is_ascii_alphabetic())
+                        .parse::<f64>()
+                        .unwrap_or(1.0);
+                    match c.as_str() {
+                        "t" => t,
+                        "x" => 0.5 + 0.01 * gain * (1.0 - decay),
+                        "y" => 0.3 - 0.005 * gain * (1.0 - decay),
+                        "e_x" if i == 100 => f64::NAN,
+                        "e_y" if i == 150 => f64::INFINITY,
+                        "e_x" => 1e-4 * gain * decay * (12.0 * t).sin(),
+                        "e_y" => -6e-5 * gain * decay * (9.0 * t).cos(),
+                        "w_x" => 0.8 * gain * decay * (7.0 * t).sin(),
+                        "w_y" => -0.5 * gain * decay * (5.0 * t).cos(),
+                        "taux_x" => 20.0 * gain * (1.0 - decay),
+                        "taux_y" => -10.0 * gain * (1.0 - decay),
+                        "cond" => 3.0,
+                        s if s.starts_with("taun") => 0.3 * k * decay * (4.0 * t + k).sin(),
+                        s if s.starts_with("tau") => {
+                            5.0 * gain / k * (1.0 - decay) + 0.2 * (3.0 * t * k).sin()
+                        }
+                        _ => (t + k).sin(),
+                    }
+                })
+                .collect();
+            ts.push(&row);
+        }
+        ts
+    }
+
+    #[test]
+    fn errors_figure_writes_a_png_despite_nan() {
+        let dir = Scratch::new("errors");
+        let path = dir.file("errors.png");
+        errors_figure(
+            &synthetic_run(3, 1500, 1.0),
+            "Tracking and impedance errors (n = 3)",
+            &path,
+        )
+        .unwrap();
+        assert_png(&path, ERRORS_SIZE);
+    }
+
+    #[test]
+    fn torques_figure_writes_a_png() {
+        let dir = Scratch::new("torques");
+        let path = dir.file("torques.png");
+        torques_figure(&synthetic_run(4, 1500, 1.0), "Torques (n = 4)", &path).unwrap();
+        assert_png(&path, TORQUES_SIZE);
+    }
+
+    #[test]
+    fn force_levels_figure_writes_a_png() {
+        let dir = Scratch::new("levels");
+        let path = dir.file("levels.png");
+        let runs = [
+            synthetic_run(3, 1500, 0.5),
+            synthetic_run(3, 1500, 1.0),
+            synthetic_run(3, 1500, 2.0),
+        ];
+        let labelled: Vec<(String, &TimeSeries)> =
+            ["f = [10, 5] N", "f = [20, 10] N", "f = [40, 20] N"]
+                .iter()
+                .map(|s| s.to_string())
+                .zip(runs.iter())
+                .collect();
+        force_levels_figure(&labelled, "Force levels", &path).unwrap();
+        assert_png(&path, FORCE_LEVELS_SIZE);
+        assert!(matches!(
+            force_levels_figure(&[], "x", &path),
+            Err(PlotError::NoData { .. })
+        ));
+    }
+
+    #[test]
+    fn poses_figure_writes_a_png() {
+        let dir = Scratch::new("poses");
+        let path = dir.file("poses.png");
+        let poses: Vec<(f64, Vec<[f64; 2]>)> = (0..8)
+            .map(|k| {
+                let t = k as f64 * 0.25;
+                let a = [0.6 + 0.1 * t, -0.9 + 0.05 * t, 0.7 - 0.08 * t];
+                let mut p = vec![[0.0, 0.0]];
+                let mut ang = 0.0;
+                for (j, ai) in a.iter().enumerate() {
+                    ang += ai;
+                    let last = p[j];
+                    p.push([last[0] + 0.4 * f64::cos(ang), last[1] + 0.4 * f64::sin(ang)]);
+                }
+                if k == 3 {
+                    p[2] = [f64::NAN, 0.0];
+                }
+                (t, p)
+            })
+            .collect();
+        poses_figure(&poses, Some([0.8, 0.5]), "Arm poses", &path).unwrap();
+        assert_png(&path, POSES_SIZE);
+    }
+
+    #[test]
+    fn long_logs_render() {
+        let dir = Scratch::new("long");
+        let path = dir.file("long.png");
+        errors_figure(&synthetic_run(3, 100_000, 1.0), "100 000 rows", &path).unwrap();
+        assert_png(&path, ERRORS_SIZE);
+    }
+
+    #[test]
+    fn empty_series_is_no_data() {
+        let dir = Scratch::new("empty");
+        let path = dir.file("empty.png");
+        let ts = TimeSeries::with_capacity(crate::record::Layout::from_names(&run_columns(3)), 0);
+        let err = errors_figure(&ts, "empty", &path).unwrap_err();
+        assert!(matches!(err, PlotError::NoData { .. }));
+        assert!(err.to_string().contains("no data to plot"), "{err}");
+        assert!(err.to_string().contains("empty.png"), "{err}");
+        assert!(!path.exists());
+    }
+
+    #[test]
+    fn all_nan_series_is_no_data() {
+        let dir = Scratch::new("allnan");
+        let path = dir.file("nan.png");
+        let mut ts = TimeSeries::with_capacity(
+            crate::record::Layout::from_names(&["t".into(), "e_x".into()]),
+            3,
+        );
+        for t in [0.0, 0.1, 0.2] {
+            ts.push(&[t, f64::NAN]);
+        }
+        assert!(matches!(
+            errors_figure(&ts, "nan", &path),
+            Err(PlotError::NoData { .. })
+        ));
+    }
+
+    #[test]
+    fn missing_optional_columns_are_skipped() {
+        let dir = Scratch::new("sparse");
+        let path = dir.file("sparse.png");
+        let mut ts = TimeSeries::with_capacity(
+            crate::record::Layout::from_names(&[
+                "t".into(),
+                "e_x".into(),
+                "q1".into(),
+                "tau1".into(),
+            ]),
+            50,
+        );
+        for i in 0..50 {
+            let t = i as f64 * 0.01;
+            ts.push(&[t, 0.02 * t, 0.0, 3.0 * t]);
+        }
+        errors_figure(&ts, "Only e_x present", &path).unwrap();
+        assert_png(&path, ERRORS_SIZE);
+        let path = dir.file("sparse_torques.png");
+        torques_figure(&ts, "Only τ1 present", &path).unwrap();
+        assert_png(&path, TORQUES_SIZE);
+    }
+
+    #[test]
+    fn missing_time_column_is_invalid() {
+        let dir = Scratch::new("notime");
+        let mut ts =
+            TimeSeries::with_capacity(crate::record::Layout::from_names(&["e_x".into()]), 1);
+        ts.push(&[1.0]);
+        let err = errors_figure(&ts, "x", &dir.file("a.png")).unwrap_err();
+        assert!(matches!(err, PlotError::InvalidInput { .. }), "{err}");
+    }
+
+    #[test]
+    fn unwritable_path_names_the_path() {
+        let dir = Scratch::new("nodir");
+        let path = dir.file("does/not/exist/errors.png");
+        let err = errors_figure(&synthetic_run(3, 100, 1.0), "x", &path).unwrap_err();
+        assert!(matches!(err, PlotError::Write { .. }), "{err}");
+        assert!(
+            err.to_string().contains(&path.display().to_string()),
+            "{err}"
+        );
+        assert_eq!(err.path(), path);
+        let err =
+            errors_figure(&synthetic_run(3, 100, 1.0), "x", &dir.file("errors.svg")).unwrap_err();
+        assert!(matches!(err, PlotError::InvalidInput { .. }), "{err}");
+    }
+}
