@@ -234,36 +234,6 @@ impl Layout {
         self.slots.iter().find(|s| s.channel == *channel).copied()
     }
 
-    /// A layout from column names (tests that build logs by hand): `name<k>` runs with k = 1,
-    /// 2, … become one indexed channel `name`, everything else a scalar. The keys are leaked to
-    /// get the `'static` keys channels have.
-    #[cfg(test)]
-    pub(crate) fn from_names(names: &[String]) -> Layout {
-        let mut l = Layout::default();
-        let mut i = 0;
-        while i < names.len() {
-            let n = &names[i];
-            let stem = n.trim_end_matches(|c: char| c.is_ascii_digit());
-            let leak = |s: &str| -> &'static str { Box::leak(s.to_string().into_boxed_str()) };
-            if stem.len() < n.len() && &n[stem.len()..] == "1" {
-                let mut w = 1;
-                while names.get(i + w) == Some(&format!("{stem}{}", w + 1)) {
-                    w += 1;
-                }
-                let ch: &'static Channel =
-                    Box::leak(Box::new(Channel::indexed(leak(stem), "1", "test")));
-                l.push(ch, w).expect("distinct names");
-                i += w;
-            } else {
-                let ch: &'static Channel =
-                    Box::leak(Box::new(Channel::scalar(leak(n), "1", "test")));
-                l.push(ch, 1).expect("distinct names");
-                i += 1;
-            }
-        }
-        l
-    }
-
     fn push(&mut self, channel: &'static Channel, width: usize) -> Result<(), RecordError> {
         let expected = match channel.columns {
             Columns::Scalar => Some(1),

@@ -42,7 +42,8 @@ pub enum PlotError {
         /// The figure that was not written.
         path: PathBuf,
     },
-    /// The arguments are inconsistent (lengths that do not match, no `t` column, not `.png`).
+    /// The arguments are inconsistent (lengths that do not match, a run log without a channel
+    /// every run records, not `.png`).
     #[error("{}: invalid input: {reason}", .path.display())]
     InvalidInput {
         /// The figure that was not written.

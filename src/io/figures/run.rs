@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use nalgebra::Vector2;
 use plotters::prelude::*;
 
 use super::{
@@ -11,8 +12,10 @@ use super::{
     draw_legend, draw_mesh, draw_time_panels, finite_range, finite_runs, interpolate, legend_width,
     padded, plot_pixels, render, tick_label, titled,
 };
-use crate::record::TimeSeries;
-use crate::record::channels::Q;
+use crate::record::channels::{
+    IMPEDANCE_ERROR, NULL_TORQUE, Q, T, TASK_FORCE, TAU, TIP, TRACKING_ERROR,
+};
+use crate::record::{Channel, RecordError, TimeSeries};
 
 // Figure sizes (width, height) in pixels; stacked figures are taller so each panel keeps a
 // readable height.
@@ -26,62 +29,74 @@ const TARGET_RED: RGBColor = RGBColor(200, 20, 20);
 
 // ---------------------------------------------------------------------------------------------
 // Run-log helpers.
+//
+// A run's figures read its log by channel. Channels every run records, whatever its controller
+// (the loop's own: time, joint angles, tip, tracking and impedance errors, joint torque), are
+// required: a log without one is broken, and the figure is refused with
+// [`PlotError::InvalidInput`] naming the channel instead of quietly losing a curve. A
+// controller's own diagnostics (τx, τn) are optional: each reader that uses one says so where it
+// looks it up.
 
-/// Number of joints: the width of the joint-angle channel.
-fn joint_count(ts: &TimeSeries) -> usize {
-    ts.count(&Q).unwrap_or(0)
+/// The message for a log that lacks a channel every run records.
+fn missing(e: &RecordError) -> String {
+    format!("missing a channel every run records: {e}")
 }
 
+/// A channel every run records: its absence is [`Fail::Invalid`] naming it.
+fn required<V>(read: Result<V, RecordError>) -> Result<V, Fail> {
+    read.map_err(|e| Fail::Invalid(missing(&e)))
+}
+
+/// The time axis ([`T`]); a log with no rows has nothing to plot.
 fn time_column(ts: &TimeSeries) -> Result<Vec<f64>, Fail> {
     if ts.is_empty() {
         return Err(Fail::NoData);
     }
-    ts.column("t")
-        .ok_or_else(|| Fail::Invalid("the run log has no time column `t`".into()))
+    required(ts.scalar(&T))
 }
 
-/// The curve of column `name` against `t`, or `None` if the log lacks that column.
-fn column_curve(
-    ts: &TimeSeries,
+/// The curve of `values` against `t`.
+fn curve(
     t: &[f64],
-    name: &str,
+    values: impl IntoIterator<Item = f64>,
     label: &str,
     color: RGBColor,
     dashed: bool,
-) -> Option<Curve> {
-    let v = ts.column(name)?;
-    Some(Curve {
+) -> Curve {
+    Curve {
         label: label.into(),
         color,
         dashed,
-        points: t.iter().copied().zip(v).collect(),
-    })
+        points: t.iter().copied().zip(values).collect(),
+    }
 }
 
-fn xy_curves(ts: &TimeSeries, t: &[f64], prefix: &str) -> Vec<Curve> {
+/// The x and y components of a task-space pair channel's values, one solid curve each.
+fn xy_curves(t: &[f64], values: &[Vector2<f64>]) -> Vec<Curve> {
     [
-        ("x", "x component", PALETTE[0]),
-        ("y", "y component", PALETTE[1]),
+        (0, "x component", PALETTE[0]),
+        (1, "y component", PALETTE[1]),
     ]
     .into_iter()
-    .filter_map(|(axis, label, color)| {
-        column_curve(ts, t, &format!("{prefix}_{axis}"), label, color, false)
-    })
+    .map(|(k, label, color)| curve(t, values.iter().map(|v| v[k]), label, color, false))
     .collect()
 }
 
-fn joint_curves(ts: &TimeSeries, t: &[f64], prefix: &str, n: usize) -> Vec<Curve> {
+/// One curve per joint `1..=n` of a per-joint channel.
+///
+/// # Errors
+/// [`RecordError::Missing`] if the log lacks the channel or it has fewer than `n` values.
+fn joint_curves(
+    ts: &TimeSeries,
+    t: &[f64],
+    channel: &Channel,
+    n: usize,
+) -> Result<Vec<Curve>, RecordError> {
     (1..=n)
-        .filter_map(|k| {
+        .map(|k| {
             let color = PALETTE[(k - 1) % PALETTE.len()];
-            column_curve(
-                ts,
-                t,
-                &format!("{prefix}{k}"),
-                &format!("joint {k}"),
-                color,
-                false,
-            )
+            let v = ts.component(channel, k - 1)?;
+            Ok(curve(t, v, &format!("joint {k}"), color, false))
         })
         .collect()
 }
@@ -93,37 +108,60 @@ const W_CAPTION: &str = "impedance error w";
 // Public figures.
 
 /// Tracking error `e = x − x_imp` (m) and impedance error `w` (N) against time, in two stacked
-/// panels (1200 × 900 px). Missing columns are skipped; a log with no rows is
-/// [`PlotError::NoData`], one without a `t` column [`PlotError::InvalidInput`].
+/// panels (1200 × 900 px). A log with no rows is [`PlotError::NoData`]; one without [`T`],
+/// [`TRACKING_ERROR`] or [`IMPEDANCE_ERROR`] (channels every run records) is
+/// [`PlotError::InvalidInput`] naming the channel.
 pub fn errors_figure(ts: &TimeSeries, title: &str, path: &Path) -> Result<(), PlotError> {
     render(path, ERRORS_SIZE, |root| {
         let t = time_column(ts)?;
+        let e = required(ts.pair(&TRACKING_ERROR))?;
+        let w = required(ts.pair(&IMPEDANCE_ERROR))?;
         let panels = [
-            Panel::new(E_CAPTION, "e", "m", xy_curves(ts, &t, "e")),
-            Panel::new(W_CAPTION, "w", "N", xy_curves(ts, &t, "w")),
+            Panel::new(E_CAPTION, "e", "m", xy_curves(&t, &e)),
+            Panel::new(W_CAPTION, "w", "N", xy_curves(&t, &w)),
         ];
         let area = titled(root, title)?;
         draw_time_panels(&area, &panels, "t (s)")
     })
 }
 
+/// The panels of [`torques_figure`], top to bottom.
+fn torques_panels(ts: &TimeSeries, t: &[f64]) -> Result<Vec<Panel>, Fail> {
+    let n = required(ts.count(&Q))?;
+    let tau = required(joint_curves(ts, t, &TAU, n))?;
+    let mut panels = Vec::with_capacity(3);
+    // τx and τn are the paper controller's own diagnostics, not channels every run has: a
+    // controller without a task-space force or a null-space torque does not record them, and
+    // its figure then leaves those panels out rather than failing or drawing empty axes. One
+    // that is there but unreadable (τn narrower than the joints) is still an error.
+    let broken = |e: RecordError| Fail::Invalid(e.to_string());
+    if ts.layout().find(&TASK_FORCE).is_some() {
+        let taux = ts.pair(&TASK_FORCE).map_err(broken)?;
+        panels.push(Panel::new(
+            "task-space force τx",
+            "τx",
+            "N",
+            xy_curves(t, &taux),
+        ));
+    }
+    if ts.layout().find(&NULL_TORQUE).is_some() {
+        let taun = joint_curves(ts, t, &NULL_TORQUE, n).map_err(broken)?;
+        panels.push(Panel::new("null-space torque τn", "τn", "N m", taun));
+    }
+    panels.push(Panel::new("joint torque τ", "τ", "N m", tau));
+    Ok(panels)
+}
+
 /// Task-space force `τx` (N), null-space torque `τn` (N m, one curve per joint) and joint torque
 /// `τ` (N m) against time, in three stacked panels (1200 × 1200 px). The joint count is the
-/// number of `q<k>` columns; missing columns are skipped.
+/// width of [`Q`]. τx and τn are the controller's own diagnostics: a log without
+/// [`TASK_FORCE`] or [`NULL_TORQUE`] gets the figure without that panel. A log with no rows is
+/// [`PlotError::NoData`]; one without [`T`], [`Q`] or [`TAU`] (channels every run records) is
+/// [`PlotError::InvalidInput`] naming the channel.
 pub fn torques_figure(ts: &TimeSeries, title: &str, path: &Path) -> Result<(), PlotError> {
     render(path, TORQUES_SIZE, |root| {
         let t = time_column(ts)?;
-        let n = joint_count(ts);
-        let panels = [
-            Panel::new("task-space force τx", "τx", "N", xy_curves(ts, &t, "taux")),
-            Panel::new(
-                "null-space torque τn",
-                "τn",
-                "N m",
-                joint_curves(ts, &t, "taun", n),
-            ),
-            Panel::new("joint torque τ", "τ", "N m", joint_curves(ts, &t, "tau", n)),
-        ];
+        let panels = torques_panels(ts, &t)?;
         let area = titled(root, title)?;
         draw_time_panels(&area, &panels, "t (s)")
     })
@@ -132,7 +170,9 @@ pub fn torques_figure(ts: &TimeSeries, title: &str, path: &Path) -> Result<(), P
 /// Force-level comparison (the paper's Figs. 6-7), 1200 × 1200 px: tracking error `e`,
 /// impedance error `w` and tip displacement from the start `(x − x(0), y − y(0))`, one colour
 /// per run, x components solid and y components dashed. `runs` pairs a legend label (e.g.
-/// `"f = [20, 10] N"`) with its log.
+/// `"f = [20, 10] N"`) with its log. Runs with no rows are left out; a run without [`T`],
+/// [`TRACKING_ERROR`], [`IMPEDANCE_ERROR`] or [`TIP`] (channels every run records) is
+/// [`PlotError::InvalidInput`] naming the run and the channel.
 pub fn force_levels_figure(
     runs: &[(String, &TimeSeries)],
     title: &str,
@@ -149,43 +189,34 @@ pub fn force_levels_figure(
             if ts.is_empty() {
                 continue;
             }
-            let t = ts
-                .column("t")
-                .ok_or_else(|| Fail::Invalid(format!("run \"{label}\" has no time column `t`")))?;
+            let read = || -> Result<_, RecordError> {
+                Ok((
+                    ts.scalar(&T)?,
+                    ts.pair(&TRACKING_ERROR)?,
+                    ts.pair(&IMPEDANCE_ERROR)?,
+                    ts.pair(&TIP)?,
+                ))
+            };
+            let (t, ev, wv, tip) =
+                read().map_err(|e| Fail::Invalid(format!("run \"{label}\": {}", missing(&e))))?;
             let color = PALETTE[i % PALETTE.len()];
-            for (axis, dashed) in [("x", false), ("y", true)] {
-                e.extend(column_curve(
-                    ts,
+            for (k, dashed) in [(0, false), (1, true)] {
+                e.push(curve(&t, ev.iter().map(|v| v[k]), label, color, dashed));
+                w.push(curve(&t, wv.iter().map(|v| v[k]), label, color, dashed));
+                // The displacement is measured from the first usable sample, so a NaN in the
+                // very first row does not blank the whole curve.
+                let p0 = tip
+                    .iter()
+                    .map(|v| v[k])
+                    .find(|v| v.is_finite())
+                    .unwrap_or(f64::NAN);
+                d.push(curve(
                     &t,
-                    &format!("e_{axis}"),
+                    tip.iter().map(|v| v[k] - p0),
                     label,
                     color,
                     dashed,
                 ));
-                w.extend(column_curve(
-                    ts,
-                    &t,
-                    &format!("w_{axis}"),
-                    label,
-                    color,
-                    dashed,
-                ));
-                if let Some(p) = ts.column(axis) {
-                    // The displacement is measured from the first usable sample, so a NaN in
-                    // the very first row does not blank the whole curve.
-                    let p0 = p
-                        .iter()
-                        .copied()
-                        .find(|v| v.is_finite())
-                        .unwrap_or(f64::NAN);
-                    let points = t.iter().copied().zip(p.iter().map(|v| v - p0)).collect();
-                    d.push(Curve {
-                        label: label.clone(),
-                        color,
-                        dashed,
-                        points,
-                    });
-                }
             }
         }
         let legend = |x_key: &str, y_key: &str| {
@@ -371,33 +402,60 @@ pub fn poses_figure(
 mod tests {
     use super::super::test_support::{Scratch, assert_png};
     use super::*;
+    use crate::control::controller::channels::{THETA_TILDE, XI};
+    use crate::record::channels::{CONDITION, F_OTHER, F_TIP, IDEAL, QD, RESIDUAL, TIP_VELOCITY};
+    use crate::record::{Declare, Layout, Recorder};
 
-    fn run_columns(n: usize) -> Vec<String> {
-        let mut c = vec!["t".to_string()];
-        let joint = |p: &'static str| (1..=n).map(move |k| format!("{p}{k}"));
-        c.extend(joint("q"));
-        c.extend(joint("qd"));
-        for s in [
-            "x", "y", "xd", "yd", "ximp_x", "ximp_y", "e_x", "e_y", "w_x", "w_y", "z_x", "z_y",
-            "xi_x", "xi_y",
-        ] {
-            c.push(s.into());
+    /// A layout of the given channels and widths, declared as a run declares its own.
+    fn declare(channels: &[(&'static Channel, usize)]) -> Layout {
+        let mut d = Declare::new();
+        for &(c, width) in channels {
+            d.record(c, &vec![0.0; width]);
         }
-        c.extend((1..=n - 2).map(|k| format!("theta{k}")));
-        c.extend(["taux_x".into(), "taux_y".into()]);
-        c.extend(joint("taun"));
-        c.extend(joint("tau"));
-        for s in ["f_x", "f_y", "fo_x", "fo_y", "cond"] {
-            c.push(s.into());
+        d.finish().unwrap()
+    }
+
+    /// The channels of a paper-controller run with `n` joints: the loop's and the controller's
+    /// own diagnostics.
+    fn run_layout(n: usize) -> Layout {
+        declare(&[
+            (&T, 1),
+            (&Q, n),
+            (&QD, n),
+            (&TIP, 2),
+            (&TIP_VELOCITY, 2),
+            (&IDEAL, 2),
+            (&TRACKING_ERROR, 2),
+            (&IMPEDANCE_ERROR, 2),
+            (&RESIDUAL, 2),
+            (&XI, 2),
+            (&THETA_TILDE, n - 2),
+            (&TASK_FORCE, 2),
+            (&NULL_TORQUE, n),
+            (&TAU, n),
+            (&F_TIP, 2),
+            (&F_OTHER, 2),
+            (&CONDITION, 1),
+        ])
+    }
+
+    /// A log of `rows` rows of the given channels, every value the row's time.
+    fn ramp_log(channels: &[(&'static Channel, usize)], rows: usize) -> TimeSeries {
+        let layout = declare(channels);
+        let width = layout.width();
+        let mut ts = TimeSeries::with_capacity(layout, rows);
+        for i in 0..rows {
+            ts.push(&vec![i as f64 * 0.01; width]);
         }
-        c
+        ts
     }
 
     /// A plausible damped response to a tip force of size `gain`, with a NaN and an infinity
     /// planted in the error columns.
     fn synthetic_run(n: usize, rows: usize, gain: f64) -> TimeSeries {
-        let columns = run_columns(n);
-        let mut ts = TimeSeries::with_capacity(crate::record::Layout::from_names(&columns), rows);
+        let layout = run_layout(n);
+        let columns = layout.column_names();
+        let mut ts = TimeSeries::with_capacity(layout, rows);
         for i in 0..rows {
             let t = i as f64 * 0.002;
             let decay = (-3.0 * t).exp();
@@ -515,7 +573,7 @@ mod tests {
     fn empty_series_is_no_data() {
         let dir = Scratch::new("empty");
         let path = dir.file("empty.png");
-        let ts = TimeSeries::with_capacity(crate::record::Layout::from_names(&run_columns(3)), 0);
+        let ts = TimeSeries::with_capacity(run_layout(3), 0);
         let err = errors_figure(&ts, "empty", &path).unwrap_err();
         assert!(matches!(err, PlotError::NoData { .. }));
         assert!(err.to_string().contains("no data to plot"), "{err}");
@@ -528,11 +586,11 @@ mod tests {
         let dir = Scratch::new("allnan");
         let path = dir.file("nan.png");
         let mut ts = TimeSeries::with_capacity(
-            crate::record::Layout::from_names(&["t".into(), "e_x".into()]),
+            declare(&[(&T, 1), (&TRACKING_ERROR, 2), (&IMPEDANCE_ERROR, 2)]),
             3,
         );
         for t in [0.0, 0.1, 0.2] {
-            ts.push(&[t, f64::NAN]);
+            ts.push(&[t, f64::NAN, f64::NAN, f64::NAN, f64::NAN]);
         }
         assert!(matches!(
             errors_figure(&ts, "nan", &path),
@@ -540,38 +598,80 @@ mod tests {
         ));
     }
 
-    #[test]
-    fn missing_optional_columns_are_skipped() {
-        let dir = Scratch::new("sparse");
-        let path = dir.file("sparse.png");
-        let mut ts = TimeSeries::with_capacity(
-            crate::record::Layout::from_names(&[
-                "t".into(),
-                "e_x".into(),
-                "q1".into(),
-                "tau1".into(),
-            ]),
-            50,
-        );
-        for i in 0..50 {
-            let t = i as f64 * 0.01;
-            ts.push(&[t, 0.02 * t, 0.0, 3.0 * t]);
-        }
-        errors_figure(&ts, "Only e_x present", &path).unwrap();
-        assert_png(&path, ERRORS_SIZE);
-        let path = dir.file("sparse_torques.png");
-        torques_figure(&ts, "Only τ1 present", &path).unwrap();
-        assert_png(&path, TORQUES_SIZE);
+    /// The panels' captions, top to bottom.
+    fn torques_captions(ts: &TimeSeries) -> Vec<String> {
+        let t = time_column(ts).ok().expect("a time column");
+        let panels = torques_panels(ts, &t).ok().expect("the torques panels");
+        panels.into_iter().map(|p| p.caption).collect()
     }
 
     #[test]
-    fn missing_time_column_is_invalid() {
-        let dir = Scratch::new("notime");
-        let mut ts =
-            TimeSeries::with_capacity(crate::record::Layout::from_names(&["e_x".into()]), 1);
-        ts.push(&[1.0]);
-        let err = errors_figure(&ts, "x", &dir.file("a.png")).unwrap_err();
+    fn missing_optional_channels_are_skipped() {
+        let dir = Scratch::new("sparse");
+        assert_eq!(
+            torques_captions(&synthetic_run(3, 10, 1.0)),
+            [
+                "task-space force τx",
+                "null-space torque τn",
+                "joint torque τ"
+            ]
+        );
+        // What every run records, without the paper controller's diagnostics (z, τx, τn).
+        let ts = ramp_log(
+            &[
+                (&T, 1),
+                (&Q, 1),
+                (&TIP, 2),
+                (&TRACKING_ERROR, 2),
+                (&IMPEDANCE_ERROR, 2),
+                (&TAU, 1),
+            ],
+            50,
+        );
+        let path = dir.file("sparse.png");
+        errors_figure(&ts, "No controller diagnostics", &path).unwrap();
+        assert_png(&path, ERRORS_SIZE);
+        assert_eq!(torques_captions(&ts), ["joint torque τ"]);
+        let path = dir.file("sparse_torques.png");
+        torques_figure(&ts, "Only τ present", &path).unwrap();
+        assert_png(&path, TORQUES_SIZE);
+    }
+
+    /// Asserts that drawing failed as invalid input naming `needles`, and wrote nothing.
+    fn assert_refused(result: Result<(), PlotError>, path: &Path, needles: &[&str]) {
+        let err = result.unwrap_err();
         assert!(matches!(err, PlotError::InvalidInput { .. }), "{err}");
+        for n in needles {
+            assert!(err.to_string().contains(n), "{err} should name {n}");
+        }
+        assert!(!path.exists());
+    }
+
+    #[test]
+    fn missing_required_channels_are_invalid() {
+        let dir = Scratch::new("required");
+        let path = dir.file("a.png");
+        let no_time = ramp_log(&[(&TRACKING_ERROR, 2), (&IMPEDANCE_ERROR, 2)], 1);
+        assert_refused(errors_figure(&no_time, "x", &path), &path, &["`t`"]);
+        let no_w = ramp_log(&[(&T, 1), (&TRACKING_ERROR, 2)], 5);
+        assert_refused(errors_figure(&no_w, "x", &path), &path, &["`w`"]);
+        let no_tau = ramp_log(&[(&T, 1), (&Q, 3), (&TASK_FORCE, 2), (&NULL_TORQUE, 3)], 5);
+        assert_refused(torques_figure(&no_tau, "x", &path), &path, &["`tau`"]);
+        let no_q = ramp_log(&[(&T, 1), (&TAU, 3)], 5);
+        assert_refused(torques_figure(&no_q, "x", &path), &path, &["`q`"]);
+        let narrow_tau = ramp_log(&[(&T, 1), (&Q, 3), (&TAU, 2)], 5);
+        assert_refused(torques_figure(&narrow_tau, "x", &path), &path, &["`tau`"]);
+        // An optional channel that is there must still be readable.
+        let narrow_taun = ramp_log(&[(&T, 1), (&Q, 3), (&NULL_TORQUE, 2), (&TAU, 3)], 5);
+        assert_refused(torques_figure(&narrow_taun, "x", &path), &path, &["`taun`"]);
+        let good = synthetic_run(3, 50, 1.0);
+        let no_tip = ramp_log(&[(&T, 1), (&TRACKING_ERROR, 2), (&IMPEDANCE_ERROR, 2)], 5);
+        let runs = [("good".to_string(), &good), ("no tip".to_string(), &no_tip)];
+        assert_refused(
+            force_levels_figure(&runs, "x", &path),
+            &path,
+            &["run \"no tip\"", "`x`"],
+        );
     }
 
     #[test]
