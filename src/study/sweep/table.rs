@@ -98,7 +98,7 @@ pub(super) fn write_table(
                     rows.iter().map(|r| ok(r, |m| m.predicted_error)).collect(),
                 ));
             }
-            crate::plot::sweep_line_figure(
+            crate::io::figures::sweep_line_figure(
                 &x,
                 &series,
                 &axis_label(&v.name),
@@ -123,7 +123,7 @@ pub(super) fn write_table(
                         .collect()
                 })
                 .collect();
-            crate::plot::heatmap_figure(
+            crate::io::figures::heatmap_figure(
                 &xs,
                 &ys,
                 &values,
