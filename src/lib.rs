@@ -1,13 +1,34 @@
-//! `cosim`: a co-simulation harness that runs a model-based task-space impedance controller with
-//! null-space compliance (the redundant planar arm of the reference paper) against MuJoCo 2.2.
+//! `cosim`: a co-simulation harness that runs model-based controllers of a redundant planar arm
+//! against MuJoCo 2.2 and shows how they behave when the plant is not what the controller
+//! believes. A controller computes its torques from its own analytic model, never from MuJoCo's.
 //!
-//! Data flows one way: scenario → plant + controller → loop → log → outputs.
+//! # Data flow
 //!
+//! ```text
+//!  scenario/ ──resolve──▶ Resolved ──▶ cosim (glue) ──▶ sim::simulate ──rows──▶ record/ sinks ──▶ io/
+//!  (JSON schema,          (model,       builds the       (the loop: plant,       (CSV stream,         (summary,
+//!   checks, cache)         chains,       plant, the       sensing, controller,    metrics, figure      figures)
+//!                          forces)       controller       actuation, safety)      copy)
+//!                                        and stages
+//!        mj/ + mjcf.rs ──▶ sim::MujocoPlant          control::Controller ◀── model/ (the analytic chain)
+//! ```
+//!
+//! - [`scenario`]: the JSON schema, its checks against the model and the plant-model cache.
 //! - [`mj`] owns every `unsafe` line: the bindgen FFI, the safe [`mj::Model`] / [`mj::Data`]
-//!   wrapper and the error/warning handlers.
-//! - [`mjcf`] reads an analytic parameter set out of a loaded MJCF planar chain (the adapter
-//!   beside the wrapper).
-//! - [`analytic`] is the controller's own rigid-body model; it never touches MuJoCo.
+//!   wrapper and the error/warning handlers. [`mjcf`] reads an analytic parameter set out of a
+//!   loaded MJCF planar chain (the adapter beside the wrapper).
+//! - [`model`]: the controllers' own rigid-body model (kinematics, dynamics, RK4, IK); it never
+//!   touches MuJoCo.
+//! - [`control`]: the [`control::Controller`] trait, what controllers share, and one folder per
+//!   controller (the paper's in [`control::paper`]).
+//! - [`sim`]: the [`sim::Plant`] trait and plants, the stages (sensing, actuation, safety) and
+//!   the loop [`sim::simulate`]; [`cosim`] builds them from a resolved scenario.
+//! - [`record`]: channels declared and written by the same function, and the sinks rows go to.
+//! - [`io`]: the summary, the figures and the files of a run.
+//! - [`study`]: verify, perturbations, analysis and sweeps; [`runner`]: `cosim run`.
+//! - [`forces`]: external force profiles; [`fixtures`]: arms and states shared by the tests.
+//!
+//! The command line (`src/bin/cosim/`) adds argument parsing, progress bars and the benchmark.
 #![deny(unsafe_code)]
 
 pub mod control;
@@ -18,9 +39,7 @@ pub mod io;
 pub mod mj;
 pub mod mjcf;
 pub mod model;
-pub mod output;
 pub mod record;
-pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod sim;

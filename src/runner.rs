@@ -3,10 +3,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::cosim::{self, PlantKind, RunOutput, SetupError};
-use crate::output::{self, OutputError, Written};
+use crate::io::output::{self, OutputError, Written};
+use crate::io::report::{self, Summary};
 use crate::record::metrics::MetricsSink;
 use crate::record::{CsvSink, MemorySink};
-use crate::report::{self, Summary};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Why `cosim run` failed before producing results.

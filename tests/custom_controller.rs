@@ -8,12 +8,12 @@ use nalgebra::Vector2;
 
 use cosim::control::{Controller, Sensed};
 use cosim::cosim::{PlantKind, RunOutput, controller_chain, run_with};
+use cosim::io::output::{self, Written};
+use cosim::io::report;
 use cosim::model::{PlanarChain, VecN};
-use cosim::output::{self, Written};
 use cosim::record::channels::{Q, TAU, TIP};
 use cosim::record::metrics::MetricsSink;
 use cosim::record::{Channel, CsvSink, MemorySink, Recorder};
-use cosim::report;
 use cosim::scenario::{Resolved, Scenario};
 
 /// τ = g(q) + Kp (q* − q) − Kd q̇, from the controller's own model.

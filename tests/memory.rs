@@ -9,10 +9,10 @@ use std::path::Path;
 use std::process::Command;
 
 use cosim::cosim::{PlantKind, run_into};
+use cosim::io::report;
 use cosim::mj::Integrator;
 use cosim::record::metrics::MetricsSink;
 use cosim::record::{CsvSink, MemorySink};
-use cosim::report;
 use cosim::runner::FIGURE_ROWS;
 use cosim::scenario::Scenario;
 

@@ -1,3 +1,11 @@
-//! Outputs: what a run or a study writes for a reader.
+//! Outputs: what a run or a study writes for a reader, after the loop.
+//!
+//! - [`report`]: the [`report::Summary`] of a run (`summary.json`): metrics from the
+//!   [`crate::record::metrics::MetricsSink`] and everything needed to reproduce the run.
+//! - [`output`]: writing a run's directory (summary, figures, and the CSV of a run held in
+//!   memory; a streamed run's CSV is written during the loop by [`crate::record::CsvSink`]).
+//! - [`figures`]: the PNG figures: a small plotting toolkit, run figures and sweep figures.
 
 pub mod figures;
+pub mod output;
+pub mod report;

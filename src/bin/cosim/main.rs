@@ -41,7 +41,7 @@ impl From<PlantArg> for PlantKind {
         }
     }
 }
-use cosim::report::Summary;
+use cosim::io::report::Summary;
 use cosim::runner::{self, RunRequest, RunSet};
 use cosim::study::verify::{self, VerifyOptions, VerifyReport};
 

@@ -34,9 +34,9 @@ pub use self::params::{ArgumentError, PARAMETERS, Shard, UnknownParameter, Vary,
 pub use self::table::report_markdown;
 use self::table::write_table;
 use crate::cosim::{self, PlantKind};
+use crate::io::report;
 use crate::model::{PlanarChain, VecN};
 use crate::record::metrics::MetricsSink;
-use crate::report;
 use crate::scenario::{PlantCache, Resolved, Scenario};
 use crate::study::analysis::{self, AnalysisReport};
 
@@ -254,7 +254,8 @@ pub fn run_sweep_with(
     let base = Scenario::from_file(&req.scenario)?;
     // Resolve the base once so a broken scenario fails before any case runs.
     base.clone().resolve(&req.scenario, None)?;
-    crate::output::ensure_writable_dir(&req.out).map_err(|e| SweepError::Output(e.to_string()))?;
+    crate::io::output::ensure_writable_dir(&req.out)
+        .map_err(|e| SweepError::Output(e.to_string()))?;
     let cases = grid(&req.vary);
     let meta = SweepMeta {
         scenario: req.scenario.display().to_string(),
@@ -406,7 +407,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         )));
     }
     meta.shard = None;
-    crate::output::ensure_writable_dir(out).map_err(|e| SweepError::Output(e.to_string()))?;
+    crate::io::output::ensure_writable_dir(out).map_err(|e| SweepError::Output(e.to_string()))?;
     let rows: Vec<CaseRow> = rows.into_values().collect();
     let mp = out.join("sweep-meta.json");
     std::fs::write(&mp, serde_json::to_string_pretty(&meta).unwrap_or_default())

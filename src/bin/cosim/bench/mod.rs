@@ -42,10 +42,10 @@ use cosim::control::ImpedanceController;
 use cosim::cosim::{PlantKind, SetupError, run as run_scenario, run_into};
 use cosim::fixtures::{PLANAR4_Q0, SECTION_IV_Q0, planar4_params, section_iv_controller};
 use cosim::forces::ForceProfile;
+use cosim::io::output::{self, OutputError};
+use cosim::io::report as summary;
 use cosim::mj::{self, Data, Integrator, MjError};
 use cosim::model::{ChainParams, PlanarChain, VecN};
-use cosim::output::{self, OutputError};
-use cosim::report as summary;
 use cosim::scenario::{Resolved, Scenario, ScenarioError};
 use report::*;
 

@@ -95,20 +95,17 @@ pub struct LoopReport {
     /// kinematics, force profiles, logging, per-run set-up and post-pass (median of
     /// full − bare_force), µs.
     pub rust_us_per_step: f64,
-    /// Median time per step of the smallest co-simulation: the bare loop with forces plus one
-    /// controller tick per control period (read q, q̇, tick, write the torque, set the
-    /// forces), no logging, no plant kinematics, no ideal response, µs. The floor of any
-    /// harness that runs this controller at this rate.
+    /// Median time per step of the real loop recording into a null sink: every stage (plant
+    /// kinematics, sensing, the controller tick, the ideal response, checks, actuation, the
+    /// channels filled), nothing kept, µs.
     pub minimal_us_per_step: f64,
-    /// Of `rust_us_per_step`, the controller and the plant I/O (median of
+    /// Of `rust_us_per_step`, the loop itself: stages and controller (median of
     /// minimal − bare_force), µs.
     pub controller_us_per_step: f64,
-    /// Of `rust_us_per_step`, everything else (full − minimal): plant kinematics, logging,
-    /// the ideal impedance response, checks, per-run set-up and post-pass (median of
+    /// Of `rust_us_per_step`, keeping the log in memory and the per-run set-up (median of
     /// full − minimal), µs.
     pub bookkeeping_us_per_step: f64,
-    /// Median over repetitions of minimal / bare: the best ratio any harness of this
-    /// controller could reach here.
+    /// Median over repetitions of minimal / bare: the loop's cost without any record kept.
     pub minimal_over_bare: f64,
     /// Median over repetitions of full / bare_force: the harness against MuJoCo doing the same
     /// physics.
@@ -331,7 +328,7 @@ impl BenchReport {
             );
             row(
                 &mut s,
-                "  minimal loop (+ controller, no logging)",
+                "  minimal loop (every stage, null sink)",
                 l.minimal_us_per_step,
                 Some(&l.minimal_us_per_step_spread),
                 "µs/step",
@@ -359,14 +356,14 @@ impl BenchReport {
             );
             row(
                 &mut s,
-                "    ↳ controller tick + plant I/O",
+                "    ↳ stages and controller tick",
                 l.controller_us_per_step,
                 None,
                 "µs/step",
             );
             row(
                 &mut s,
-                "    ↳ logging, kinematics, checks, set-up",
+                "    ↳ keeping the log, set-up",
                 l.bookkeeping_us_per_step,
                 None,
                 "µs/step",
@@ -394,7 +391,7 @@ impl BenchReport {
             );
             row(
                 &mut s,
-                "  minimal / bare (floor of any harness)",
+                "  minimal / bare (the loop, no record)",
                 l.minimal_over_bare,
                 None,
                 "×",

@@ -7,7 +7,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::cosim::RunOutput;
-use crate::report::Summary;
+use crate::io::report::Summary;
 
 /// Why outputs could not be written; names the path.
 #[derive(Debug, thiserror::Error)]
