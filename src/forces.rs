@@ -4,6 +4,8 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+use crate::invalid::Invalid;
+
 /// A force as a function of time.
 ///
 /// JSON (tag `kind`):
@@ -130,19 +132,23 @@ impl ForceProfile {
     ///
     /// # Errors
     /// A message naming the field (relative to the profile), its value and what was expected.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Invalid> {
         let finite2 = |name: &str, v: &[f64; 2]| {
             if v.iter().all(|x| x.is_finite()) {
                 Ok(())
             } else {
-                Err(format!("{name} = {v:?}: expected two finite numbers (N)"))
+                Err(Invalid(format!(
+                    "{name} = {v:?}: expected two finite numbers (N)"
+                )))
             }
         };
         let nonneg = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} = {v}: expected a finite time >= 0 s"))
+                Err(Invalid(format!(
+                    "{name} = {v}: expected a finite time >= 0 s"
+                )))
             }
         };
         match self {
@@ -154,23 +160,25 @@ impl ForceProfile {
                 finite2("value", value)?;
                 nonneg("rise", *rise)?;
                 if times.is_empty() {
-                    return Err("times: expected at least one switching time".to_string());
+                    return Err(Invalid(
+                        "times: expected at least one switching time".to_string(),
+                    ));
                 }
                 for (i, t) in times.iter().enumerate() {
                     nonneg(&format!("times[{i}]"), *t)?;
                     if i > 0 && *t <= times[i - 1] {
-                        return Err(format!(
+                        return Err(Invalid(format!(
                             "times[{i}] = {t}: switching times must be strictly increasing (times[{}] = {})",
                             i - 1,
                             times[i - 1]
-                        ));
+                        )));
                     }
                     if i > 0 && *t - times[i - 1] < *rise {
-                        return Err(format!(
+                        return Err(Invalid(format!(
                             "times[{i}] = {t}: closer to times[{}] = {} than the rise time {rise} s",
                             i - 1,
                             times[i - 1]
-                        ));
+                        )));
                     }
                 }
                 Ok(())
@@ -183,7 +191,9 @@ impl ForceProfile {
                 finite2("value", value)?;
                 nonneg("start", *start)?;
                 if !(duration.is_finite() && *duration > 0.0) {
-                    return Err(format!("duration = {duration}: expected a ramp time > 0 s"));
+                    return Err(Invalid(format!(
+                        "duration = {duration}: expected a ramp time > 0 s"
+                    )));
                 }
                 Ok(())
             }
@@ -198,12 +208,14 @@ impl ForceProfile {
                 finite2("offset", offset)?;
                 nonneg("start", *start)?;
                 if !(frequency.is_finite() && *frequency > 0.0) {
-                    return Err(format!(
+                    return Err(Invalid(format!(
                         "frequency = {frequency}: expected a frequency > 0 Hz"
-                    ));
+                    )));
                 }
                 if !phase.is_finite() {
-                    return Err(format!("phase = {phase}: expected a finite angle (rad)"));
+                    return Err(Invalid(format!(
+                        "phase = {phase}: expected a finite angle (rad)"
+                    )));
                 }
                 Ok(())
             }
@@ -256,7 +268,7 @@ mod tests {
             times: vec![2.0, 1.0],
             rise: 0.0,
         };
-        let e = o.validate().unwrap_err();
+        let e = o.validate().unwrap_err().0;
         assert!(
             e.contains("times[1] = 1") && e.contains("strictly increasing"),
             "{e}"

@@ -35,6 +35,7 @@ pub mod control;
 pub mod cosim;
 pub mod fixtures;
 pub mod forces;
+pub mod invalid;
 pub mod io;
 pub mod mj;
 pub mod mjcf;

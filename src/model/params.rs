@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::invalid::Invalid;
+
 /// Gravity used when a parameter file does not give one: a vertical plane, gravity along −y.
 pub const DEFAULT_GRAVITY: [f64; 2] = [0.0, -9.81];
 
@@ -157,56 +159,61 @@ impl ChainParams {
     }
 
     fn validate_as(&self, source_name: &str) -> Result<(), ParamError> {
-        self.check().map_err(|message| ParamError::Invalid {
-            source_name: source_name.to_owned(),
-            message,
-        })
+        self.check()
+            .map_err(|Invalid(message)| ParamError::Invalid {
+                source_name: source_name.to_owned(),
+                message,
+            })
     }
 
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), Invalid> {
         let g = self.gravity;
         if !(g[0].is_finite() && g[1].is_finite()) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "gravity = {}: expected a finite vector in m/s²",
                 fmt2(g)
-            ));
+            )));
         }
         let b = self.base;
         if !(b[0].is_finite() && b[1].is_finite()) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "base = {}: expected a finite position in m",
                 fmt2(b)
-            ));
+            )));
         }
         if self.links.len() < 2 {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "links: expected at least 2 links, got {}",
                 self.links.len()
-            ));
+            )));
         }
         for (i, l) in self.links.iter().enumerate() {
             let positive = |name: &str, v: f64, what: &str| {
                 if v.is_finite() && v > 0.0 {
                     Ok(())
                 } else {
-                    Err(format!("links[{i}].{name} = {v}: expected a finite {what}"))
+                    Err(Invalid(format!(
+                        "links[{i}].{name} = {v}: expected a finite {what}"
+                    )))
                 }
             };
             let non_negative = |name: &str, v: f64, what: &str| {
                 if v.is_finite() && v >= 0.0 {
                     Ok(())
                 } else {
-                    Err(format!("links[{i}].{name} = {v}: expected a finite {what}"))
+                    Err(Invalid(format!(
+                        "links[{i}].{name} = {v}: expected a finite {what}"
+                    )))
                 }
             };
             let point = |name: &str, v: [f64; 2]| {
                 if v[0].is_finite() && v[1].is_finite() {
                     Ok(())
                 } else {
-                    Err(format!(
+                    Err(Invalid(format!(
                         "links[{i}].{name} = {}: expected a finite point in the link frame (m)",
                         fmt2(v)
-                    ))
+                    )))
                 }
             };
             positive("mass", l.mass, "mass > 0 kg")?;
@@ -214,17 +221,17 @@ impl ChainParams {
             point("com", l.com)?;
             point("next", l.next)?;
             if l.next[0].hypot(l.next[1]) <= 0.0 {
-                return Err(format!(
+                return Err(Invalid(format!(
                     "links[{i}].next = {}: expected the next joint (or the tip) away from this \
                      joint's axis (length must be > 0)",
                     fmt2(l.next)
-                ));
+                )));
             }
             if !l.offset.is_finite() {
-                return Err(format!(
+                return Err(Invalid(format!(
                     "links[{i}].offset = {}: expected a finite angle in rad",
                     l.offset
-                ));
+                )));
             }
             non_negative("armature", l.armature, "rotor inertia >= 0 kg m²")?;
             non_negative("damping", l.damping, "viscous damping >= 0 N m s/rad")?;

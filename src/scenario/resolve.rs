@@ -152,10 +152,10 @@ impl Scenario {
         }
         self.plant_perturbation
             .validate()
-            .map_err(|m| invalid(path, "plant_perturbation", m))?;
+            .map_err(|m| invalid(path, "plant_perturbation", m.0))?;
         self.controller_perturbation
             .validate()
-            .map_err(|m| invalid(path, "controller_perturbation", m))?;
+            .map_err(|m| invalid(path, "controller_perturbation", m.0))?;
 
         // The nominal chain (before any perturbation) is what "from-mjcf" gives the controller.
         let (model, nominal, plant_chain) =
@@ -288,7 +288,7 @@ impl Scenario {
         controller_params.gravity = nominal.params.gravity;
         self.controller_perturbation
             .apply_to_params(&mut controller_params)
-            .map_err(|m| invalid(path, "controller_perturbation", m))?;
+            .map_err(|m| invalid(path, "controller_perturbation", m.0))?;
         controller_params
             .validate()
             .map_err(|e| invalid(path, "controller_perturbation", e.to_string()))?;
@@ -569,7 +569,7 @@ impl Scenario {
             let field = format!("forces[{i}]");
             f.profile
                 .validate()
-                .map_err(|m| invalid(path, &format!("{field}.profile"), m))?;
+                .map_err(|m| invalid(path, &format!("{field}.profile"), m.0))?;
             forces.push(
                 resolve_force(model, plant_chain, f)
                     .map_err(|m| invalid(path, &format!("{field}.at"), m.to_string()))?,

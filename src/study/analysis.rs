@@ -9,10 +9,11 @@
 use nalgebra::{DMatrix, DVector, Vector2};
 use serde::Serialize;
 
-use crate::cosim::{self, PlantKind, RunOutput};
+use crate::cosim::{self, PlantKind, RunOutput, SetupError};
 use crate::forces::ForceProfile;
+use crate::record::RecordError;
 use crate::record::channels::{F_TIP, Q, T, TIP, TIP_VELOCITY};
-use crate::scenario::{Analysis, FilterForce, ForceSpec, PlantCache, Resolved};
+use crate::scenario::{Analysis, FilterForce, ForceSpec, PlantCache, Resolved, ScenarioError};
 
 /// Stiffness and damping identified from tip force steps, per world axis.
 #[derive(Debug, Clone, Serialize)]
@@ -61,12 +62,41 @@ pub struct AnalysisReport {
     pub notes: Vec<String>,
 }
 
+/// Why an analysis experiment could not be measured (the report keeps it as a note).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AnalysisError {
+    /// The probe scenario did not resolve.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The probe run could not start.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// The probe run stopped early.
+    #[error("probe stopped at t = {time:.3} s: {reason}")]
+    Stopped {
+        /// When (s).
+        time: f64,
+        /// Why.
+        reason: String,
+    },
+    /// The probe's log lacks a channel the analysis reads.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    /// The null-space audit needs a body at joint 2 to push.
+    #[error("no marker body at joint 2 (like planar3's `elbow`) to push")]
+    NoElbowMarker,
+    /// The marker body at joint 2 has no name to address a force to.
+    #[error("the elbow marker body has no name")]
+    UnnamedMarker,
+}
+
 fn probe(
     resolved: &Resolved,
     forces: Vec<ForceSpec>,
     duration: f64,
     cache: Option<&PlantCache>,
-) -> Result<(Resolved, RunOutput), String> {
+) -> Result<(Resolved, RunOutput), AnalysisError> {
     let mut s = resolved.scenario.clone();
     s.forces = forces;
     s.variants.clear();
@@ -77,15 +107,13 @@ fn probe(
         null_space_audit: false,
         ..s.analysis.clone()
     };
-    let r = s
-        .resolve_cached(&resolved.path, Some(&resolved.model_path), cache)
-        .map_err(|e| e.to_string())?;
-    let out = cosim::run(&r, PlantKind::Mujoco).map_err(|e| e.to_string())?;
+    let r = s.resolve_cached(&resolved.path, Some(&resolved.model_path), cache)?;
+    let out = cosim::run(&r, PlantKind::Mujoco)?;
     if let Some(a) = &out.abort {
-        return Err(format!(
-            "probe stopped at t = {:.3} s: {}",
-            a.time, a.reason
-        ));
+        return Err(AnalysisError::Stopped {
+            time: a.time,
+            reason: a.reason.clone(),
+        });
     }
     Ok((r, out))
 }
@@ -109,7 +137,7 @@ fn realized(
     resolved: &Resolved,
     plant: PlantKind,
     cache: Option<&PlantCache>,
-) -> Result<RealizedImpedance, String> {
+) -> Result<RealizedImpedance, AnalysisError> {
     let f = resolved.scenario.analysis.probe_force;
     let step = |value: [f64; 2], on: f64, off: f64| ForceSpec {
         at: "tip".to_string(),
@@ -124,7 +152,7 @@ fn realized(
         PlantKind::Mujoco | PlantKind::Analytic => probe(resolved, forces, 8.0, cache)?,
     };
     let dtc = r.control_dt();
-    let t = out.log.scalar(&T).map_err(|e| e.to_string())?;
+    let t = out.log.scalar(&T)?;
     let target = &r.scenario.controller.target;
     let mut res = RealizedImpedance {
         probe_force: f,
@@ -137,7 +165,7 @@ fn realized(
         damping_error: [0.0; 2],
     };
     for (axis, (on, off)) in [(1.0, 3.5), (4.5, 7.0)].into_iter().enumerate() {
-        let col = |c| out.log.component(c, axis).map_err(|e| e.to_string());
+        let col = |c| out.log.component(c, axis);
         let (x, v, fcol) = (col(&TIP)?, col(&TIP_VELOCITY)?, col(&F_TIP)?);
         let before = mean(&x[window(&t, on - 0.3, on)]);
         let held = mean(&x[window(&t, off - 0.3, off)]);
@@ -171,16 +199,16 @@ fn realized(
 
 /// No force for 2 s (posture drift from model error), then a push on the elbow marker
 /// perpendicular to link 1 from 2 s to 3 s, released until 5 s.
-fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAudit, String> {
+fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAudit, AnalysisError> {
     let chain = &resolved.plant_chain;
     let joint2 = chain.params.links[0].next;
     let body = (1..chain.body_com.len())
         .find(|&b| matches!(chain.body_com[b], Some((0, p)) if (p[0] - joint2[0]).abs() < 1e-12 && (p[1] - joint2[1]).abs() < 1e-12))
-        .ok_or("no marker body at joint 2 (like planar3's `elbow`) to push")?;
+        .ok_or(AnalysisError::NoElbowMarker)?;
     let name = resolved
         .model
         .name(crate::mj::ObjKind::Body, body)
-        .ok_or("the elbow marker body has no name")?;
+        .ok_or(AnalysisError::UnnamedMarker)?;
     // Perpendicular to link 1 at the start, so the push turns link 1 about the base.
     let th = resolved.q0[0] + chain.params.links[0].offset;
     let dir = Vector2::new(-th.sin(), th.cos());
@@ -194,7 +222,7 @@ fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAud
         },
     }];
     let (r, out) = probe(resolved, forces, 5.0, cache)?;
-    let t = out.log.scalar(&T).map_err(|e| e.to_string())?;
+    let t = out.log.scalar(&T)?;
     let n = r.n();
     let posture: Vec<f64> = r
         .scenario
@@ -203,12 +231,12 @@ fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAud
         .clone()
         .unwrap_or_else(|| r.q0.clone());
     let i2 = window(&t, 0.0, 2.0).end.min(t.len().saturating_sub(1));
-    let qs: Vec<Vec<f64>> = out.log.components(&Q).map_err(|e| e.to_string())?;
+    let qs: Vec<Vec<f64>> = out.log.components(&Q)?;
     let posture_drift = (0..n)
         .map(|i| (qs[i][i2] - posture[i]).abs())
         .fold(0.0, f64::max);
-    let x = out.log.component(&TIP, 0).map_err(|e| e.to_string())?;
-    let y = out.log.component(&TIP, 1).map_err(|e| e.to_string())?;
+    let x = out.log.component(&TIP, 0)?;
+    let y = out.log.component(&TIP, 1)?;
     let mut tip_drift: f64 = 0.0;
     let mut null_motion: f64 = 0.0;
     for k in i2..t.len() {

@@ -5,6 +5,7 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+use crate::invalid::Invalid;
 use crate::mj::Model;
 use crate::mjcf::{MjcfChain, tip_marker_body};
 use crate::model::ChainParams;
@@ -85,38 +86,42 @@ impl Perturbation {
     ///
     /// # Errors
     /// The first field out of range.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Invalid> {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} = {v}: expected a finite factor > 0"))
+                Err(Invalid(format!(
+                    "{name} = {v}: expected a finite factor > 0"
+                )))
             }
         };
         let nonneg = |name: &str, v: f64, unit: &str| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} = {v}: expected a finite value >= 0 {unit}"))
+                Err(Invalid(format!(
+                    "{name} = {v}: expected a finite value >= 0 {unit}"
+                )))
             }
         };
         positive("mass_scale", self.mass_scale)?;
         positive("inertia_scale", self.inertia_scale)?;
         if !self.com_shift.iter().all(|v| v.is_finite()) {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "com_shift = {:?}: expected two finite offsets (m)",
                 self.com_shift
-            ));
+            )));
         }
         nonneg("payload", self.payload, "kg")?;
         nonneg("damping", self.damping, "N m s/rad")?;
         nonneg("friction", self.friction, "N m")?;
         nonneg("armature", self.armature, "kg m²")?;
         if !self.gravity_scale.is_finite() {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "gravity_scale = {}: expected a finite factor",
                 self.gravity_scale
-            ));
+            )));
         }
         Ok(())
     }
@@ -178,12 +183,12 @@ impl Perturbation {
     ///
     /// # Errors
     /// A dry friction, which the analytic model cannot represent.
-    pub fn apply_to_params(&self, p: &mut ChainParams) -> Result<(), String> {
+    pub fn apply_to_params(&self, p: &mut ChainParams) -> Result<(), Invalid> {
         if self.friction != 0.0 {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "friction = {}: the analytic model has no dry friction; perturb the plant instead",
                 self.friction
-            ));
+            )));
         }
         p.gravity = p.gravity.map(|v| v * self.gravity_scale);
         for l in &mut p.links {
@@ -195,7 +200,10 @@ impl Perturbation {
             l.armature += self.armature;
         }
         if self.payload > 0.0 {
-            let last = p.links.last_mut().ok_or("no links")?;
+            let last = p
+                .links
+                .last_mut()
+                .ok_or_else(|| Invalid("payload: the chain has no links".to_string()))?;
             let (m, c, tip) = (last.mass, Vector2::from(last.com), Vector2::from(last.next));
             let mt = m + self.payload;
             let cn = (c * m + tip * self.payload) / mt;
@@ -241,7 +249,8 @@ mod tests {
             ..Perturbation::default()
         }
         .apply_to_params(&mut p)
-        .unwrap_err();
+        .unwrap_err()
+        .0;
         assert!(
             e.contains("friction") && e.contains("no dry friction"),
             "{e}"
@@ -255,14 +264,16 @@ mod tests {
             ..Perturbation::default()
         }
         .validate()
-        .unwrap_err();
+        .unwrap_err()
+        .0;
         assert!(e.starts_with("mass_scale = 0"), "{e}");
         let e = Perturbation {
             payload: -1.0,
             ..Perturbation::default()
         }
         .validate()
-        .unwrap_err();
+        .unwrap_err()
+        .0;
         assert!(e.starts_with("payload = -1"), "{e}");
     }
 }
