@@ -1,11 +1,16 @@
 //! Scenario → run: builds the plant, the paper's controller and the stages from a resolved
 //! scenario and hands them to the loop ([`crate::sim::simulate`]). This is the only place that
-//! names the paper's controller; a user's controller goes through [`run_with`].
+//! names the controllers by kind; a user's controller goes through [`run_with`].
 
 use nalgebra::Vector2;
 use serde::Serialize;
 
-use crate::control::{ControlError, Controller, ImpedanceController, MomentumObserver};
+use crate::control::baselines;
+use crate::control::{
+    ControlError, Controller, ControllerKind, Gain, ImpedanceController, JtImpedance,
+    MomentumObserver, OscImpedance, PdGravity,
+};
+use crate::model::{Elbow, inverse_kinematics};
 use crate::model::{PlanarChain, VecN};
 use crate::record::{MemorySink, RecordSink, TimeSeries};
 use crate::scenario::{Measurement, Resolved};
@@ -116,10 +121,10 @@ pub fn run_into<S: RecordSink>(
     sink: &mut S,
 ) -> Result<Outcome, SetupError> {
     match resolved.n() {
-        3 => paper::<3, 1, S>(resolved, plant, sink),
-        4 => paper::<4, 2, S>(resolved, plant, sink),
-        5 => paper::<5, 3, S>(resolved, plant, sink),
-        6 => paper::<6, 4, S>(resolved, plant, sink),
+        3 => scenario_controller::<3, 1, S>(resolved, plant, sink),
+        4 => scenario_controller::<4, 2, S>(resolved, plant, sink),
+        5 => scenario_controller::<5, 3, S>(resolved, plant, sink),
+        6 => scenario_controller::<6, 4, S>(resolved, plant, sink),
         n => Err(SetupError::Joints {
             path: resolved.path.clone(),
             n,
@@ -127,7 +132,8 @@ pub fn run_into<S: RecordSink>(
     }
 }
 
-fn paper<const N: usize, const R: usize, S: RecordSink>(
+/// Builds the scenario's controller (`controller.kind`) and runs it.
+fn scenario_controller<const N: usize, const R: usize, S: RecordSink>(
     resolved: &Resolved,
     plant: PlantKind,
     sink: &mut S,
@@ -135,13 +141,104 @@ fn paper<const N: usize, const R: usize, S: RecordSink>(
     let chain = controller_chain::<N>(resolved)?;
     let q0 = VecN::<N>::from_column_slice(&resolved.q0);
     let qd0 = VecN::<N>::from_column_slice(&resolved.qd0);
-    let mut controller =
-        ImpedanceController::<N, R>::new(chain, resolved.scenario.controller.clone(), &q0, &qd0)
-            .map_err(|error| SetupError::Controller {
-                path: resolved.path.clone(),
-                error,
-            })?;
-    run_with(resolved, plant, &mut controller, sink)
+    let config = &resolved.scenario.controller;
+    let refused = |error| SetupError::Controller {
+        path: resolved.path.clone(),
+        error,
+    };
+    let x0 = Vector2::from(config.x0);
+    let posture = match &config.posture {
+        Some(p) if p.len() == N => VecN::<N>::from_column_slice(p),
+        _ => q0,
+    };
+    let dn = config
+        .dn
+        .clone()
+        .unwrap_or(Gain::Scalar(baselines::DEFAULT_DN));
+    match config.kind {
+        ControllerKind::Paper => {
+            let mut c = ImpedanceController::<N, R>::new(chain, config.clone(), &q0, &qd0)
+                .map_err(refused)?;
+            run_with(resolved, plant, &mut c, sink)
+        }
+        ControllerKind::OscImpedance => {
+            let mut c = OscImpedance::new(
+                chain,
+                config.target,
+                x0,
+                posture,
+                &config.kq,
+                &dn,
+                config.singularity,
+            )
+            .map_err(refused)?;
+            run_with(resolved, plant, &mut c, sink)
+        }
+        ControllerKind::JtImpedance => {
+            let mut c = JtImpedance::new(
+                chain,
+                config.target,
+                x0,
+                posture,
+                &config.kq,
+                &dn,
+                config.singularity,
+            )
+            .map_err(refused)?;
+            run_with(resolved, plant, &mut c, sink)
+        }
+        ControllerKind::PdGravity => {
+            let q_d = ik_posture::<N>(resolved, &q0)?;
+            let kp = config
+                .kp_joint
+                .clone()
+                .unwrap_or(Gain::Scalar(baselines::DEFAULT_KP_JOINT));
+            let kd = config
+                .kd_joint
+                .clone()
+                .unwrap_or(Gain::Scalar(baselines::DEFAULT_KD_JOINT));
+            let mut c = PdGravity::new(chain, q_d, &kp, &kd).map_err(refused)?;
+            run_with(resolved, plant, &mut c, sink)
+        }
+    }
+}
+
+/// The posture that puts the controller model's tip at x0, on the scenario's IK branch: the
+/// `initial` section's elbow and distal angles when it places the tip, otherwise the elbow sign
+/// (sign of q2) and the distal link angles of q0.
+fn ik_posture<const N: usize>(resolved: &Resolved, q0: &VecN<N>) -> Result<VecN<N>, SetupError> {
+    let params = &resolved.controller_params;
+    let init = &resolved.scenario.initial;
+    let (distal, elbow) = match &init.tip {
+        Some(_) => (
+            init.distal_angles
+                .clone()
+                .unwrap_or_else(|| vec![0.0; N - 2]),
+            init.elbow.unwrap_or_default(),
+        ),
+        None => {
+            let mut theta = 0.0;
+            let absolute: Vec<f64> = (0..N)
+                .map(|i| {
+                    theta += q0[i] + params.links[i].offset;
+                    theta
+                })
+                .collect();
+            let elbow = if q0[1] >= 0.0 {
+                Elbow::Positive
+            } else {
+                Elbow::Negative
+            };
+            (absolute[2..].to_vec(), elbow)
+        }
+    };
+    let q = inverse_kinematics(params, resolved.scenario.controller.x0, &distal, elbow).map_err(
+        |e| SetupError::Start {
+            path: resolved.path.clone(),
+            message: format!("pd-gravity: the posture at x0: {e}"),
+        },
+    )?;
+    Ok(VecN::<N>::from_column_slice(&q))
 }
 
 /// The controller's own model of the arm (the scenario's `controller_model`), as a chain.

@@ -38,6 +38,8 @@ pub struct RunRequest {
     pub out: PathBuf,
     /// Plant kind.
     pub plant: PlantKind,
+    /// Control law replacing the scenario's `controller.kind`.
+    pub controller: Option<crate::control::ControllerKind>,
     /// Draw figures.
     pub figures: bool,
 }
@@ -139,11 +141,17 @@ pub fn resolve_all_with(
 /// # Errors
 /// [`RunError`]; a run that stops early is not an error (its summary says why).
 pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
-    let resolved = resolve_all_with(
+    let mut resolved = resolve_all_with(
         &req.scenario,
         req.model.as_deref(),
         req.controller_model.as_deref(),
     )?;
+    if let Some(kind) = req.controller {
+        // The law does not change how a scenario resolves, only what runs on it.
+        for (_, r) in &mut resolved {
+            r.scenario.controller.kind = kind;
+        }
+    }
     output::ensure_writable_dir(&req.out)?;
     let mut runs = Vec::new();
     let mut logs: Vec<(String, RunOutput)> = Vec::new();

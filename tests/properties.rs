@@ -263,6 +263,7 @@ prop_compose! {
             } else {
                 Discretisation::Sampled
             },
+            ..ControllerConfig::section_iv(nalgebra::Vector2::zeros())
         }
     }
 }

@@ -9,10 +9,13 @@
 //!   Cv, ϑ (3)–(6), (25)), [`singularity`] (what to do where they degenerate) and [`observer`]
 //!   (a generalized-momentum estimate of the external torque).
 //! - One folder per controller: [`paper`], the transferred-impedance law with null-space
-//!   compliance of the reference paper ([`ImpedanceController`]).
+//!   compliance of the reference paper ([`ImpedanceController`]); [`baselines`], the laws a
+//!   reviewer compares it with (operational-space impedance, Jacobian-transpose impedance,
+//!   joint PD with gravity compensation), selected by [`ControllerKind`].
 //!
 //! Conventions and the equations with their sign corrections: `docs/equations.md`.
 
+pub mod baselines;
 pub mod gains;
 pub mod law;
 pub mod null_space;
@@ -25,6 +28,7 @@ pub mod task;
 #[cfg(test)]
 mod test_util;
 
+pub use baselines::{ControllerKind, JtImpedance, OscImpedance, PdGravity};
 pub use gains::Gain;
 pub use law::{Controller, Sensed};
 pub use null_space::NullSpace;

@@ -21,6 +21,7 @@ macro_rules! outln {
 }
 use clap::{Parser, Subcommand};
 
+use cosim::control::ControllerKind;
 use cosim::cosim::PlantKind;
 use cosim::model::ChainParams;
 
@@ -31,6 +32,30 @@ enum PlantArg {
     Mujoco,
     /// The analytic model of the plant MJCF, integrated with RK4 at the physics step.
     Analytic,
+}
+
+/// `--controller`: the command-line spelling of [`ControllerKind`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ControllerArg {
+    /// The paper's transferred-impedance law with null-space compliance.
+    Paper,
+    /// Operational-space impedance with inertia shaping and force feedback.
+    OscImpedance,
+    /// Jacobian-transpose impedance (no inertia shaping, no force measurement).
+    JtImpedance,
+    /// Joint-space PD with gravity compensation toward the IK posture of x0.
+    PdGravity,
+}
+
+impl From<ControllerArg> for ControllerKind {
+    fn from(c: ControllerArg) -> Self {
+        match c {
+            ControllerArg::Paper => ControllerKind::Paper,
+            ControllerArg::OscImpedance => ControllerKind::OscImpedance,
+            ControllerArg::JtImpedance => ControllerKind::JtImpedance,
+            ControllerArg::PdGravity => ControllerKind::PdGravity,
+        }
+    }
 }
 
 impl From<PlantArg> for PlantKind {
@@ -111,6 +136,9 @@ enum Command {
         /// The plant: MuJoCo, or the analytic model integrated with RK4.
         #[arg(long, value_enum, default_value = "mujoco")]
         plant: PlantArg,
+        /// The control law, replacing the scenario's `controller.kind` (docs/controllers.md).
+        #[arg(long, value_enum)]
+        controller: Option<ControllerArg>,
         /// Skip the figures.
         #[arg(long)]
         no_figures: bool,
@@ -214,6 +242,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controller_model: None,
                 out: PathBuf::new(),
                 plant: PlantKind::Mujoco,
+                controller: None,
                 figures: true,
             },
             false,
@@ -224,6 +253,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             controller_model,
             out,
             plant,
+            controller,
             no_figures,
             json,
         }) => run_scenario(
@@ -235,6 +265,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controller_model,
                 out: PathBuf::new(),
                 plant: plant.into(),
+                controller: controller.map(Into::into),
                 figures: !no_figures,
             },
             json,

@@ -24,6 +24,7 @@
 use nalgebra::{Matrix2, SMatrix, Vector2};
 use serde::{Deserialize, Serialize};
 
+use crate::control::baselines::ControllerKind;
 use crate::control::gains::{Definiteness, Gain};
 use crate::control::singularity::SingularityPolicy;
 use crate::control::target::{ImpedanceTarget, TargetFactorisation};
@@ -55,6 +56,10 @@ pub enum Discretisation {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
+    /// Which law runs: `"paper"` (default), `"osc-impedance"`, `"jt-impedance"` or
+    /// `"pd-gravity"` (`docs/controllers.md`). Every kind is measured against `target` and `x0`.
+    #[serde(default)]
+    pub kind: ControllerKind,
     /// The impedance target (12): Md, Cd, Gd.
     pub target: ImpedanceTarget,
     /// The controller gain of (21), 2 × 2 symmetric positive definite, N s/m (the paper's
@@ -76,6 +81,19 @@ pub struct ControllerConfig {
     /// How (21) is sampled; defaults to [`Discretisation::Sampled`] (the paper's law).
     #[serde(default)]
     pub discretisation: Discretisation,
+    /// `osc-impedance`, `jt-impedance`: joint damping Dn of the null-space posture PD (their
+    /// posture stiffness is `kq`), N × N, N m s/rad; default
+    /// [`DEFAULT_DN`](crate::control::baselines::DEFAULT_DN) × I.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dn: Option<Gain>,
+    /// `pd-gravity`: joint stiffness Kp_j, N × N, N m/rad; default
+    /// [`DEFAULT_KP_JOINT`](crate::control::baselines::DEFAULT_KP_JOINT) × I.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kp_joint: Option<Gain>,
+    /// `pd-gravity`: joint damping Kd_j, N × N, N m s/rad; default
+    /// [`DEFAULT_KD_JOINT`](crate::control::baselines::DEFAULT_KD_JOINT) × I.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kd_joint: Option<Gain>,
 }
 
 /// A configuration checked against the arm size, in fixed-size form.
@@ -97,6 +115,7 @@ impl ControllerConfig {
     /// Kq = 100 I, posture = the initial configuration, Stop policy with default limits.
     pub fn section_iv(x0: Vector2<f64>) -> Self {
         Self {
+            kind: ControllerKind::Paper,
             target: ImpedanceTarget::isotropic(0.1, 10.0, 200.0),
             kp_ctrl: Gain::Scalar(100.0),
             kv: Gain::Scalar(344.0),
@@ -105,6 +124,9 @@ impl ControllerConfig {
             posture: None,
             singularity: SingularityPolicy::default(),
             discretisation: Discretisation::Sampled,
+            dn: None,
+            kp_joint: None,
+            kd_joint: None,
         }
     }
 

@@ -1,0 +1,135 @@
+//! The baseline controllers on planar3: each impedance law reaches the target's static
+//! displacement Gd⁻¹ f, and each sags under an unmeasured payload by what its equations predict
+//! (docs/controllers.md derives every prediction).
+
+use std::path::Path;
+
+use nalgebra::{Matrix2, Vector2};
+
+use cosim::control::ControllerKind;
+use cosim::cosim::{PlantKind, RunOutput, run};
+use cosim::fixtures::table1;
+use cosim::model::VecN;
+use cosim::record::channels::{Q, TIP};
+use cosim::scenario::{Resolved, Scenario};
+
+/// The paper scenario with another law, `duration` s long, with an unmeasured tip `payload`.
+fn paper_with(kind: ControllerKind, duration: f64, payload: f64) -> Resolved {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.json");
+    let mut s = Scenario::from_file(&p).unwrap();
+    s.controller.kind = kind;
+    s.duration = duration;
+    s.plant_perturbation.payload = payload;
+    s.resolve(&p, None).unwrap()
+}
+
+fn last_tip(out: &RunOutput) -> Vector2<f64> {
+    *out.log.pair(&TIP).unwrap().last().unwrap()
+}
+
+fn last_q(out: &RunOutput) -> VecN<3> {
+    let k = out.log.len() - 1;
+    VecN::<3>::from_fn(|i, _| out.log.component(&Q, i).unwrap()[k])
+}
+
+const F: Vector2<f64> = Vector2::new(20.0, 10.0);
+
+/// Gd⁻¹ f of paper.json (Gd = 200 I), m.
+fn target_displacement() -> Vector2<f64> {
+    F / 200.0
+}
+
+#[test]
+fn impedance_baselines_settle_at_the_targets_displacement() {
+    // jt-impedance keeps the arm's own inertia (Λ ≈ 25-33 kg): with Cd = 10 N s/m its task loop
+    // has ζ ≈ 0.07 and decays as e^{-Cd t / (2Λ)}, e^{-9} after 60 s; osc-impedance realises
+    // Md = 0.1 kg and settles in 0.2 s.
+    for (kind, duration) in [
+        (ControllerKind::OscImpedance, 12.0),
+        (ControllerKind::JtImpedance, 60.0),
+    ] {
+        let r = paper_with(kind, duration, 0.0);
+        let out = run(&r, PlantKind::Mujoco).unwrap();
+        assert!(out.abort.is_none(), "{kind:?}: {:?}", out.abort);
+        let moved = last_tip(&out) - Vector2::from(r.scenario.controller.x0);
+        let rel = (moved - target_displacement()).norm() / target_displacement().norm();
+        println!("{}: relative error {rel:.3e}", kind.name());
+        // The bar is 1 %. Measured: osc 2.2e-9 (the 2e-6 kg of marker bodies the Table I
+        // model lacks), jt 1.8e-5 (the residue of its ringing after 60 s).
+        assert!(rel < 1e-2, "{kind:?}: {rel}");
+    }
+}
+
+#[test]
+fn an_unmeasured_payload_sags_each_law_by_its_prediction() {
+    let payload = 1.0;
+    let d = Vector2::new(0.0, -9.81 * payload);
+    let x0 = Vector2::new(0.4, 2.0);
+    // jt-impedance measures no force: at rest Gd γ = f + d, so the payload sags Gd⁻¹ d = m g/Gd
+    // = 49.05 mm.
+    let jt = run(
+        &paper_with(ControllerKind::JtImpedance, 60.0, payload),
+        PlantKind::Mujoco,
+    )
+    .unwrap();
+    let sag = last_tip(&jt) - x0 - target_displacement();
+    println!("jt-impedance sag {sag:?} m, predicted {:?}", d / 200.0);
+    // Residue of the ringing after 60 s (as above) and the 1 kg of unmodelled tip inertia:
+    // measured 8e-6 m of 49 mm.
+    assert!((sag - d / 200.0).norm() < 1e-4, "{sag}");
+
+    // osc-impedance feeds back the measured tip force, which does not contain d: at rest
+    // Λ Md⁻¹ (f − Gd γ) = −d, so γ = Gd⁻¹ (f + Md Λ⁻¹ d) with Λ the model's at the final pose.
+    let osc = run(
+        &paper_with(ControllerKind::OscImpedance, 12.0, payload),
+        PlantKind::Mujoco,
+    )
+    .unwrap();
+    let q = last_q(&osc);
+    let dynamics = table1().dynamics(&q, &VecN::zeros());
+    let minv = dynamics.mass_matrix.try_inverse().unwrap();
+    let j = dynamics.kin.jacobian;
+    let lambda_inv: Matrix2<f64> = j * minv * j.transpose();
+    let predicted = (Matrix2::identity() * 0.1 / 200.0) * lambda_inv * d;
+    let sag = last_tip(&osc) - x0 - target_displacement();
+    println!("osc-impedance sag {sag:?} m, predicted {predicted:?}");
+    // The prediction is 0.19 mm; measured agreement 2e-10 m (the marker bodies and the settle
+    // after 12 s), so 1 % of the prediction is a bar that could fail.
+    assert!(
+        (sag - predicted).norm() < 1e-2 * predicted.norm(),
+        "{sag} vs {predicted}"
+    );
+}
+
+#[test]
+fn pd_gravity_settles_where_its_joint_stiffness_balances_the_force() {
+    let r = paper_with(ControllerKind::PdGravity, 12.0, 0.0);
+    let out = run(&r, PlantKind::Mujoco).unwrap();
+    assert!(out.abort.is_none(), "{:?}", out.abort);
+    // paper.json starts at the IK posture of x0, so q_d = q0: Kp_j (q_d − q) = −Jᵀ f at rest,
+    // with the default Kp_j = 2000 I.
+    let q_d = VecN::<3>::from_column_slice(&r.q0);
+    let q = last_q(&out);
+    let j = table1().kinematics(&q, &VecN::zeros()).jacobian;
+    let residual = (q_d - q) * 2000.0 + j.transpose() * F;
+    println!(
+        "pd-gravity equilibrium residual {:.3e} N m",
+        residual.norm()
+    );
+    // The plant's 2e-6 kg of marker bodies leave ≤ 7e-5 N m of uncompensated gravity.
+    assert!(residual.norm() < 1e-4, "{residual}");
+    // Not an impedance: the tip does not move by Gd⁻¹ f.
+    let moved = last_tip(&out) - Vector2::from(r.scenario.controller.x0);
+    assert!((moved - target_displacement()).norm() > 0.1 * target_displacement().norm());
+}
+
+#[test]
+fn every_kind_runs_paper_json_and_names_itself() {
+    for kind in ControllerKind::ALL {
+        let r = paper_with(kind, 0.5, 0.0);
+        let out = run(&r, PlantKind::Mujoco).unwrap();
+        assert!(out.abort.is_none(), "{}: {:?}", kind.name(), out.abort);
+        let json = serde_json::to_string(&r.scenario.controller.kind).unwrap();
+        assert_eq!(json, format!("\"{}\"", kind.name()));
+    }
+}
