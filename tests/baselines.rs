@@ -1,6 +1,6 @@
 //! The baseline controllers on planar3: each impedance law reaches the target's static
 //! displacement Gd⁻¹ f, and each sags under an unmeasured payload by what its equations predict
-//! (docs/controllers.md derives every prediction).
+//! and under a push on the elbow (docs/controllers.md derives every prediction).
 
 use std::path::Path;
 
@@ -131,5 +131,66 @@ fn every_kind_runs_paper_json_and_names_itself() {
         assert!(out.abort.is_none(), "{}: {:?}", kind.name(), out.abort);
         let json = serde_json::to_string(&r.scenario.controller.kind).unwrap();
         assert_eq!(json, format!("\"{}\"", kind.name()));
+    }
+}
+
+/// The elbow-push scenario with `kind`, the 30 N push held from 1 s to the end of a 60 s run.
+fn held_elbow_push(kind: ControllerKind) -> Resolved {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/elbow-push.json");
+    let mut s = Scenario::from_file(&p).unwrap();
+    s.controller.kind = kind;
+    s.duration = 60.0;
+    s.forces[0].profile = cosim::forces::ForceProfile::OnOff {
+        value: [30.0, 0.0],
+        times: vec![1.0],
+        rise: 0.05,
+    };
+    s.resolve(&p, None).unwrap()
+}
+
+#[test]
+fn an_elbow_push_moves_the_tip_as_each_law_predicts_while_the_null_space_yields() {
+    let push = Vector2::new(30.0, 0.0);
+    for kind in [ControllerKind::OscImpedance, ControllerKind::JtImpedance] {
+        let r = held_elbow_push(kind);
+        let out = run(&r, PlantKind::Mujoco).unwrap();
+        assert!(out.abort.is_none(), "{kind:?}: {:?}", out.abort);
+        let q = last_q(&out);
+        // At rest J̄ᵀ of the balance Jᵀ F + Nᵀ P = −J_pᵀ f gives F = −f_eq, f_eq = J̄ᵀ J_pᵀ f
+        // (J̄ᵀ Nᵀ = 0): the push's tip-equivalent, which neither law measures. jt: F = −Gd γ,
+        // so γ = Gd⁻¹ f_eq; osc: γ = Gd⁻¹ Md Λ⁻¹ f_eq (docs/controllers.md).
+        let chain = table1();
+        let d = chain.dynamics(&q, &VecN::zeros());
+        let minv = d.mass_matrix.try_inverse().unwrap();
+        let j = d.kin.jacobian;
+        let lambda_inv: Matrix2<f64> = j * minv * j.transpose();
+        let lambda = lambda_inv.try_inverse().unwrap();
+        let j_bar = minv * j.transpose() * lambda;
+        let elbow = Vector2::from(chain.params().links[0].next);
+        let jp = chain.point_jacobian(0, elbow, &q);
+        let f_eq = j_bar.transpose() * jp.transpose() * push;
+        let predicted = match kind {
+            ControllerKind::JtImpedance => f_eq / 200.0,
+            _ => (Matrix2::identity() * 0.1 / 200.0) * lambda_inv * f_eq,
+        };
+        let moved = last_tip(&out) - Vector2::from(r.scenario.controller.x0);
+        let q0 = VecN::<3>::from_column_slice(&r.q0);
+        println!(
+            "{}: tip moved {moved:?} m, predicted {predicted:?}; joints moved {:.4} rad",
+            kind.name(),
+            (q - q0).amax()
+        );
+        // Measured agreement: jt 3.7e-5 m of 0.116 m, osc 2.6e-10 m of 0.39 mm (the ringing left
+        // after 60 s, the marker bodies); 1 % of the prediction is a bar either could fail.
+        assert!(
+            (moved - predicted).norm() < 1e-2 * predicted.norm(),
+            "{kind:?}: {moved} vs {predicted}"
+        );
+        // Both yield in the null space (0.08 rad); only osc-impedance, whose inertia shaping
+        // divides the unmeasured push by Λ Md⁻¹, also nearly holds the tip (0.39 mm).
+        assert!((q - q0).amax() > 0.05, "{kind:?}");
+        if kind == ControllerKind::OscImpedance {
+            assert!(moved.norm() < 1e-3, "{moved}");
+        }
     }
 }

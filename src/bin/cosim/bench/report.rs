@@ -154,6 +154,19 @@ pub struct ControllerReport {
     pub n4_ns_per_tick_spread: Spread,
     /// Calls per repetition.
     pub calls_per_rep: usize,
+    /// The baselines' ticks (the same start, target and gains).
+    pub baselines: Vec<KindTick>,
+}
+
+/// One baseline's tick, median over the repetitions.
+#[derive(Debug, Clone, Serialize)]
+pub struct KindTick {
+    /// Its `controller.kind`.
+    pub kind: &'static str,
+    /// n = 3, ns per tick.
+    pub n3_ns_per_tick: f64,
+    /// n = 4, ns per tick.
+    pub n4_ns_per_tick: f64,
 }
 
 /// The sweep: many independent cases, 1 thread against all cores.
@@ -414,7 +427,7 @@ impl BenchReport {
             "ns/eval",
         );
         let c = &self.controller;
-        let _ = writeln!(s, "controller tick (model + task + null space + τ)");
+        let _ = writeln!(s, "paper controller tick (model + task + null space + τ)");
         row(
             &mut s,
             "  n = 3",
@@ -429,6 +442,11 @@ impl BenchReport {
             Some(&c.n4_ns_per_tick_spread),
             "ns/tick",
         );
+        for b in &c.baselines {
+            let _ = writeln!(s, "{} tick (median over the repetitions)", b.kind);
+            row(&mut s, "  n = 3", b.n3_ns_per_tick, None, "ns/tick");
+            row(&mut s, "  n = 4", b.n4_ns_per_tick, None, "ns/tick");
+        }
         let w = &self.sweep;
         let _ = writeln!(
             s,
