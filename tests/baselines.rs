@@ -194,3 +194,70 @@ fn an_elbow_push_moves_the_tip_as_each_law_predicts_while_the_null_space_yields(
         }
     }
 }
+
+#[test]
+fn a_sweep_compares_controllers_as_a_categorical_parameter() {
+    use cosim::study::sweep::{self, SweepRequest, Vary};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("cosim-sweep-kinds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // paper.json, 60 s (jt-impedance rings for tens of seconds), no analysis probes.
+    let mut s = Scenario::from_file(&root.join("scenarios/paper.json")).unwrap();
+    s.duration = 60.0;
+    s.analysis.realized_impedance = false;
+    s.analysis.null_space_audit = false;
+    s.plant.model = root.join("models/planar3.xml").display().to_string();
+    let sc = dir.join("long.json");
+    std::fs::write(&sc, serde_json::to_string(&s).unwrap()).unwrap();
+    let req = SweepRequest {
+        scenario: sc,
+        vary: ["controller=paper,jt-impedance", "payload=0,1"]
+            .iter()
+            .map(|v| v.parse::<Vary>().unwrap())
+            .collect(),
+        threads: Some(2),
+        shard: None,
+        out: dir.join("out"),
+        resume: false,
+        tolerance: 1e-3,
+    };
+    let o = sweep::run_sweep(&req).unwrap();
+    assert_eq!(o.rows.len(), 4);
+    let csv = std::fs::read_to_string(dir.join("out/sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(header[..4], ["case", "controller", "payload", "status"]);
+    let col = header
+        .iter()
+        .position(|h| *h == "steady_state_error_m")
+        .unwrap();
+    let err = |kind: &str, payload: &str| -> f64 {
+        let row = csv
+            .lines()
+            .find(|l| l.split(',').nth(1) == Some(kind) && l.split(',').nth(2) == Some(payload))
+            .unwrap_or_else(|| panic!("no row {kind} {payload} in {csv}"));
+        row.split(',').nth(col).unwrap().parse().unwrap()
+    };
+    // The payload sags each law as predicted: m g/(Kp_ctrl Υ) = 1.356 mm, m g/Gd = 49.05 mm.
+    let (paper, jt) = (err("paper", "1"), err("jt-impedance", "1"));
+    println!("steady-state error with 1 kg: paper {paper:.4e} m, jt-impedance {jt:.4e} m");
+    assert!((paper - 1.3557e-3).abs() < 1e-2 * 1.3557e-3, "{paper}");
+    assert!((jt - 4.905e-2).abs() < 1e-2 * 4.905e-2, "{jt}");
+    assert!(std::fs::metadata(dir.join("out/sweep.png")).unwrap().len() > 0);
+    assert!(
+        std::fs::read_to_string(dir.join("out/report.md"))
+            .unwrap()
+            .contains("jt-impedance")
+    );
+    // Lists and names are checked like ranges.
+    let e = "controller=paper,lqr"
+        .parse::<Vary>()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown controller 'lqr'") && e.contains("osc-impedance"),
+        "{e}"
+    );
+    let e = "payload=0,1,1".parse::<Vary>().unwrap_err().to_string();
+    assert!(e.contains("listed twice"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -6,6 +6,7 @@ use std::str::FromStr;
 use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
+use crate::control::ControllerKind;
 use crate::forces::ForceProfile;
 use crate::scenario::Scenario;
 
@@ -65,30 +66,124 @@ pub const PARAMETERS: &[(&str, &str, &str)] = &[
     ("noise_qd", "rad/s", "joint velocity noise std"),
     ("noise_f", "N", "force measurement noise std"),
     ("seed", "", "noise seed (whole number)"),
+    (
+        "controller",
+        "",
+        "control law, a list: paper, osc-impedance, jt-impedance, pd-gravity",
+    ),
 ];
 
-/// One `--vary NAME=LO:HI:N`.
+/// One `--vary NAME=LO:HI:N` (N evenly spaced values), `--vary NAME=A,B,C` (these values) or
+/// `--vary controller=paper,jt-impedance` (a categorical parameter: the value is the kind's index
+/// in [`ControllerKind::ALL`], shown by its name).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Vary {
     /// Parameter name (see [`PARAMETERS`]).
     pub name: String,
-    /// First value.
+    /// First (smallest) value.
     pub lo: f64,
-    /// Last value.
+    /// Last (largest) value.
     pub hi: f64,
     /// Number of values (>= 1; 1 means just `lo`).
     pub n: usize,
+    /// The values, when given as a list (in the order given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub list: Option<Vec<f64>>,
+    /// The names of a categorical parameter's values, in the order of `list`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub labels: Option<Vec<String>>,
 }
 
 impl Vary {
-    /// The grid values, evenly spaced from `lo` to `hi`.
+    /// The grid values: the list, or `n` values evenly spaced from `lo` to `hi`.
     pub fn values(&self) -> Vec<f64> {
+        if let Some(l) = &self.list {
+            return l.clone();
+        }
         if self.n == 1 {
             return vec![self.lo];
         }
         (0..self.n)
             .map(|i| self.lo + (self.hi - self.lo) * i as f64 / (self.n - 1) as f64)
             .collect()
+    }
+}
+
+impl Vary {
+    /// Whether the values are names (a categorical parameter).
+    pub fn is_categorical(&self) -> bool {
+        self.labels.is_some()
+    }
+
+    /// How a value is shown in tables: its name for a categorical parameter, else the number.
+    pub fn label(&self, v: f64) -> String {
+        match (&self.labels, &self.list) {
+            (Some(names), Some(list)) => list
+                .iter()
+                .position(|x| *x == v)
+                .and_then(|i| names.get(i).cloned())
+                .unwrap_or_else(|| format!("{v}")),
+            _ => format!("{v}"),
+        }
+    }
+
+    fn from_list(s: &str, name: &str, unit: &str, list: &str) -> Result<Vary, ArgumentError> {
+        let bad = |why: String| {
+            ArgumentError(format!(
+                "--vary '{s}': {why}; expected NAME=A,B,C, e.g. payload=0,0.5,2 or controller=paper,jt-impedance"
+            ))
+        };
+        let items: Vec<&str> = list.split(',').map(str::trim).collect();
+        if items.iter().any(|i| i.is_empty()) {
+            return Err(bad("an empty value in the list".into()));
+        }
+        let (values, labels) = if name == "controller" {
+            let mut v = Vec::new();
+            for it in &items {
+                let i = ControllerKind::ALL
+                    .iter()
+                    .position(|k| k.name() == *it)
+                    .ok_or_else(|| {
+                        let known: Vec<&str> =
+                            ControllerKind::ALL.iter().map(|k| k.name()).collect();
+                        bad(format!(
+                            "unknown controller '{it}'; known: {}",
+                            known.join(", ")
+                        ))
+                    })?;
+                v.push(i as f64);
+            }
+            (v, Some(items.iter().map(|i| i.to_string()).collect()))
+        } else {
+            let mut v = Vec::new();
+            for it in &items {
+                let x = it
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad(format!("'{it}' is not a finite number")))?;
+                if (unit == "ticks" || name == "seed") && (x < 0.0 || x.fract() != 0.0) {
+                    return Err(bad(format!(
+                        "{name} must take whole values >= 0, and {x} is not"
+                    )));
+                }
+                v.push(x);
+            }
+            (v, None)
+        };
+        let mut seen = values.clone();
+        seen.sort_by(f64::total_cmp);
+        if seen.windows(2).any(|w| w[0] == w[1]) {
+            return Err(bad("a value is listed twice".into()));
+        }
+        Ok(Vary {
+            name: name.to_string(),
+            lo: seen[0],
+            hi: seen[seen.len() - 1],
+            n: values.len(),
+            list: Some(values),
+            labels,
+        })
     }
 }
 
@@ -109,6 +204,9 @@ impl FromStr for Vary {
                 names.join(", ")
             )));
         };
+        if range.contains(',') || name == "controller" {
+            return Vary::from_list(s, name, unit, range);
+        }
         let parts: Vec<&str> = range.split(':').collect();
         if parts.len() != 3 {
             return Err(bad("the range needs three ':'-separated fields"));
@@ -142,6 +240,8 @@ impl FromStr for Vary {
             lo,
             hi,
             n,
+            list: None,
+            labels: None,
         };
         if *unit == "ticks" || name == "seed" {
             for x in v.values() {
@@ -248,6 +348,14 @@ pub fn apply(s: &mut Scenario, name: &str, v: f64) -> Result<(), UnknownParamete
         "noise_qd" => s.noise.qd = v,
         "noise_f" => s.noise.force = v,
         "seed" => s.noise.seed = v as u64,
+        "controller" => {
+            s.controller.kind = ControllerKind::ALL
+                .get(v as usize)
+                .copied()
+                .ok_or_else(|| UnknownParameter {
+                    name: format!("controller #{v}"),
+                })?;
+        }
         _ => {
             return Err(UnknownParameter {
                 name: name.to_string(),

@@ -50,7 +50,12 @@ pub(super) fn write_table(
     w.write_record(&header).map_err(|e| io_err(&csv_path, e))?;
     for r in rows {
         let mut rec: Vec<String> = vec![r.case.to_string()];
-        rec.extend(r.params.iter().map(|(_, v)| format!("{v}")));
+        rec.extend(
+            r.params
+                .iter()
+                .zip(&meta.vary)
+                .map(|((_, v), vary)| vary.label(*v)),
+        );
         rec.push(r.status.clone());
         rec.push(fmt(r.diverged_at));
         rec.extend(metric_columns().iter().map(|(_, f)| fmt(f(&r.metrics))));
@@ -98,12 +103,59 @@ pub(super) fn write_table(
                     rows.iter().map(|r| ok(r, |m| m.predicted_error)).collect(),
                 ));
             }
+            let xlabel = match &v.labels {
+                // A categorical axis is drawn at the kinds' indices: say which is which.
+                Some(names) => format!(
+                    "{} ({})",
+                    v.name,
+                    v.values()
+                        .iter()
+                        .zip(names)
+                        .map(|(i, n)| format!("{i} = {n}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                None => axis_label(&v.name),
+            };
             crate::io::figures::sweep_line_figure(
                 &x,
                 &series,
-                &axis_label(&v.name),
+                &xlabel,
                 "error (m)",
                 &format!("sweep of {}", v.name),
+                &png,
+                true,
+            )
+        }
+        [a, b] if a.is_categorical() || b.is_categorical() => {
+            // One curve per category over the other parameter: a heat map cannot order names.
+            let (cat, num, ci) = if a.is_categorical() {
+                (a, b, 0)
+            } else {
+                (b, a, 1)
+            };
+            let x = num.values();
+            let series: Vec<(String, Vec<Option<f64>>)> = cat
+                .values()
+                .iter()
+                .map(|c| {
+                    let ys = x
+                        .iter()
+                        .map(|xv| {
+                            rows.iter()
+                                .find(|r| r.params[ci].1 == *c && r.params[1 - ci].1 == *xv)
+                                .and_then(|r| ok(r, |m| m.steady_state_error))
+                        })
+                        .collect();
+                    (format!("{} = {}", cat.name, cat.label(*c)), ys)
+                })
+                .collect();
+            crate::io::figures::sweep_line_figure(
+                &x,
+                &series,
+                &axis_label(&num.name),
+                "steady-state error (m)",
+                &format!("sweep of {} × {}", cat.name, num.name),
                 &png,
                 true,
             )
@@ -193,7 +245,8 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
             first_bad
                 .params
                 .iter()
-                .map(|(n, v)| format!("{n} = {v}"))
+                .zip(&meta.vary)
+                .map(|((n, v), vary)| format!("{n} = {}", vary.label(*v)))
                 .collect::<Vec<_>>()
                 .join(", "),
             first_bad.reason.clone().unwrap_or_else(|| format!(
@@ -224,7 +277,8 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
             r.case,
             r.params
                 .iter()
-                .map(|(_, v)| format!("{v}"))
+                .zip(&meta.vary)
+                .map(|((_, v), vary)| vary.label(*v))
                 .collect::<Vec<_>>()
                 .join(" | "),
             class(r),
