@@ -22,6 +22,17 @@ pub enum RunError {
     /// Outputs could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// Several controllers asked of a scenario that already has variants.
+    #[error(
+        "{}: the scenario has {variants} variants; compare controllers on a scenario without variants (or run one controller)",
+        .path.display()
+    )]
+    VariantsAndControllers {
+        /// Scenario file.
+        path: PathBuf,
+        /// Its variants.
+        variants: usize,
+    },
 }
 
 /// What to run.
@@ -38,8 +49,9 @@ pub struct RunRequest {
     pub out: PathBuf,
     /// Plant kind.
     pub plant: PlantKind,
-    /// Control law replacing the scenario's `controller.kind`.
-    pub controller: Option<crate::control::ControllerKind>,
+    /// Control laws replacing the scenario's `controller.kind` (empty: the scenario's). With
+    /// more than one, each runs in its own sub-directory and they are compared.
+    pub controllers: Vec<crate::control::ControllerKind>,
     /// Draw figures.
     pub figures: bool,
 }
@@ -146,12 +158,30 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
         req.model.as_deref(),
         req.controller_model.as_deref(),
     )?;
-    if let Some(kind) = req.controller {
-        // The law does not change how a scenario resolves, only what runs on it.
-        for (_, r) in &mut resolved {
-            r.scenario.controller.kind = kind;
+    // The law does not change how a scenario resolves, only what runs on it.
+    match req.controllers.as_slice() {
+        [] => {}
+        [kind] => {
+            for (_, r) in &mut resolved {
+                r.scenario.controller.kind = *kind;
+            }
+        }
+        kinds => {
+            if resolved.len() > 1 || resolved.iter().any(|(l, _)| l.is_some()) {
+                return Err(RunError::VariantsAndControllers {
+                    path: req.scenario.clone(),
+                    variants: resolved.len(),
+                });
+            }
+            let (_, base) = resolved.remove(0);
+            for kind in kinds {
+                let mut r = base.clone();
+                r.scenario.controller.kind = *kind;
+                resolved.push((Some(kind.name().to_string()), r));
+            }
         }
     }
+    let comparing_controllers = req.controllers.len() > 1;
     output::ensure_writable_dir(&req.out)?;
     let mut runs = Vec::new();
     let mut logs: Vec<(String, RunOutput)> = Vec::new();
@@ -172,7 +202,9 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
             written,
         });
     }
-    let comparison = if logs.is_empty() || !req.figures {
+    let comparison = if comparing_controllers {
+        Some(compare_controllers(&req.out, &runs, &logs, req.figures)?)
+    } else if logs.is_empty() || !req.figures {
         None
     } else {
         let p = req.out.join("force_levels.png");
@@ -240,4 +272,59 @@ fn stream_run(
     };
     output::write_report(dir, &out, &summary, req.figures, &mut written)?;
     Ok((out, summary, written))
+}
+
+/// The controllers run on one scenario, side by side: `controllers.csv` (one row of metrics per
+/// law) and, with figures, `controllers.png` (|e|, |w| and |τ| of each over time). Returns the
+/// table's path.
+fn compare_controllers(
+    out: &Path,
+    runs: &[RunRecord],
+    logs: &[(String, RunOutput)],
+    figures: bool,
+) -> Result<PathBuf, RunError> {
+    let table = out.join("controllers.csv");
+    let io = |e: &dyn std::fmt::Display| OutputError::Csv {
+        path: table.clone(),
+        message: e.to_string(),
+    };
+    let mut w = csv::Writer::from_path(&table).map_err(|e| io(&e))?;
+    w.write_record([
+        "controller",
+        "status",
+        "rms_e_m",
+        "max_e_m",
+        "rms_w_N",
+        "steady_state_relative_error",
+        "settle_time_s",
+        "peak_torque_Nm",
+    ])
+    .map_err(|e| io(&e))?;
+    let num = |v: Option<f64>| v.map_or_else(String::new, |x| format!("{x:e}"));
+    for r in runs {
+        let m = &r.summary.metrics;
+        w.write_record([
+            r.label.clone().unwrap_or_default(),
+            r.summary.status.to_string(),
+            num(Some(m.rms_e)),
+            num(Some(m.max_e)),
+            num(Some(m.rms_w)),
+            num(m.steady_state.as_ref().map(|s| s.relative_error)),
+            num(m.settle_time),
+            num(m.peak_tau.iter().copied().reduce(f64::max)),
+        ])
+        .map_err(|e| io(&e))?;
+    }
+    w.flush().map_err(|e| io(&e))?;
+    if figures {
+        let refs: Vec<(String, &crate::record::TimeSeries)> =
+            logs.iter().map(|(l, o)| (l.clone(), &o.log)).collect();
+        crate::io::figures::controllers_figure(
+            &refs,
+            "Controllers on one scenario: |e|, |w| and |τ|",
+            &out.join("controllers.png"),
+        )
+        .map_err(|e| OutputError::Plot(e.to_string()))?;
+    }
+    Ok(table)
 }

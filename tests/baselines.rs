@@ -261,3 +261,58 @@ fn a_sweep_compares_controllers_as_a_categorical_parameter() {
     assert!(e.contains("listed twice"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn run_compares_several_controllers_side_by_side() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("cosim-run-kinds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut s = Scenario::from_file(&root.join("scenarios/paper.json")).unwrap();
+    s.duration = 1.0;
+    s.analysis.realized_impedance = false;
+    s.analysis.null_space_audit = false;
+    s.plant.model = root.join("models/planar3.xml").display().to_string();
+    let sc = dir.join("short.json");
+    std::fs::write(&sc, serde_json::to_string(&s).unwrap()).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["run", "--controller", "paper,pd-gravity", "--scenario"])
+        .arg(&sc)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = std::fs::read_to_string(dir.join("out/controllers.csv")).unwrap();
+    let kinds: Vec<&str> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(kinds, ["paper", "pd-gravity"]);
+    for f in [
+        "controllers.png",
+        "paper/summary.json",
+        "pd-gravity/timeseries.csv",
+    ] {
+        assert!(dir.join("out").join(f).exists(), "{f}");
+    }
+    // Variants and several controllers at once would need a grid of directories: refused.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["run", "--controller", "paper,jt-impedance", "--scenario"])
+        .arg(root.join("scenarios/force-levels.json"))
+        .arg("--out")
+        .arg(dir.join("levels"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("force-levels.json") && err.contains("4 variants"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -136,9 +136,11 @@ enum Command {
         /// The plant: MuJoCo, or the analytic model integrated with RK4.
         #[arg(long, value_enum, default_value = "mujoco")]
         plant: PlantArg,
-        /// The control law, replacing the scenario's `controller.kind` (docs/controllers.md).
-        #[arg(long, value_enum)]
-        controller: Option<ControllerArg>,
+        /// The control law, replacing the scenario's `controller.kind` (docs/controllers.md);
+        /// several, comma-separated, run side by side (out/<kind>/ each, compared in
+        /// controllers.csv and controllers.png)
+        #[arg(long, value_enum, value_delimiter = ',')]
+        controller: Vec<ControllerArg>,
         /// Skip the figures.
         #[arg(long)]
         no_figures: bool,
@@ -242,7 +244,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controller_model: None,
                 out: PathBuf::new(),
                 plant: PlantKind::Mujoco,
-                controller: None,
+                controllers: Vec::new(),
                 figures: true,
             },
             false,
@@ -265,7 +267,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controller_model,
                 out: PathBuf::new(),
                 plant: plant.into(),
-                controller: controller.map(Into::into),
+                controllers: controller.into_iter().map(Into::into).collect(),
                 figures: !no_figures,
             },
             json,
@@ -674,7 +676,7 @@ fn print_runs(set: &RunSet) {
         );
     }
     if let Some(c) = &set.comparison {
-        outln!("\nforce-level comparison: {}", c.display());
+        outln!("\ncomparison: {}", c.display());
     }
 }
 

@@ -18,7 +18,9 @@
 mod run;
 mod sweep;
 
-pub use run::{errors_figure, force_levels_figure, poses_figure, torques_figure};
+pub use run::{
+    controllers_figure, errors_figure, force_levels_figure, poses_figure, torques_figure,
+};
 pub use sweep::{heatmap_figure, sweep_line_figure};
 
 use std::ops::Range;

@@ -243,6 +243,62 @@ pub fn force_levels_figure(
     })
 }
 
+/// Several controllers on one scenario: |e|, |w| and the joint-torque norm |τ| of each run over
+/// time, one colour per run.
+///
+/// # Errors
+/// [`PlotError::NoData`] without runs; [`PlotError::InvalidInput`] for a run lacking a channel.
+pub fn controllers_figure(
+    runs: &[(String, &TimeSeries)],
+    title: &str,
+    path: &Path,
+) -> Result<(), PlotError> {
+    render(path, FORCE_LEVELS_SIZE, |root| {
+        if runs.is_empty() {
+            return Err(Fail::NoData);
+        }
+        let (mut e, mut w, mut tau) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, (label, ts)) in runs.iter().enumerate() {
+            if ts.is_empty() {
+                continue;
+            }
+            let read = || -> Result<_, RecordError> {
+                Ok((
+                    ts.scalar(&T)?,
+                    ts.pair(&TRACKING_ERROR)?,
+                    ts.pair(&IMPEDANCE_ERROR)?,
+                    ts.components(&TAU)?,
+                ))
+            };
+            let (t, ev, wv, tv) =
+                read().map_err(|e| Fail::Invalid(format!("run \"{label}\": {}", missing(&e))))?;
+            let color = PALETTE[i % PALETTE.len()];
+            e.push(curve(&t, ev.iter().map(|v| v.norm()), label, color, false));
+            w.push(curve(&t, wv.iter().map(|v| v.norm()), label, color, false));
+            let norm = (0..t.len()).map(|k| tv.iter().map(|j| j[k] * j[k]).sum::<f64>().sqrt());
+            tau.push(curve(&t, norm, label, color, false));
+        }
+        let legend = || {
+            Some(
+                runs.iter()
+                    .enumerate()
+                    .map(|(i, (label, _))| {
+                        Entry::new(label.clone(), Swatch::Line(PALETTE[i % PALETTE.len()]))
+                    })
+                    .collect::<Vec<Entry>>(),
+            )
+        };
+        let mut pe = Panel::new("tracking error |e| = |x − x_imp|", "|e|", "m", e);
+        pe.legend = legend();
+        let mut pw = Panel::new("impedance error |w|", "|w|", "N", w);
+        pw.legend = legend();
+        let mut pt = Panel::new("joint torque |τ|", "|τ|", "N m", tau);
+        pt.legend = legend();
+        let area = titled(root, title)?;
+        draw_time_panels(&area, &[pe, pw, pt], "t (s)")
+    })
+}
+
 /// Light-to-dark blue ramp for pose times: early poses stay visible on white, late ones read as
 /// "on top".
 fn pose_color(f: f64) -> RGBColor {
