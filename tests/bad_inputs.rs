@@ -822,6 +822,40 @@ fn scenario_zero_task_gain() {
 }
 
 #[test]
+fn scenario_unknown_controller_kind() {
+    let c = Case::new("sc_kind_ctrl");
+    let s = c.scenario("scenario.json", |v| v["controller"]["kind"] = json!("lqr"));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "controller.kind",
+        "unknown variant `lqr`",
+        "`osc-impedance`",
+    ]);
+}
+
+#[test]
+fn scenario_negative_baseline_posture_damping() {
+    let c = Case::new("sc_dnneg");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["kind"] = json!("jt-impedance");
+        v["controller"]["dn"] = json!(-300);
+    });
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "dn", "-300: expected a finite gain >= 0"]);
+}
+
+#[test]
+fn scenario_pd_gravity_joint_gain_of_the_wrong_size() {
+    let c = Case::new("sc_kpj");
+    let s = c.scenario("scenario.json", |v| {
+        v["controller"]["kind"] = json!("pd-gravity");
+        v["controller"]["kp_joint"] = json!([2000, 2000]);
+    });
+    c.run_scenario(&s)
+        .rejects(&["scenario.json", "kp_joint", "3-joint arm"]);
+}
+
+#[test]
 fn scenario_negative_null_space_damping() {
     let c = Case::new("sc_kvneg");
     let s = c.scenario("scenario.json", |v| v["controller"]["kv"] = json!(-344));

@@ -220,25 +220,32 @@ fn a_sweep_compares_controllers_as_a_categorical_parameter() {
         out: dir.join("out"),
         resume: false,
         tolerance: 1e-3,
+        controller: None,
     };
     let o = sweep::run_sweep(&req).unwrap();
     assert_eq!(o.rows.len(), 4);
     let csv = std::fs::read_to_string(dir.join("out/sweep.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     assert_eq!(header[..4], ["case", "controller", "payload", "status"]);
-    let col = header
-        .iter()
-        .position(|h| *h == "steady_state_error_m")
-        .unwrap();
-    let err = |kind: &str, payload: &str| -> f64 {
+    let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (err_col, pred_col) = (at("steady_state_error_m"), at("predicted_error_m"));
+    let cell = |kind: &str, payload: &str, col: usize| -> f64 {
         let row = csv
             .lines()
             .find(|l| l.split(',').nth(1) == Some(kind) && l.split(',').nth(2) == Some(payload))
             .unwrap_or_else(|| panic!("no row {kind} {payload} in {csv}"));
         row.split(',').nth(col).unwrap().parse().unwrap()
     };
-    // The payload sags each law as predicted: m g/(Kp_ctrl Υ) = 1.356 mm, m g/Gd = 49.05 mm.
+    let err = |kind: &str, payload: &str| cell(kind, payload, err_col);
+    // The payload sags each law as predicted: m g/(Kp_ctrl Υ) = 1.356 mm, m g/Gd = 49.05 mm,
+    // and the table's own prediction is the right one for each law.
     let (paper, jt) = (err("paper", "1"), err("jt-impedance", "1"));
+    let (paper_p, jt_p) = (
+        cell("paper", "1", pred_col),
+        cell("jt-impedance", "1", pred_col),
+    );
+    assert!((paper_p - 1.3557e-3).abs() < 1e-3 * 1.3557e-3, "{paper_p}");
+    assert!((jt_p - 4.905e-2).abs() < 1e-3 * 4.905e-2, "{jt_p}");
     println!("steady-state error with 1 kg: paper {paper:.4e} m, jt-impedance {jt:.4e} m");
     assert!((paper - 1.3557e-3).abs() < 1e-2 * 1.3557e-3, "{paper}");
     assert!((jt - 4.905e-2).abs() < 1e-2 * 4.905e-2, "{jt}");

@@ -196,6 +196,7 @@ fn sweep_req(
         out,
         resume: false,
         tolerance: 1e-3,
+        controller: None,
     }
 }
 

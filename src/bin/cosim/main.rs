@@ -106,6 +106,10 @@ enum Command {
         /// Steady-state error tolerance of the report (m).
         #[arg(long, default_value_t = 1e-3)]
         tolerance: f64,
+        /// The control law of every case, replacing the scenario's (docs/controllers.md); to
+        /// compare laws, vary it instead: --vary controller=paper,jt-impedance.
+        #[arg(long, value_enum)]
+        controller: Option<ControllerArg>,
         /// List the parameters that can be varied and exit.
         #[arg(long)]
         list: bool,
@@ -280,6 +284,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             out,
             resume,
             tolerance,
+            controller,
             list,
         }) => {
             if list {
@@ -306,6 +311,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 out,
                 resume,
                 tolerance,
+                controller: controller.map(Into::into),
             };
             let o = cosim::study::sweep::run_sweep_with(&req, &ProgressBar::new())?;
             print_sweep(&o);

@@ -22,8 +22,9 @@ pub struct CaseMetrics {
     pub max_w: Option<f64>,
     /// |x(end) − (x0 + Gd⁻¹ f)|: the steady-state error against the ideal impedance (m).
     pub steady_state_error: Option<f64>,
-    /// The steady-state error predicted for unmeasured static forces (docs/equations.md §3.4):
-    /// |(Kp_ctrl Υ)⁻¹ f_u| with f_u the task-space part of the plant/model gravity mismatch (m).
+    /// The steady-state error predicted for unmeasured static forces by the law that ran
+    /// (docs/controllers.md): its static compliance to f_u, the task-space part of the
+    /// plant/model gravity mismatch (m); none for `pd-gravity`.
     pub predicted_error: Option<f64>,
     /// max |τ_i| over joints (N m).
     pub peak_torque: Option<f64>,
@@ -75,6 +76,9 @@ pub struct SweepMeta {
     pub shard: Option<Shard>,
     /// Steady-state error tolerance used by the report (m).
     pub tolerance: f64,
+    /// The control law that replaced the scenario's (`cosim sweep --controller`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<crate::control::ControllerKind>,
 }
 
 pub(super) fn io_err(path: &Path, e: impl std::fmt::Display) -> SweepError {

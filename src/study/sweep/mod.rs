@@ -80,6 +80,9 @@ pub struct SweepRequest {
     pub resume: bool,
     /// Steady-state error tolerance for the report (m).
     pub tolerance: f64,
+    /// The control law of every case, replacing the scenario's `controller.kind` (unless
+    /// `controller` is varied).
+    pub controller: Option<crate::control::ControllerKind>,
 }
 
 /// Everything a finished sweep wrote.
@@ -93,23 +96,38 @@ pub struct SweepOutcome {
     pub resumed: usize,
 }
 
-/// Predicted steady-state error of unmeasured static forces (docs/equations.md §3.4: `m g / (Kp_ctrl Υ)` for
-/// a payload): f_u = −J#ᵀ (g_plant(q) − g_ctrl(q)) at the final configuration, error
-/// (Kp_ctrl Υ)⁻¹ f_u.
+/// Predicted steady-state error of unmeasured static forces, for the law that ran
+/// (docs/controllers.md): f_u = −J#ᵀ (g_plant(q) − g_ctrl(q)) at the final configuration, the
+/// task-space force the controller's model misses; the error is (Kp_ctrl Υ)⁻¹ f_u for the
+/// paper's law (docs/equations.md §3.4: `m g / (Kp_ctrl Υ)` for a payload), Gd⁻¹ Md Λ⁻¹ f_u for
+/// `osc-impedance`, Gd⁻¹ f_u for `jt-impedance`; none for `pd-gravity` (not an impedance law).
 fn predicted_error<const N: usize>(r: &Resolved, q: &VecN<N>) -> Option<f64> {
+    use crate::control::ControllerKind;
     let plant = PlanarChain::<N>::new(&r.plant_chain.params).ok()?;
     let ctrl = PlanarChain::<N>::new(&r.controller_params).ok()?;
     let dg = plant.gravity_torque(q) - ctrl.gravity_torque(q);
     // The missing torque dg acts like an external torque τe = dg on the load side.
     let f_u: Vector2<f64> = crate::control::task::tip_force_equivalent(&ctrl, q, &(-dg)).ok()?;
-    let kp = r
-        .scenario
-        .controller
-        .kp_ctrl
-        .to_matrix::<2>("kp_ctrl", "", crate::control::gains::Definiteness::Positive)
-        .ok()?;
-    let ups = r.scenario.controller.target.factorise().ok()?.upsilon();
-    Some(((kp * ups).try_inverse()? * f_u).norm())
+    let c = &r.scenario.controller;
+    let gd_inv = c.target.gd.try_inverse()?;
+    let compliance = match c.kind {
+        ControllerKind::Paper => {
+            let kp = c
+                .kp_ctrl
+                .to_matrix::<2>("kp_ctrl", "", crate::control::gains::Definiteness::Positive)
+                .ok()?;
+            (kp * c.target.factorise().ok()?.upsilon()).try_inverse()?
+        }
+        ControllerKind::OscImpedance => {
+            let d = ctrl.dynamics(q, &VecN::zeros());
+            let j = d.kin.jacobian;
+            let lambda_inv = j * d.mass_matrix.try_inverse()? * j.transpose();
+            gd_inv * c.target.md * lambda_inv
+        }
+        ControllerKind::JtImpedance => gd_inv,
+        ControllerKind::PdGravity => return None,
+    };
+    Some((compliance * f_u).norm())
 }
 
 fn run_case(
@@ -251,7 +269,10 @@ pub fn run_sweep_with(
             "--threads 0: expected at least 1 worker thread".to_string(),
         ));
     }
-    let base = Scenario::from_file(&req.scenario)?;
+    let mut base = Scenario::from_file(&req.scenario)?;
+    if let Some(kind) = req.controller {
+        base.controller.kind = kind;
+    }
     // Resolve the base once so a broken scenario fails before any case runs.
     base.clone().resolve(&req.scenario, None)?;
     crate::io::output::ensure_writable_dir(&req.out)
@@ -263,6 +284,7 @@ pub fn run_sweep_with(
         cases: cases.len(),
         shard: req.shard,
         tolerance: req.tolerance,
+        controller: req.controller,
     };
     let meta_path = req.out.join("sweep-meta.json");
     if req.resume
@@ -270,7 +292,11 @@ pub fn run_sweep_with(
     {
         {
             let old: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&meta_path, e))?;
-            if old.vary != meta.vary || old.scenario != meta.scenario || old.shard != meta.shard {
+            if old.vary != meta.vary
+                || old.scenario != meta.scenario
+                || old.shard != meta.shard
+                || old.controller != meta.controller
+            {
                 return Err(SweepError::Argument(format!(
                     "--resume: {} describes another sweep ({} with {:?}); use a fresh --out",
                     meta_path.display(),

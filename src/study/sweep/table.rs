@@ -99,7 +99,7 @@ pub(super) fn write_table(
                 .any(|r| r.metrics.predicted_error.is_some_and(|p| p > 0.0))
             {
                 series.push((
-                    "predicted (Kp_ctrl Υ)⁻¹ f_u".to_string(),
+                    "predicted (the law's static compliance to f_u)".to_string(),
                     rows.iter().map(|r| ok(r, |m| m.predicted_error)).collect(),
                 ));
             }
@@ -293,7 +293,7 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
     }
     let _ = writeln!(
         s,
-        "\n`predicted` is the estimate of docs/equations.md §3.4 for unmeasured static forces, (Kp_ctrl Υ)⁻¹ f_u with f_u = −J#ᵀ(g_plant − g_model) at the final configuration (m g / (Kp_ctrl Υ) for a tip payload); dry friction and dynamics are not in it."
+        "\n`predicted` is the law's static error under unmeasured static forces (docs/controllers.md): with f_u = −J#ᵀ(g_plant − g_model) at the final configuration, (Kp_ctrl Υ)⁻¹ f_u for the paper's law (m g / (Kp_ctrl Υ) for a tip payload), Gd⁻¹ Md Λ⁻¹ f_u for osc-impedance, Gd⁻¹ f_u for jt-impedance, none for pd-gravity; dry friction and dynamics are not in it."
     );
     s
 }
