@@ -88,8 +88,9 @@ enum Command {
         /// Base scenario JSON file.
         #[arg(long, default_value = "scenarios/paper.json")]
         scenario: PathBuf,
-        /// A varied parameter, NAME=LO:HI:N (repeat for a grid); see `cosim sweep --list`.
-        #[arg(long = "vary", value_name = "NAME=LO:HI:N")]
+        /// A varied parameter: NAME=LO:HI:N (N evenly spaced values) or NAME=A,B,C (these;
+        /// controller=paper,jt-impedance compares laws); repeat for a grid; see `cosim sweep --list`.
+        #[arg(long = "vary", value_name = "NAME=LO:HI:N|NAME=A,B,C")]
         vary: Vec<String>,
         /// Worker threads (default: all cores).
         #[arg(long)]
