@@ -31,19 +31,16 @@
 //!
 //! [`run`] returns a [`BenchReport`] ([`report`]); the CLI only prints it.
 
+pub mod micro;
 pub mod report;
 
-use std::hint::black_box;
+use micro::{baseline_ticks, micro_dynamics, micro_tick};
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-use cosim::control::baselines::{DEFAULT_DN, DEFAULT_KD_JOINT, DEFAULT_KP_JOINT};
-use cosim::control::{
-    Controller, ControllerConfig, ControllerKind, Gain, JtImpedance, OscImpedance, PdGravity,
-    Sensed,
-};
 use cosim::cosim::{PlantKind, SetupError, run as run_scenario, run_into};
 use cosim::fixtures::{PLANAR4_Q0, SECTION_IV_Q0, planar4_params, section_iv_controller};
 use cosim::forces::ForceProfile;
@@ -279,157 +276,6 @@ fn loop_report(
         full_over_bare_force_spread: rfs,
         target_full_over_bare_max: target,
     }
-}
-
-/// ns per call of `f(i)` over `calls` calls.
-fn ns_per_call(calls: usize, mut f: impl FnMut(usize)) -> f64 {
-    let t = Instant::now();
-    for i in 0..calls {
-        f(i);
-    }
-    t.elapsed().as_nanos() as f64 / calls as f64
-}
-
-/// A joint state near `q0` that changes every call (so nothing can be hoisted out of the loop)
-/// and repeats every 64 calls (so the state stays where the benchmark put it).
-#[inline]
-fn wiggle<const N: usize>(q0: &VecN<N>, i: usize) -> VecN<N> {
-    let mut q = *q0;
-    q[0] += (i & 63) as f64 * 1e-5;
-    q
-}
-
-fn micro_dynamics<const N: usize>(
-    chain: &PlanarChain<N>,
-    q0: &VecN<N>,
-    calls: usize,
-) -> impl FnMut() -> f64 {
-    let qd = VecN::<N>::from_fn(|i, _| 0.1 * (i as f64 + 1.0));
-    move || {
-        ns_per_call(calls, |i| {
-            let q = wiggle(q0, i);
-            black_box(black_box(chain).dynamics(black_box(&q), black_box(&qd)));
-        })
-    }
-}
-
-fn micro_tick<const N: usize, C: Controller<N>>(
-    ctrl: &mut C,
-    q0: &VecN<N>,
-    calls: usize,
-) -> Result<f64, BenchError> {
-    let mut sensed = Sensed {
-        t: 0.0,
-        dt: 1e-3,
-        q: *q0,
-        qd: VecN::<N>::zeros(),
-        f: nalgebra::Vector2::new(20.0, 10.0),
-        tau_e: VecN::<N>::zeros(),
-    };
-    let mut failed = None;
-    let ns = ns_per_call(calls, |i| {
-        sensed.q = wiggle(q0, i);
-        match ctrl.tick(black_box(&sensed)) {
-            Ok(tau) => {
-                black_box(tau);
-            }
-            Err(e) => failed = Some(e.to_string()),
-        }
-    });
-    match failed {
-        None => Ok(ns),
-        Some(e) => Err(other(format!("micro-benchmark tick failed: {e}"))),
-    }
-}
-
-/// The baselines with the Section IV target and gains at rest at `q0` on `params`.
-fn baselines<const N: usize>(
-    params: &ChainParams,
-    q0: &VecN<N>,
-) -> Result<(OscImpedance<N>, JtImpedance<N>, PdGravity<N>), BenchError> {
-    let fail = |e: &dyn std::fmt::Display| other(format!("micro-benchmark baseline: {e}"));
-    let chain = PlanarChain::<N>::new(params).map_err(|e| fail(&e))?;
-    let c = ControllerConfig::section_iv(chain.tip_position(q0));
-    let dn = Gain::Scalar(DEFAULT_DN);
-    let osc = OscImpedance::new(
-        chain.clone(),
-        c.target,
-        c.x0.into(),
-        *q0,
-        &c.kq,
-        &dn,
-        c.singularity,
-    )
-    .map_err(|e| fail(&e))?;
-    let jt = JtImpedance::new(
-        chain.clone(),
-        c.target,
-        c.x0.into(),
-        *q0,
-        &c.kq,
-        &dn,
-        c.singularity,
-    )
-    .map_err(|e| fail(&e))?;
-    let pd = PdGravity::new(
-        chain,
-        *q0,
-        &Gain::Scalar(DEFAULT_KP_JOINT),
-        &Gain::Scalar(DEFAULT_KD_JOINT),
-    )
-    .map_err(|e| fail(&e))?;
-    Ok((osc, jt, pd))
-}
-
-/// Median ns per tick of each baseline, n = 3 and 4, over `reps` repetitions of `calls` calls.
-fn baseline_ticks(
-    p3: &ChainParams,
-    p4: &ChainParams,
-    q3: &VecN<3>,
-    q4: &VecN<4>,
-    calls: usize,
-    reps: usize,
-) -> Result<Vec<KindTick>, BenchError> {
-    let (mut o3, mut j3, mut d3) = baselines::<3>(p3, q3)?;
-    let (mut o4, mut j4, mut d4) = baselines::<4>(p4, q4)?;
-    let mut samples = [[vec![], vec![]], [vec![], vec![]], [vec![], vec![]]];
-    for rep in 0..=reps {
-        let t = [
-            [
-                micro_tick(&mut o3, q3, calls)?,
-                micro_tick(&mut o4, q4, calls)?,
-            ],
-            [
-                micro_tick(&mut j3, q3, calls)?,
-                micro_tick(&mut j4, q4, calls)?,
-            ],
-            [
-                micro_tick(&mut d3, q3, calls)?,
-                micro_tick(&mut d4, q4, calls)?,
-            ],
-        ];
-        // The first round warms the caches and is not counted.
-        if rep > 0 {
-            for (s, t) in samples.iter_mut().zip(t) {
-                s[0].push(t[0]);
-                s[1].push(t[1]);
-            }
-        }
-    }
-    let kinds = [
-        ControllerKind::OscImpedance,
-        ControllerKind::JtImpedance,
-        ControllerKind::PdGravity,
-    ];
-    Ok(kinds
-        .iter()
-        .zip(samples)
-        .map(|(k, s)| KindTick {
-            kind: k.name(),
-            n3_ns_per_tick: Spread::of(&s[0]).median,
-            n4_ns_per_tick: Spread::of(&s[1]).median,
-        })
-        .collect())
 }
 
 /// Scales every force value of a profile by `k`.
