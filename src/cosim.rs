@@ -5,10 +5,10 @@
 use nalgebra::Vector2;
 use serde::Serialize;
 
-use crate::control::baselines;
+use crate::control::baselines::TaskLawSettings;
 use crate::control::{
-    ControlError, Controller, ControllerKind, Gain, ImpedanceController, JtImpedance,
-    MomentumObserver, OscImpedance, PdGravity,
+    ControlError, Controller, ControllerKind, ImpedanceController, JtImpedance, MomentumObserver,
+    OscImpedance, PdGravity,
 };
 use crate::model::{Elbow, inverse_kinematics};
 use crate::model::{PlanarChain, VecN};
@@ -146,15 +146,6 @@ fn scenario_controller<const N: usize, const R: usize, S: RecordSink>(
         path: resolved.path.clone(),
         error,
     };
-    let x0 = Vector2::from(config.x0);
-    let posture = match &config.posture {
-        Some(p) if p.len() == N => VecN::<N>::from_column_slice(p),
-        _ => q0,
-    };
-    let dn = config
-        .dn
-        .clone()
-        .unwrap_or(Gain::Scalar(baselines::DEFAULT_DN));
     match config.kind {
         ControllerKind::Paper => {
             let mut c = ImpedanceController::<N, R>::new(chain, config.clone(), &q0, &qd0)
@@ -162,42 +153,18 @@ fn scenario_controller<const N: usize, const R: usize, S: RecordSink>(
             run_with(resolved, plant, &mut c, sink)
         }
         ControllerKind::OscImpedance => {
-            let mut c = OscImpedance::new(
-                chain,
-                config.target,
-                x0,
-                posture,
-                &config.kq,
-                &dn,
-                config.singularity,
-            )
-            .map_err(refused)?;
+            let settings = TaskLawSettings::from_config(config, q0);
+            let mut c = OscImpedance::new(chain, &settings).map_err(refused)?;
             run_with(resolved, plant, &mut c, sink)
         }
         ControllerKind::JtImpedance => {
-            let mut c = JtImpedance::new(
-                chain,
-                config.target,
-                x0,
-                posture,
-                &config.kq,
-                &dn,
-                config.singularity,
-            )
-            .map_err(refused)?;
+            let settings = TaskLawSettings::from_config(config, q0);
+            let mut c = JtImpedance::new(chain, &settings).map_err(refused)?;
             run_with(resolved, plant, &mut c, sink)
         }
         ControllerKind::PdGravity => {
             let q_d = ik_posture::<N>(resolved, &q0)?;
-            let kp = config
-                .kp_joint
-                .clone()
-                .unwrap_or(Gain::Scalar(baselines::DEFAULT_KP_JOINT));
-            let kd = config
-                .kd_joint
-                .clone()
-                .unwrap_or(Gain::Scalar(baselines::DEFAULT_KD_JOINT));
-            let mut c = PdGravity::new(chain, q_d, &kp, &kd).map_err(refused)?;
+            let mut c = PdGravity::from_config(chain, config, q_d).map_err(refused)?;
             run_with(resolved, plant, &mut c, sink)
         }
     }

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::gains::{Definiteness, Gain};
 use super::law::{Controller, Sensed};
 use super::task::TaskSpace;
-use super::{ControlError, ImpedanceTarget, SingularityPolicy};
+use super::{ControlError, ControllerConfig, ImpedanceTarget, SingularityPolicy};
 use crate::model::{MatN, PlanarChain, VecN};
 use crate::record::Recorder;
 use crate::record::channels::{CONDITION, TASK_FORCE};
@@ -145,52 +145,76 @@ pub struct JtImpedance<const N: usize> {
     law: TaskLaw<N>,
 }
 
-fn task_law<const N: usize>(
-    model: PlanarChain<N>,
-    target: ImpedanceTarget,
-    x0: Vector2<f64>,
-    posture: VecN<N>,
-    kn: &Gain,
-    dn: &Gain,
-    policy: SingularityPolicy,
-) -> Result<TaskLaw<N>, ControlError> {
-    target.factorise()?;
-    policy.validate()?;
-    Ok(TaskLaw {
-        model,
-        target,
-        x0,
-        posture,
-        kn: joint_gain::<N>(kn, "kq", Definiteness::SemiPositive)?,
-        dn: joint_gain::<N>(dn, "dn", Definiteness::SemiPositive)?,
-        policy,
-        last: TaskDiagnostics::default(),
-    })
+/// What the task-space baselines are configured with: the target impedance, the posture PD and
+/// the singularity policy. [`TaskLawSettings::from_config`] reads it out of a scenario's
+/// `controller` section, with the defaults in one place.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskLawSettings<const N: usize> {
+    /// Md, Cd, Gd.
+    pub target: ImpedanceTarget,
+    /// The task target x0, m.
+    pub x0: Vector2<f64>,
+    /// The posture q* of the null-space PD, rad.
+    pub posture: VecN<N>,
+    /// Posture stiffness Kn (N × N, N m/rad); the scenario's `kq`.
+    pub kn: Gain,
+    /// Posture damping Dn (N × N, N m s/rad); the scenario's `dn`.
+    pub dn: Gain,
+    /// Singularity handling of the task-space inverse.
+    pub policy: SingularityPolicy,
+}
+
+impl<const N: usize> TaskLawSettings<N> {
+    /// From a scenario's `controller` section; `posture` is q* when the section has none
+    /// (the initial configuration), `dn` defaults to [`DEFAULT_DN`] × I.
+    pub fn from_config(config: &ControllerConfig, posture: VecN<N>) -> Self {
+        let posture = match &config.posture {
+            Some(p) if p.len() == N => VecN::<N>::from_column_slice(p),
+            _ => posture,
+        };
+        TaskLawSettings {
+            target: config.target,
+            x0: Vector2::from(config.x0),
+            posture,
+            kn: config.kq.clone(),
+            dn: config.dn.clone().unwrap_or(Gain::Scalar(DEFAULT_DN)),
+            policy: config.singularity,
+        }
+    }
+
+    fn law(&self, model: PlanarChain<N>) -> Result<TaskLaw<N>, ControlError> {
+        self.target.factorise()?;
+        self.policy.validate()?;
+        Ok(TaskLaw {
+            model,
+            target: self.target,
+            x0: self.x0,
+            posture: self.posture,
+            kn: joint_gain::<N>(&self.kn, "kq", Definiteness::SemiPositive)?,
+            dn: joint_gain::<N>(&self.dn, "dn", Definiteness::SemiPositive)?,
+            policy: self.policy,
+            last: TaskDiagnostics::default(),
+        })
+    }
 }
 
 impl<const N: usize> OscImpedance<N> {
-    /// The law on `model` with target (Md, Cd, Gd, x0), posture q*, posture stiffness Kn and
-    /// damping Dn (N × N).
+    /// The law on `model` with these settings.
     ///
     /// # Errors
     /// A target that does not factorise, gains of the wrong size or sign.
-    pub fn new(
-        model: PlanarChain<N>,
-        target: ImpedanceTarget,
-        x0: Vector2<f64>,
-        posture: VecN<N>,
-        kn: &Gain,
-        dn: &Gain,
-        policy: SingularityPolicy,
-    ) -> Result<Self, ControlError> {
-        let md_inv = target
+    pub fn new(model: PlanarChain<N>, settings: &TaskLawSettings<N>) -> Result<Self, ControlError> {
+        let md_inv = settings
+            .target
             .md
             .try_inverse()
             .ok_or_else(|| ControlError::Target {
                 message: "Md is singular".into(),
             })?;
-        let law = task_law(model, target, x0, posture, kn, dn, policy)?;
-        Ok(OscImpedance { law, md_inv })
+        Ok(OscImpedance {
+            law: settings.law(model)?,
+            md_inv,
+        })
     }
 }
 
@@ -199,17 +223,9 @@ impl<const N: usize> JtImpedance<N> {
     ///
     /// # Errors
     /// As [`OscImpedance::new`].
-    pub fn new(
-        model: PlanarChain<N>,
-        target: ImpedanceTarget,
-        x0: Vector2<f64>,
-        posture: VecN<N>,
-        kn: &Gain,
-        dn: &Gain,
-        policy: SingularityPolicy,
-    ) -> Result<Self, ControlError> {
+    pub fn new(model: PlanarChain<N>, settings: &TaskLawSettings<N>) -> Result<Self, ControlError> {
         Ok(JtImpedance {
-            law: task_law(model, target, x0, posture, kn, dn, policy)?,
+            law: settings.law(model)?,
         })
     }
 }
@@ -313,6 +329,27 @@ impl<const N: usize> PdGravity<N> {
             kp: joint_gain::<N>(kp, "kp_joint", Definiteness::Positive)?,
             kd: joint_gain::<N>(kd, "kd_joint", Definiteness::SemiPositive)?,
         })
+    }
+
+    /// From a scenario's `controller` section: `kp_joint`, `kd_joint` (defaults
+    /// [`DEFAULT_KP_JOINT`], [`DEFAULT_KD_JOINT`] × I) toward `q_d`.
+    ///
+    /// # Errors
+    /// As [`PdGravity::new`].
+    pub fn from_config(
+        model: PlanarChain<N>,
+        config: &ControllerConfig,
+        q_d: VecN<N>,
+    ) -> Result<Self, ControlError> {
+        let kp = config
+            .kp_joint
+            .clone()
+            .unwrap_or(Gain::Scalar(DEFAULT_KP_JOINT));
+        let kd = config
+            .kd_joint
+            .clone()
+            .unwrap_or(Gain::Scalar(DEFAULT_KD_JOINT));
+        Self::new(model, q_d, &kp, &kd)
     }
 
     /// The target posture q_d, rad.

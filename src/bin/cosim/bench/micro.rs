@@ -4,10 +4,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use cosim::control::baselines::{DEFAULT_DN, DEFAULT_KD_JOINT, DEFAULT_KP_JOINT};
+use cosim::control::baselines::TaskLawSettings;
 use cosim::control::{
-    Controller, ControllerConfig, ControllerKind, Gain, JtImpedance, OscImpedance, PdGravity,
-    Sensed,
+    Controller, ControllerConfig, ControllerKind, JtImpedance, OscImpedance, PdGravity, Sensed,
 };
 use cosim::model::{ChainParams, PlanarChain, VecN};
 
@@ -83,34 +82,10 @@ fn baselines<const N: usize>(
     let fail = |e: &dyn std::fmt::Display| other(format!("micro-benchmark baseline: {e}"));
     let chain = PlanarChain::<N>::new(params).map_err(|e| fail(&e))?;
     let c = ControllerConfig::section_iv(chain.tip_position(q0));
-    let dn = Gain::Scalar(DEFAULT_DN);
-    let osc = OscImpedance::new(
-        chain.clone(),
-        c.target,
-        c.x0.into(),
-        *q0,
-        &c.kq,
-        &dn,
-        c.singularity,
-    )
-    .map_err(|e| fail(&e))?;
-    let jt = JtImpedance::new(
-        chain.clone(),
-        c.target,
-        c.x0.into(),
-        *q0,
-        &c.kq,
-        &dn,
-        c.singularity,
-    )
-    .map_err(|e| fail(&e))?;
-    let pd = PdGravity::new(
-        chain,
-        *q0,
-        &Gain::Scalar(DEFAULT_KP_JOINT),
-        &Gain::Scalar(DEFAULT_KD_JOINT),
-    )
-    .map_err(|e| fail(&e))?;
+    let settings = TaskLawSettings::from_config(&c, *q0);
+    let osc = OscImpedance::new(chain.clone(), &settings).map_err(|e| fail(&e))?;
+    let jt = JtImpedance::new(chain.clone(), &settings).map_err(|e| fail(&e))?;
+    let pd = PdGravity::from_config(chain, &c, *q0).map_err(|e| fail(&e))?;
     Ok((osc, jt, pd))
 }
 
