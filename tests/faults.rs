@@ -44,6 +44,11 @@ impl Case {
         let mut v: Value = serde_json::from_str(&text).unwrap();
         v["plant"]["model"] = json!(format!("{ROOT}/models/planar3.xml"));
         v["duration"] = json!(1.0);
+        // The stop times below were measured on the paper's sampled law (the default before the
+        // consistent one). What these cases test is how a run stops, not the discretisation, and
+        // under the consistent law the 1e9 gain trips the det Jm test one tick before MuJoCo's
+        // BADQVEL, so the corpus keeps the law it was calibrated on.
+        v["controller"]["discretisation"] = json!("sampled");
         f(&mut v);
         let p = self.path(name);
         std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap()).unwrap();

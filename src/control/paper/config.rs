@@ -11,15 +11,16 @@
 //!   "x0": [0.4, 2.0],
 //!   "posture": [1.022148, 1.609267, -2.631415],
 //!   "singularity": { "policy": "stop", "max_condition": 1e6, "min_abs_det_jm": 1e-6 },
-//!   "discretisation": "sampled"
+//!   "discretisation": "consistent"
 //! }
 //! ```
 //! Every matrix ([`Gain`]) is written as a number (that times the identity), a list (the
 //! diagonal) or a list of rows (the full matrix, row-major). `posture` defaults to the initial
 //! configuration, `singularity` to `{"policy": "stop"}` with the default limits (the Damp
-//! policy is `{"policy": "damp", "lambda": 0.05}`) and `discretisation` to `"sampled"` (the
-//! paper's law; `"step_average"` is the O(dt²) variant, see [`Discretisation`]). Unknown fields
-//! are rejected everywhere.
+//! policy is `{"policy": "damp", "lambda": 0.05}`) and `discretisation` to `"consistent"` (ẍr
+//! built from the same ξ update the filter makes; `"sampled"`, `"forward_euler"` and
+//! `"step_average"` are the alternatives, see [`Discretisation`]). Unknown fields are rejected
+//! everywhere.
 
 use nalgebra::{Matrix2, SMatrix, Vector2};
 use serde::{Deserialize, Serialize};
@@ -32,23 +33,31 @@ use crate::control::{ControlError, check_dimensions};
 use crate::model::{MatN, VecN};
 
 /// How the continuous law (21) is sampled: which reference acceleration ẍr it uses over a
-/// control period in which the torque is held (zero-order hold).
+/// control period in which the torque is held (zero-order hold), and how ξ (15) is advanced.
 ///
-/// JSON: `"sampled"` (default) or `"step_average"`.
+/// JSON: `"consistent"` (default), `"sampled"`, `"forward_euler"` or `"step_average"`.
+/// Measured on `scenarios/paper.json` (Table I, 1 ms, RK4): max |x − x_imp| after 1 s and
+/// max |z| after 1 s are in `docs/equations.md` §6.3.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Discretisation {
-    /// The paper's law evaluated at the sample: ẍr = −Υ γ̇ − ξ̇. The loop then matches the
-    /// continuous theory to O(dt): the held torque lags the changing ẍr by dt/2 on average, so
-    /// each change Δẍr of the reference kicks z by ≈ (dt/2) Δẍr, which then decays only as
-    /// fast as (23) allows (time constant ≈ Mx / Kp_ctrl, ~0.3 s on Table I).
+    /// ξ advanced with the exact zero-order-hold solution of (15) and ẍr built from that same
+    /// update, ẍr = −Υ γ̇ − (ξₖ₊₁ − ξₖ)/dt, so the reference the torque tracks over the period
+    /// is the one ξ really follows. What remains is the held torque's O(dt) lag.
     #[default]
+    Consistent,
+    /// The paper's law evaluated at the sample, ẍr = −Υ γ̇ − ξ̇ₖ with ξ̇ₖ from (15), while ξ
+    /// is advanced with the exact zero-order-hold solution. The two disagree by ≈ (dt²/2) Ψ ξ̇
+    /// per step, which adds a kick of ≈ (dt/2) Kf Δf to z whenever the force changes.
     Sampled,
+    /// ẍr = −Υ γ̇ − ξ̇ₖ as in `Sampled`, with ξ advanced by forward Euler,
+    /// ξₖ₊₁ = ξₖ + dt ξ̇ₖ: consistent too, but ξ itself is only first-order accurate.
+    ForwardEuler,
     /// The mean of ẍr over the coming period: with the tip acceleration a (nearly) constant over
     /// the step and `Δẋr = −Υ Δγ − Δξ`, `Δγ ≈ ẋ dt + a dt²/2`, Δξ exact from the ZOH filter,
     /// matching `Δẋ = a dt` to `Δẋr` gives `a = (I + Υ dt/2)⁻¹ (−Υ ẋ − Δξ/dt)`. It tends to
-    /// the sampled ẍr as dt → 0 and removes the O(dt) kick (about 1000× smaller |x − x_imp| on
-    /// Table I at 1 ms); it is a discretisation of (21), not part of the paper.
+    /// the consistent ẍr as dt → 0 and also removes the held torque's lag; it is a
+    /// discretisation of (21), not part of the paper.
     StepAverage,
 }
 
@@ -78,7 +87,7 @@ pub struct ControllerConfig {
     /// [`DEFAULT_MIN_ABS_DET_JM`](crate::control::singularity::DEFAULT_MIN_ABS_DET_JM).
     #[serde(default)]
     pub singularity: SingularityPolicy,
-    /// How (21) is sampled; defaults to [`Discretisation::Sampled`] (the paper's law).
+    /// How (21) is sampled; defaults to [`Discretisation::Consistent`].
     #[serde(default)]
     pub discretisation: Discretisation,
     /// `osc-impedance`, `jt-impedance`: joint damping Dn of the null-space posture PD (their
@@ -123,7 +132,7 @@ impl ControllerConfig {
             x0: [x0.x, x0.y],
             posture: None,
             singularity: SingularityPolicy::default(),
-            discretisation: Discretisation::Sampled,
+            discretisation: Discretisation::Consistent,
             dn: None,
             kp_joint: None,
             kd_joint: None,
@@ -223,7 +232,7 @@ mod tests {
           "x0": [0.4, 2.0],
           "posture": [1.022148, 1.609267, -2.631415],
           "singularity": { "policy": "stop", "max_condition": 1e6, "min_abs_det_jm": 1e-6 },
-          "discretisation": "sampled"
+          "discretisation": "consistent"
         }"#;
         let c = ControllerConfig::from_json_str(text).expect("documented example");
         let v = c.validate::<3, 1>().expect("valid for N = 3");

@@ -44,8 +44,10 @@
 //!   ever exceeding cond = 1e4.
 //! - [`SingularityPolicy::Damp`] uses damped inverses instead and never stops (bounded torques,
 //!   approximate decoupling).
-//! - [`Discretisation::Sampled`] (default) is the paper's law at the sample, O(dt)-accurate;
-//!   [`Discretisation::StepAverage`] uses the mean of ẍr over the held period instead.
+//! - [`Discretisation::Consistent`] (default) builds ẍr from the same ξ update the filter
+//!   makes; [`Discretisation::Sampled`] is the paper's law at the sample (ξ̇ from (15)) beside
+//!   an exact ξ update, which kicks z when the force changes; [`Discretisation::ForwardEuler`]
+//!   and [`Discretisation::StepAverage`] are the other options (config.rs).
 
 pub mod config;
 
@@ -85,8 +87,9 @@ pub struct ControlOutput<const N: usize, const R: usize> {
     pub gamma: Vector2<f64>,
     /// ẋr = −Υ γ − ξ (so z = ẋ − ẋr), m/s.
     pub xr_dot: Vector2<f64>,
-    /// The reference acceleration used in (21), m/s²: ẍr = −Υ γ̇ − ξ̇, or its step average
-    /// under [`Discretisation::StepAverage`].
+    /// The reference acceleration used in (21), m/s²: ẍr = −Υ γ̇ − Δξ/dt with Δξ the filter's
+    /// update over the period (−Υ γ̇ − ξ̇ under [`Discretisation::Sampled`] and
+    /// [`Discretisation::ForwardEuler`], the step average under [`Discretisation::StepAverage`]).
     pub xr_ddot: Vector2<f64>,
     /// ϑ̃ = ϑ − ϑd = L# q̇ (ϑd = 0).
     pub theta_tilde: SVector<f64, R>,
@@ -334,22 +337,30 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         let xi_dot = -self.factors.psi() * self.xi - self.factors.kf() * f_filter;
         let xr_dot = -upsilon * gamma - self.xi;
 
-        // ξ over the period (exact ZOH of (15)) and, for StepAverage, the mean of ẍr over it,
-        // both per impedance axis.
+        // ξ over the period and the ẍr that goes with it, per impedance axis: the exact ZOH of
+        // (15) (or forward Euler), and the ẍr of each discretisation.
         let mut xi_next = Vector2::zeros();
-        let mut xr_ddot_average = Vector2::zeros();
+        let mut xr_ddot = Vector2::zeros();
         for (i, a) in self.factors.axes().iter().enumerate() {
             let u = a.direction;
             let xi_i = u.dot(&self.xi);
-            let xi_next_i = step.decay[i] * xi_i + step.gain[i] * u.dot(f_filter);
+            let sampled = -a.upsilon * u.dot(&xd) - u.dot(&xi_dot);
+            let (xi_next_i, xr_ddot_i) = match self.discretisation {
+                Discretisation::ForwardEuler => (xi_i + step.dt * u.dot(&xi_dot), sampled),
+                d => {
+                    let zoh = step.decay[i] * xi_i + step.gain[i] * u.dot(f_filter);
+                    let consistent = -a.upsilon * u.dot(&xd) - (zoh - xi_i) / step.dt;
+                    let acc = match d {
+                        Discretisation::Sampled => sampled,
+                        Discretisation::StepAverage => step.average[i] * consistent,
+                        _ => consistent,
+                    };
+                    (zoh, acc)
+                }
+            };
             xi_next += u * xi_next_i;
-            let rate = (xi_next_i - xi_i) / step.dt;
-            xr_ddot_average += u * (step.average[i] * (-a.upsilon * u.dot(&xd) - rate));
+            xr_ddot += u * xr_ddot_i;
         }
-        let xr_ddot = match self.discretisation {
-            Discretisation::Sampled => -upsilon * xd - xi_dot,
-            Discretisation::StepAverage => xr_ddot_average,
-        };
 
         let damping_torque = d.damping.component_mul(qd);
         let jst = task.j_sharp.transpose();
@@ -642,19 +653,60 @@ mod tests {
         let mut ctrl = section_iv_controller(&q0);
         let r = tip_force_run(&chain, &mut ctrl, q0);
         report(
-            "Table I, f = [20, 10] N ramped over 0.05 s, 5 s, sampled (21)",
+            "Table I, f = [20, 10] N ramped over 0.05 s, 5 s, consistent (21)",
             &r,
         );
         // The brief's bound is 1 %; the loop on its own model converges far tighter.
         assert!(r.rel_error < 1e-2, "steady-state error {}", r.rel_error);
-        // Sampling budget: the held torque lags ẍr by dt/2, so the 224 m/s² change of
-        // ẍr = Md⁻¹ f kicks z by ≈ (dt/2)·224 = 0.11 m/s; (23) then decays it with
-        // Mx/Kp_ctrl ≤ 34 kg / 100 = 0.34 s, giving |z(1 s)| ≲ 0.11·e^{−0.95/0.34} = 6.7e-3 and
-        // |x − x_imp| ≈ |z|/υ ≈ 9e-5 m. 1.5e-4 m bounds it (measured 8.0e-5).
-        assert!(r.max_z < 0.15, "max |z| {}", r.max_z);
-        assert!(r.max_dev_after_1s < 1.5e-4, "{}", r.max_dev_after_1s);
+        // Sampling budget: the torque held over a period uses ẍr = −Υ ẋ − Δξ/dt from its start
+        // while −Υ ẋ moves on by −Υ ẍ dt, so z drifts by ≈ (dt/2) Υ Δẋ: with Υ = 72.4 /s and
+        // |ẋ| ≲ 1.3 m/s that is ≈ 0.047 m/s (measured max |z| 0.048). (23) decays it with
+        // Mx/Kp_ctrl ≤ 0.34 s: |z(1 s)| ≲ 0.048·e^{−0.95/0.34} ≈ 3e-3 m/s and
+        // |x − x_imp| ≲ |z|/υ ≈ 4e-5 m; measured 9.8e-6 m, and the bound is 1.5e-5 m.
+        assert!(r.max_z < 0.06, "max |z| {}", r.max_z);
+        assert!(r.max_dev_after_1s < 1.5e-5, "{}", r.max_dev_after_1s);
         // z decays: 5 s = 15 time constants after the kick.
         assert!(r.final_z < 1e-5 * r.max_z, "z {}", r.final_z);
+    }
+
+    fn run_with(d: Discretisation) -> TipRun {
+        let q0 = VecN::from(Q0);
+        let chain = table1();
+        let mut config = ControllerConfig::section_iv(chain.tip_position(&q0));
+        config.discretisation = d;
+        let mut ctrl: ImpedanceController<3, 1> =
+            ImpedanceController::new(chain.clone(), config, &q0, &VecN::zeros()).expect("regular");
+        let r = tip_force_run(&chain, &mut ctrl, q0);
+        report(&format!("Table I, f = [20, 10] N, {d:?}"), &r);
+        r
+    }
+
+    #[test]
+    fn the_sampled_law_kicks_z_by_its_inconsistent_xi_update() {
+        // Sampled builds ẍr with ξ̇ₖ from (15) but advances ξ exactly: each step leaves
+        // ≈ (dt²/2) Ψ ξ̇ unaccounted, which adds up to ≈ (dt/2) Kf Δf in z while f changes
+        // (Kf = Md⁻¹ here): (dt/2)·|[20, 10]|/0.1 = 0.112 m/s, built during the 0.05 s ramp
+        // while ẋ is still small, so it sets max |z| (measured 0.110 m/s, 2 % off; 10 % leaves
+        // room for the held torque's part, which peaks later in another direction). The
+        // consistent law keeps only the held torque's (dt/2) Υ |ẋ| (0.048 m/s), and after 1 s
+        // max |x − x_imp| is 9.8e-6 against 8.0e-5 m.
+        let sampled = run_with(Discretisation::Sampled);
+        let consistent = run_with(Discretisation::Consistent);
+        let euler = run_with(Discretisation::ForwardEuler);
+        let kick = 0.5e-3 * Vector2::<f64>::new(20.0, 10.0).norm() / 0.1;
+        assert!(
+            (sampled.max_z - kick).abs() < 0.1 * kick,
+            "sampled max |z| {} vs predicted {kick}",
+            sampled.max_z
+        );
+        assert!(consistent.max_z < 0.5 * sampled.max_z);
+        assert!(sampled.max_dev_after_1s > 5.0 * consistent.max_dev_after_1s);
+        // Forward-Euler ξ is consistent with its ẍr too: the same z to within 1 % (measured
+        // 4.81e-2 vs 4.78e-2 m/s) and the same |x − x_imp| after 1 s (9.81e-6 vs 9.83e-6 m),
+        // but ξ itself is first order, so the transient peak of |x − x_imp| is larger
+        // (measured 1.05e-3 vs 5.8e-4 m).
+        assert!((euler.max_z - consistent.max_z).abs() < 1e-2 * consistent.max_z);
+        assert!(euler.max_dev > consistent.max_dev);
     }
 
     #[test]
