@@ -89,7 +89,11 @@ fn run_allocations(r: &Resolved, plant: PlantKind) -> usize {
         drop(out);
         summary
     });
-    assert_eq!(out, (r.ticks, None), "the run completes every tick");
+    assert_eq!(
+        out,
+        (r.ticks + 1, None),
+        "the run completes every tick and logs the final state"
+    );
     n
 }
 

@@ -278,3 +278,49 @@ fn control_period_as_a_multiple_of_the_physics_step_still_converges() {
         "{d:?}"
     );
 }
+
+fn resolve_edited(edit: impl Fn(&mut serde_json::Value)) -> Resolved {
+    let p = scenario_path("paper.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    edit(&mut v);
+    let text = serde_json::to_string(&v).unwrap();
+    Scenario::from_json(&text, &p)
+        .unwrap()
+        .resolve(&p, None)
+        .unwrap()
+}
+
+#[test]
+fn the_observer_sees_nothing_at_the_first_tick() {
+    // The force ramps in from 0, so at t = 0 nothing acts on the arm and an observer that starts
+    // from r(0) = 0 must give the torque of exact measurement: the gravity torque, bit for bit
+    // (the same law on the same inputs). Before the fix its first update integrated a period
+    // [−dt, 0] that never happened and commanded [1599, 9, 529] N m.
+    let short = |kind: &'static str| {
+        resolve_edited(move |v| {
+            v["duration"] = serde_json::json!(0.01);
+            if kind == "observer" {
+                v["measurement"] = serde_json::json!({"kind": "observer", "gain": 50});
+            }
+        })
+    };
+    let exact = run(&short("exact"), PlantKind::Mujoco).unwrap();
+    let observed = run(&short("observer"), PlantKind::Mujoco).unwrap();
+    let first = |o: &RunOutput| -> Vec<f64> {
+        ["tau1", "tau2", "tau3"]
+            .iter()
+            .map(|c| col(o, c)[0])
+            .collect()
+    };
+    let (a, b) = (first(&exact), first(&observed));
+    println!("first torque: exact {a:?}, observer {b:?}");
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-6, "{a:?} vs {b:?}");
+    }
+    // And it is the gravity torque of Table I at q0 (docs/equations.md: [63, −60, 7] N m).
+    assert!(
+        (a[0] - 62.88).abs() < 0.01 && (a[1] + 59.91).abs() < 0.01,
+        "{a:?}"
+    );
+}

@@ -43,7 +43,10 @@ fn the_custom_controller_example_runs_and_settles_where_its_closed_loop_says() {
     assert_eq!(summary["status"], "completed");
     // The paper's diagnostics are not this controller's: the summary says so.
     assert!(summary["metrics"]["max_condition"].is_null());
-    assert_eq!(summary["metrics"]["rows"], 12000);
+    assert_eq!(
+        summary["metrics"]["rows"], 12001,
+        "12 s at 1 ms and the final state"
+    );
 
     let mut csv = csv::Reader::from_path(out.join("timeseries.csv")).unwrap();
     let header = csv.headers().unwrap().clone();

@@ -46,7 +46,11 @@ fn child(ticks: usize) {
     );
     let out = run_into(&r, PlantKind::Mujoco, &mut sinks).unwrap();
     assert!(out.abort.is_none(), "{:?}", out.abort);
-    assert_eq!(sinks.1.metrics().rows, ticks);
+    assert_eq!(
+        sinks.1.metrics().rows,
+        ticks + 1,
+        "every tick and the final state"
+    );
     assert!(sinks.2.into_series().len() <= FIGURE_ROWS);
     std::fs::remove_dir_all(&dir).unwrap();
     println!("PEAK_KB={}", peak_kb());

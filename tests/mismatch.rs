@@ -342,6 +342,78 @@ fn delay_and_torque_limits_act_on_the_applied_torque() {
 }
 
 #[test]
+fn a_single_torque_limit_saturates_every_joint_and_the_summary_says_so() {
+    // `"torque_limit": 300` (one number, as the README writes it) limits every joint; the
+    // paper run commands up to 1867 N m on joint 1, so the limit is active.
+    let p = root().join("scenarios/paper.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    v["duration"] = serde_json::json!(1.0);
+    v["torque_limit"] = serde_json::json!(300);
+    let s = Scenario::from_json(&serde_json::to_string(&v).unwrap(), &p).unwrap();
+    assert_eq!(s.torque_limit, Some(vec![300.0]));
+    let r = resolve(s, &p);
+    assert_eq!(r.torque_limit, Some(vec![300.0; 3]));
+    let out = run(&r, PlantKind::Mujoco).unwrap();
+    let summary = cosim::io::report::summarize(&r, &out, PlantKind::Mujoco).unwrap();
+    let m = &summary.metrics;
+    println!(
+        "torque_limit 300: peak commanded {:?}, applied {:?}, saturated {:?}, abort {:?}",
+        m.peak_tau, m.peak_tau_applied, m.saturated_fraction, out.abort
+    );
+    assert!(m.peak_tau_applied.iter().all(|&v| v <= 300.0));
+    assert!(m.peak_tau[0] > 300.0, "the limit is active");
+    // The fraction counts the ticks the clamp acted on, recounted here from the log.
+    let app = out.log.column("tauapp1").unwrap();
+    let clipped = app.iter().filter(|v| v.abs() >= 300.0).count();
+    let fraction = m.saturated_fraction.as_ref().expect("a limit is set");
+    assert_eq!(fraction[0], clipped as f64 / app.len() as f64);
+    assert!(clipped > 0);
+}
+
+#[test]
+fn what_the_controller_saw_is_logged_beside_the_truth() {
+    // Noise on q and q̇ and a tip force sensor with a 10 Hz low-pass: the log must carry the
+    // measured q, q̇ (truth + noise), the raw sensor reading and its low-passed value.
+    let p = root().join("scenarios/wall.json");
+    let mut s = Scenario::from_file(&p).unwrap();
+    s.duration = 0.5;
+    s.noise.q = 1e-4;
+    s.noise.qd = 1e-3;
+    s.noise.force = 0.5;
+    let r = resolve(s, &p);
+    let out = run(&r, PlantKind::Mujoco).unwrap();
+    let col = |c: &str| out.log.column(c).unwrap();
+    let dq: Vec<f64> = col("qm1")
+        .iter()
+        .zip(col("q1"))
+        .map(|(m, t)| m - t)
+        .collect();
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    // 501 samples of N(0, 1e-4): the sample RMS is within ±10 % of σ at ~3.5 sigma.
+    assert!((rms(&dq) / 1e-4 - 1.0).abs() < 0.1, "{}", rms(&dq));
+    let dqd: Vec<f64> = col("qdm2")
+        .iter()
+        .zip(col("qd2"))
+        .map(|(m, t)| m - t)
+        .collect();
+    assert!((rms(&dqd) / 1e-3 - 1.0).abs() < 0.1, "{}", rms(&dqd));
+    // The low-pass is fm = fm_prev + α (fraw − fm_prev), α = 1 − e^{−2π·10 Hz·1 ms}, from the
+    // logged columns alone (to round-off of one update, values ~10 N).
+    let (raw, low) = (col("fraw_x"), col("fm_x"));
+    let alpha = 1.0 - (-2.0 * std::f64::consts::PI * 10.0 * 1e-3f64).exp();
+    for k in 1..raw.len() {
+        let predicted = low[k - 1] + (raw[k] - low[k - 1]) * alpha;
+        assert!((low[k] - predicted).abs() < 1e-12, "tick {k}");
+    }
+    // The raw reading is noisier than its low-passed value.
+    let steps = |v: &[f64]| rms(&v.windows(2).map(|w| w[1] - w[0]).collect::<Vec<_>>());
+    assert!(steps(&raw) > 5.0 * steps(&low));
+    // With filter_force "tip" the ξ-filter is fed the measured tip force.
+    assert_eq!(col("ffilt_x"), low);
+}
+
+#[test]
 fn wall_contact_settles_at_the_force_balance_of_the_target_impedance() {
     let p = root().join("scenarios/wall.json");
     let r = Scenario::from_file(&p).unwrap().resolve(&p, None).unwrap();

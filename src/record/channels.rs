@@ -73,6 +73,36 @@ pub static F_FILTER: Channel = Channel::pair(
     "N",
     "measured force driving the impedance (the paper's ξ-filter input)",
 );
+/// Joint angles as the controller measured them (with noise), rad.
+pub static Q_MEASURED: Channel = Channel::indexed(
+    "qm",
+    "rad",
+    "joint angles the controller was given (measured, with noise)",
+);
+/// Joint velocities as the controller measured them (with noise), rad/s.
+pub static QD_MEASURED: Channel = Channel::indexed(
+    "qdm",
+    "rad/s",
+    "joint velocities the controller was given (measured, with noise)",
+);
+/// The tip force as measured: the applied force with noise (exact), the sensor after its
+/// low-pass, or the observer's estimate, N.
+pub static F_MEASURED: Channel = Channel::pair(
+    "fm",
+    "fm_x",
+    "fm_y",
+    "N",
+    "tip force as measured (exact + noise, sensor after its low-pass, or observer estimate)",
+);
+/// The force reading before any low-pass: the sensor's raw value (with noise), N; the same as
+/// [`F_MEASURED`] for exact measurement and the observer.
+pub static F_RAW: Channel = Channel::pair(
+    "fraw",
+    "fraw_x",
+    "fraw_y",
+    "N",
+    "tip force reading before the low-pass (raw sensor value with noise)",
+);
 
 // Diagnostics a controller may record; the metrics use them when they are there. A controller
 // that has such a quantity should record it under these channels.

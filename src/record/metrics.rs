@@ -13,7 +13,8 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use super::channels::{
-    CONDITION, IMPEDANCE_ERROR, NULL_TORQUE, Q, RESIDUAL, T, TASK_FORCE, TAU, TIP, TRACKING_ERROR,
+    CONDITION, IMPEDANCE_ERROR, NULL_TORQUE, Q, RESIDUAL, T, TASK_FORCE, TAU, TAU_APPLIED, TIP,
+    TRACKING_ERROR,
 };
 use super::sinks::{RecordSink, SinkError};
 use super::{Channel, Layout, Slot, TimeSeries};
@@ -35,9 +36,9 @@ pub struct SteadyState {
 /// condition number) are `None` for a controller that does not record them.
 #[derive(Debug, Clone, Serialize)]
 pub struct Metrics {
-    /// Logged control ticks.
+    /// Logged control ticks (a completed run logs its final state too: duration / period + 1).
     pub rows: usize,
-    /// Simulated time covered by the log (s).
+    /// Simulated time covered by the log: the time of its last row (s).
     pub simulated_time: f64,
     /// The start-up window excluded from the "after transient" metrics (s).
     pub transient: f64,
@@ -68,8 +69,14 @@ pub struct Metrics {
     /// seconds of the true one (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub settle_time_resolution: Option<f64>,
-    /// max |τ_i| per joint (N m).
+    /// max |τ_i| per joint of the torque the controller commanded (N m).
     pub peak_tau: Vec<f64>,
+    /// max |τ_i| per joint of the torque the plant got, after delay and saturation (N m).
+    pub peak_tau_applied: Vec<f64>,
+    /// Per joint, the fraction of ticks in which the applied torque sat at the torque limit
+    /// (the command was clipped); `None` when the run has no limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saturated_fraction: Option<Vec<f64>>,
     /// max |τx| per task axis (N), if the controller records τx.
     pub peak_tau_x: Option<[f64; 2]>,
     /// max |τn_i| per joint (N m), if the controller records τn.
@@ -93,6 +100,8 @@ pub struct MetricsSpec {
     pub q0: Vec<f64>,
     /// The posture q* (rad), for the final posture error.
     pub posture: Vec<f64>,
+    /// The actuators' torque limit per joint (N m), for the saturated fraction; `None`: none.
+    pub torque_limit: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -103,6 +112,7 @@ struct Slots {
     w: usize,
     q: Slot,
     tau: Slot,
+    tau_applied: Slot,
     z: Option<usize>,
     tau_x: Option<usize>,
     tau_n: Option<Slot>,
@@ -122,6 +132,8 @@ pub struct MetricsSink {
     max_w_after: Option<f64>,
     max_z_after: Option<f64>,
     peak_tau: Vec<f64>,
+    peak_tau_applied: Vec<f64>,
+    saturated_ticks: Vec<usize>,
     peak_tau_x: [f64; 2],
     peak_tau_n: Vec<f64>,
     excursion: Vec<f64>,
@@ -156,6 +168,8 @@ impl MetricsSink {
             max_w_after: None,
             max_z_after: None,
             peak_tau: Vec::new(),
+            peak_tau_applied: Vec::new(),
+            saturated_ticks: Vec::new(),
             peak_tau_x: [0.0; 2],
             peak_tau_n: Vec::new(),
             excursion: Vec::new(),
@@ -217,7 +231,10 @@ impl MetricsSink {
         };
         Metrics {
             rows,
-            simulated_time: rows as f64 * self.spec.control_dt,
+            simulated_time: match s {
+                Some(s) if rows > 0 => self.last[s.t],
+                _ => 0.0,
+            },
             transient: self.spec.transient,
             rms_e: rms(self.sum_e2),
             max_e: self.max_e,
@@ -231,6 +248,19 @@ impl MetricsSink {
             settle_time: settle.map(|s| s.0),
             settle_time_resolution: settle.and_then(|s| s.1),
             peak_tau: self.peak_tau.clone(),
+            peak_tau_applied: self.peak_tau_applied.clone(),
+            saturated_fraction: self.spec.torque_limit.as_ref().map(|_| {
+                self.saturated_ticks
+                    .iter()
+                    .map(|&n| {
+                        if rows == 0 {
+                            0.0
+                        } else {
+                            n as f64 / rows as f64
+                        }
+                    })
+                    .collect()
+            }),
             peak_tau_x: s.and_then(|s| s.tau_x).map(|_| self.peak_tau_x),
             peak_tau_n: s.and_then(|s| s.tau_n).map(|_| self.peak_tau_n.clone()),
             max_joint_excursion: self.excursion.clone(),
@@ -244,6 +274,7 @@ impl RecordSink for MetricsSink {
     fn begin(&mut self, layout: &Layout, rows: usize) -> Result<(), SinkError> {
         let q = layout.slot(&Q)?;
         let tau = layout.slot(&TAU)?;
+        let tau_applied = layout.slot(&TAU_APPLIED)?;
         let s = Slots {
             t: offset(layout, &T)?,
             x: offset(layout, &TIP)?,
@@ -251,12 +282,18 @@ impl RecordSink for MetricsSink {
             w: offset(layout, &IMPEDANCE_ERROR)?,
             q,
             tau,
+            tau_applied,
             z: layout.find(&RESIDUAL).map(|s| s.offset),
             tau_x: layout.find(&TASK_FORCE).map(|s| s.offset),
             tau_n: layout.find(&NULL_TORQUE),
             cond: layout.find(&CONDITION).map(|s| s.offset),
         };
         self.peak_tau = vec![0.0; tau.width];
+        self.peak_tau_applied = vec![0.0; tau_applied.width];
+        self.saturated_ticks = vec![0; tau_applied.width];
+        if let Some(l) = &mut self.spec.torque_limit {
+            l.resize(tau_applied.width, f64::INFINITY);
+        }
         self.peak_tau_n = vec![0.0; s.tau_n.map_or(0, |s| s.width)];
         self.excursion = vec![0.0; q.width];
         self.last = vec![0.0; layout.width()];
@@ -288,6 +325,16 @@ impl RecordSink for MetricsSink {
         }
         for (i, p) in self.peak_tau.iter_mut().enumerate() {
             *p = p.max(row[s.tau.offset + i].abs());
+        }
+        for (i, p) in self.peak_tau_applied.iter_mut().enumerate() {
+            let applied = row[s.tau_applied.offset + i].abs();
+            *p = p.max(applied);
+            // The actuation stage clamps to exactly ±limit, so a clipped tick sits on it.
+            if let Some(l) = &self.spec.torque_limit
+                && applied >= l[i]
+            {
+                self.saturated_ticks[i] += 1;
+            }
         }
         if let Some(o) = s.tau_x {
             self.peak_tau_x[0] = self.peak_tau_x[0].max(row[o].abs());

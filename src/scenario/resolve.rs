@@ -346,6 +346,18 @@ impl Scenario {
                 ));
             }
         }
+        if self.noise.force != 0.0 && matches!(self.measurement, Measurement::Observer { .. }) {
+            return Err(invalid(
+                path,
+                "noise.force",
+                format!(
+                    "{}: the observer measures no force (it estimates it from q, q̇ and the \
+                     applied torque, so noise.q and noise.qd reach it); expected 0 with \
+                     measurement kind \"observer\"",
+                    self.noise.force
+                ),
+            ));
+        }
         if !(self.analysis.probe_force.is_finite() && self.analysis.probe_force > 0.0) {
             return Err(invalid(
                 path,

@@ -64,8 +64,13 @@ pub struct Scenario {
     /// (before that, the first computed torque is held).
     #[serde(default)]
     pub delay_ticks: usize,
-    /// Actuator saturation |τ_i| <= limit (N m): one value for every joint or one per joint.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Actuator saturation |τ_i| <= limit (N m): one number for every joint (`300`, or `[300]`)
+    /// or a list with one value per joint.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "number_or_list"
+    )]
     pub torque_limit: Option<Vec<f64>>,
     /// Seeded Gaussian measurement noise on what the controller sees.
     #[serde(default, skip_serializing_if = "Noise::is_none")]
@@ -82,6 +87,34 @@ pub struct Scenario {
     pub variants: Vec<Variant>,
 }
 
+/// A field written as one number or as a list of numbers (read as a list of one or more).
+fn number_or_list<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+    struct NumberOrList;
+    impl<'de> serde::de::Visitor<'de> for NumberOrList {
+        type Value = Vec<f64>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a number (every joint) or a list of numbers (one per joint)")
+        }
+        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Vec<f64>, E> {
+            Ok(vec![v])
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Vec<f64>, E> {
+            Ok(vec![v as f64])
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Vec<f64>, E> {
+            Ok(vec![v as f64])
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<f64>, A::Error> {
+            let mut v = Vec::new();
+            while let Some(x) = seq.next_element::<f64>()? {
+                v.push(x);
+            }
+            Ok(v)
+        }
+    }
+    d.deserialize_any(NumberOrList).map(Some)
+}
+
 /// Seeded Gaussian noise (standard deviations) added to the controller's measurements.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -95,7 +128,9 @@ pub struct Noise {
     /// On each joint velocity (rad/s).
     #[serde(default)]
     pub qd: f64,
-    /// On each component of the measured force (N) and, through Jᵀ, the external torque.
+    /// On each component of the measured force (N) and, through Jᵀ, the external torque, for
+    /// `measurement` `exact` and `sensor` (before its low-pass). Refused with the observer,
+    /// which measures no force: its estimate sees the noise on q and q̇.
     #[serde(default)]
     pub force: f64,
 }

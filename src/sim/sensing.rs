@@ -91,6 +91,10 @@ pub struct Sensing<const N: usize> {
     /// The controller's model, for `filter_force: all`.
     model: PlanarChain<N>,
     low_passed: Option<Vector2<f64>>,
+    /// Whether a tick has been sensed: the observer's first update needs a period behind it.
+    started: bool,
+    /// The last tick's tip-force reading: (raw, after the low-pass), N.
+    reading: (Vector2<f64>, Vector2<f64>),
 }
 
 impl<const N: usize> Sensing<N> {
@@ -108,12 +112,21 @@ impl<const N: usize> Sensing<N> {
             filter,
             model,
             low_passed: None,
+            started: false,
+            reading: (Vector2::zeros(), Vector2::zeros()),
         }
     }
 
     /// Which force drives the target impedance.
     pub fn filter(&self) -> FilterForce {
         self.filter
+    }
+
+    /// The tip force read at the last tick, N: the raw reading (sensor value with noise, before
+    /// the low-pass) and the measured value the controller got (after it). Both are the
+    /// estimate for the observer, and the applied force with noise for exact measurement.
+    pub fn reading(&self) -> (Vector2<f64>, Vector2<f64>) {
+        self.reading
     }
 
     fn gauss(&mut self, sigma: f64) -> f64 {
@@ -143,7 +156,7 @@ impl<const N: usize> Sensing<N> {
             }
             n_f = Vector2::new(self.gauss(n.force), self.gauss(n.force));
         }
-        let (f_tip, tau_e) = match &mut self.source {
+        let (raw, f_tip, tau_e) = match &mut self.source {
             ForceSource::Sensor { alpha } => {
                 let raw = plant.tip_force_sensor().map_err(SenseError::Sensor)? + n_f;
                 let f = match self.low_passed {
@@ -151,20 +164,27 @@ impl<const N: usize> Sensing<N> {
                     None => raw,
                 };
                 self.low_passed = Some(f);
-                (f, -(truth.jacobian.transpose() * f))
+                (raw, f, -(truth.jacobian.transpose() * f))
             }
             ForceSource::Observer(obs) => {
-                let r = obs
-                    .update(&q, &qd, tau_applied, dtc)
-                    .map_err(SenseError::Observer)?;
+                // At the first tick no period has passed: the observer starts from r(0) = 0 at
+                // the initial state, and its first update integrates [0, dtc] at the next tick.
+                let r = if self.started {
+                    obs.update(&q, &qd, tau_applied, dtc)
+                        .map_err(SenseError::Observer)?
+                } else {
+                    obs.tau_ext_estimate()
+                };
                 let f = obs.tip_force_estimate(&q).map_err(SenseError::Observer)?;
-                (f, -r)
+                (f, f, -r)
             }
-            ForceSource::Exact => (
-                truth.f_tip + n_f,
-                truth.tau_e - truth.jacobian.transpose() * n_f,
-            ),
+            ForceSource::Exact => {
+                let f = truth.f_tip + n_f;
+                (f, f, truth.tau_e - truth.jacobian.transpose() * n_f)
+            }
         };
+        self.reading = (raw, f_tip);
+        self.started = true;
         let f = match self.filter {
             FilterForce::Tip => f_tip,
             // The paper's fe: −J#ᵀ τe with the controller's own model.
@@ -222,6 +242,50 @@ mod tests {
             // (measured 4e-15 N on 22 N).
             assert!((m.f - truth.f_tip).norm() < 1e-12, "{filter:?}: {}", m.f);
         }
+    }
+
+    #[test]
+    fn the_observer_starts_at_zero_and_follows_a_force_step_as_a_first_order_lag() {
+        // A tip force step at t = 0 on an arm held still (τ = g − τ_ext, q̇ = 0): r must start at
+        // 0 (no period has passed) and then follow the backward-Euler recursion of (O2),
+        // r_k = τ_ext (1 − (1 + K dt)^{−k}), the sampled form of ṙ = K (τ_ext − r).
+        let (chain, truth) = truth();
+        let mut plant = AnalyticPlant::new(chain.clone(), &truth.q, &truth.qd, 1e-3);
+        let (k_o, dt) = (50.0, 1e-3);
+        let obs = MomentumObserver::new(chain.clone(), k_o, &truth.q, &truth.qd).unwrap();
+        let mut s = Sensing::new(
+            NoiseLevels::default(),
+            ForceSource::Observer(Box::new(obs)),
+            FilterForce::Tip,
+            chain.clone(),
+        );
+        let tau_ext = -truth.tau_e;
+        let held = chain.dynamics(&truth.q, &truth.qd).gravity - tau_ext;
+        let first = s
+            .sense(0.0, dt, &truth, &mut plant, &VecN::<3>::zeros())
+            .unwrap();
+        assert_eq!(first.tau_e, VecN::<3>::zeros());
+        assert_eq!(first.f, Vector2::zeros());
+        let (mut worst_continuous, mut worst_discrete): (f64, f64) = (0.0, 0.0);
+        for k in 1..=200 {
+            let t = k as f64 * dt;
+            let m = s.sense(t, dt, &truth, &mut plant, &held).unwrap();
+            let r = -m.tau_e;
+            let discrete = tau_ext * (1.0 - (1.0 + k_o * dt).powi(-k));
+            // The recursion is exact for a still arm: only round-off of sums of O(100) N m
+            // (measured 1.4e-14 N m).
+            assert!((r - discrete).amax() < 1e-11, "k = {k}: {r} vs {discrete}");
+            worst_discrete = worst_discrete.max((r - discrete).amax());
+            let continuous = tau_ext * (1.0 - (-k_o * t).exp());
+            worst_continuous = worst_continuous.max((r - continuous).amax() / tau_ext.amax());
+        }
+        println!(
+            "observer step: vs recursion {worst_discrete:.1e} N m, vs continuous {worst_continuous:.2e}"
+        );
+        // Against the continuous response the time constant is dt/ln(1 + K dt) ≈ 1/K + dt/2: the
+        // gap peaks near (K dt / 2)/e ≈ 0.9 % of the step (measured 0.90 %).
+        assert!(worst_continuous < 0.01, "{worst_continuous}");
+        assert!(worst_continuous > 0.005, "{worst_continuous}");
     }
 
     #[test]

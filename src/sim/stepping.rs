@@ -19,8 +19,9 @@ use crate::control::{Controller, IdealImpedance, ImpedanceTarget, TargetFactoris
 use crate::forces::ForceProfile;
 use crate::model::{PlanarChain, VecN};
 use crate::record::channels::{
-    F_FILTER, F_OTHER, F_TIP, IDEAL, IMPEDANCE_ERROR, Q, QD, T, TAU, TAU_APPLIED, TAU_EXTERNAL,
-    TAU_EXTERNAL_MEASURED, TIP, TIP_VELOCITY, TRACKING_ERROR,
+    F_FILTER, F_MEASURED, F_OTHER, F_RAW, F_TIP, IDEAL, IMPEDANCE_ERROR, Q, Q_MEASURED, QD,
+    QD_MEASURED, T, TAU, TAU_APPLIED, TAU_EXTERNAL, TAU_EXTERNAL_MEASURED, TIP, TIP_VELOCITY,
+    TRACKING_ERROR,
 };
 use crate::record::{Declare, Fill, Layout, RecordError, RecordSink, Recorder, SinkError};
 use crate::scenario::FilterForce;
@@ -60,7 +61,7 @@ pub struct LoopSetup<'a, const N: usize> {
     pub physics_dt: f64,
     /// Physics steps per control tick (≥ 1).
     pub control_every: usize,
-    /// Control ticks.
+    /// Control periods to simulate (the log gets one more row: the final state).
     pub ticks: usize,
     /// External forces (at most [`MAX_FORCES`]; more are ignored).
     pub forces: &'a [AppliedForce],
@@ -138,6 +139,10 @@ struct HarnessRow<const N: usize> {
     f_tip: Vector2<f64>,
     f_other: Vector2<f64>,
     f_filter: Vector2<f64>,
+    q_measured: VecN<N>,
+    qd_measured: VecN<N>,
+    f_measured: Vector2<f64>,
+    f_raw: Vector2<f64>,
 }
 
 impl<const N: usize> HarnessRow<N> {
@@ -159,6 +164,10 @@ impl<const N: usize> HarnessRow<N> {
         w.vector(&F_TIP, &self.f_tip);
         w.vector(&F_OTHER, &self.f_other);
         w.vector(&F_FILTER, &self.f_filter);
+        w.vector(&Q_MEASURED, &self.q_measured);
+        w.vector(&QD_MEASURED, &self.qd_measured);
+        w.vector(&F_MEASURED, &self.f_measured);
+        w.vector(&F_RAW, &self.f_raw);
     }
 }
 
@@ -264,7 +273,8 @@ pub struct Stages<const N: usize> {
 }
 
 /// Runs the loop: `controller` drives `plant` for `setup.ticks` control ticks; every row goes to
-/// `sink`. A run that goes wrong (non-finite state, a controller error, the plant's error, the
+/// `sink`, `setup.ticks + 1` of them for a completed run (the last one is the final state, at
+/// t = ticks · control period). A run that goes wrong (non-finite state, a controller error, the plant's error, the
 /// ideal trajectory leaving the workspace) stops early with an [`Abort`]; the rows up to then are
 /// in the sink and `sink.end()` is called either way.
 ///
@@ -315,6 +325,10 @@ where
         f_tip: Vector2::zeros(),
         f_other: Vector2::zeros(),
         f_filter: Vector2::zeros(),
+        q_measured: q0,
+        qd_measured: qd0,
+        f_measured: Vector2::zeros(),
+        f_raw: Vector2::zeros(),
     };
     let mut declare = Declare::new();
     row_values.record(&mut declare);
@@ -323,7 +337,7 @@ where
     let layout = declare.finish()?;
     let mut row = vec![0.0; layout.width()];
     let mut lag = ImpedanceError::new(reference, dtc, &layout)?;
-    sink.begin(&layout, ticks)?;
+    sink.begin(&layout, ticks + 1)?;
 
     let pose_every = ticks.div_ceil(POSES - 1).max(1);
     let mut poses: Vec<(f64, Vec<[f64; 2]>)> = Vec::with_capacity(POSES + 1);
@@ -343,7 +357,9 @@ where
     let mut tau_applied = VecN::<N>::zeros();
     let mut abort = None;
 
-    'ticks: for k in 0..ticks {
+    // Ticks 0..=ticks: the last one logs the final state at t = ticks · dtc (what the
+    // controller would command there is logged too, and never applied).
+    'ticks: for k in 0..=ticks {
         let t = k as f64 * dtc;
         let q = plant.q();
         let qd = plant.qd();
@@ -418,6 +434,10 @@ where
             f_tip,
             f_other,
             f_filter: sensed.f,
+            q_measured: sensed.q,
+            qd_measured: sensed.qd,
+            f_measured: stages.sensing.reading().1,
+            f_raw: stages.sensing.reading().0,
         };
         let mut fill = Fill::new(&layout, 0, &mut row);
         row_values.record(&mut fill);
@@ -426,6 +446,9 @@ where
         controller.record(&mut fill);
         fill.finish()?;
         lag.push(&row, sink)?;
+        if k == ticks {
+            break;
+        }
         if k % pose_every == 0 {
             poses.push((t, pose_points(geometry, &q)));
         }

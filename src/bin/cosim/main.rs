@@ -578,7 +578,7 @@ fn print_runs(set: &RunSet) {
                 a.qd
             ),
             None => outln!(
-                "completed {:.3} s ({} control ticks)",
+                "completed {:.3} s ({} rows: every control tick and the final state)",
                 m.simulated_time,
                 m.rows
             ),
@@ -618,9 +618,21 @@ fn print_runs(set: &RunSet) {
             row("settle time (2 % band) (s)", format!("{t:.3}"));
         }
         row(
-            "peak |τ| per joint (N m)",
+            "peak |τ| commanded per joint (N m)",
             list(&m.peak_tau, |x| format!("{x:.1}")),
         );
+        if m.peak_tau_applied != m.peak_tau {
+            row(
+                "peak |τ| applied per joint (N m)",
+                list(&m.peak_tau_applied, |x| format!("{x:.1}")),
+            );
+        }
+        if let Some(f) = &m.saturated_fraction {
+            row(
+                "ticks at the torque limit per joint (%)",
+                list(f, |x| format!("{:.1}", 100.0 * x)),
+            );
+        }
         row(
             "max joint excursion |q − q(0)| (rad)",
             list(&m.max_joint_excursion, |x| format!("{x:.4}")),
