@@ -1092,6 +1092,32 @@ fn scenario_unknown_integrator() {
 }
 
 #[test]
+fn scenario_force_noise_with_the_observer() {
+    let c = Case::new("sc_obs_noise");
+    let s = c.scenario("scenario.json", |v| {
+        v["measurement"] = json!({"kind": "observer", "gain": 50});
+        v["noise"] = json!({"force": 0.5});
+    });
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "noise.force",
+        "0.5: the observer measures no force",
+        "expected 0 with measurement kind \"observer\"",
+    ]);
+}
+
+#[test]
+fn scenario_torque_limit_of_the_wrong_kind() {
+    let c = Case::new("sc_torque_limit");
+    let s = c.scenario("scenario.json", |v| v["torque_limit"] = json!("300"));
+    c.run_scenario(&s).rejects(&[
+        "scenario.json",
+        "torque_limit",
+        "expected a number (every joint) or a list of numbers (one per joint)",
+    ]);
+}
+
+#[test]
 fn scenario_unknown_tip_site() {
     let c = Case::new("sc_tipsite");
     let s = c.scenario("scenario.json", |v| {
