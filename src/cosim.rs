@@ -16,7 +16,8 @@ use crate::record::{MemorySink, RecordSink, TimeSeries};
 use crate::scenario::{Measurement, Resolved};
 use crate::sim::{
     Actuation, AnalyticPlant, AppliedForce, ForcePoint, ForceSource, LoopError, LoopSetup,
-    MujocoPlant, NoiseLevels, Outcome, Reference, Sensing, Stages, Workspace, simulate,
+    MujocoPlant, NoiseLevels, Outcome, Reference, Sensing, Snapshots, Stages, Workspace, simulate,
+    snapshot_times,
 };
 
 pub use crate::sim::{Abort, MAX_FORCES};
@@ -87,8 +88,9 @@ pub enum SetupError {
 pub struct RunOutput {
     /// One row per control tick (or the envelope of a decimated copy).
     pub log: TimeSeries,
-    /// (time, world points base → joints → tip), a dozen over the run.
-    pub poses: Vec<(f64, Vec<[f64; 2]>)>,
+    /// The arm and its forces at moments through the run, dense after each force edge
+    /// ([`crate::sim::snapshot_times`]).
+    pub poses: Snapshots,
     /// Set if the run stopped early.
     pub abort: Option<Abort>,
     /// Joints.
@@ -274,6 +276,8 @@ pub fn run_with<const N: usize, C: Controller<N>, S: RecordSink>(
             profile: f.spec.profile.clone(),
         })
         .collect();
+    let edges: Vec<f64> = forces.iter().flat_map(|f| f.profile.edges()).collect();
+    let snapshots = snapshot_times(resolved.ticks as f64 * resolved.control_dt(), &edges);
     let setup = LoopSetup {
         physics_dt: resolved.physics_dt,
         control_every: resolved.control_every,
@@ -282,6 +286,7 @@ pub fn run_with<const N: usize, C: Controller<N>, S: RecordSink>(
         geometry: &geometry,
         reference: &reference,
         workspace: Workspace::of(&resolved.plant_chain.params),
+        snapshots: &snapshots,
     };
     let dtc = resolved.control_dt();
     let source = match (&sc.measurement, resolved.sensor) {
@@ -296,7 +301,7 @@ pub fn run_with<const N: usize, C: Controller<N>, S: RecordSink>(
                         message: e.to_string(),
                     })?;
                     return Ok(Outcome {
-                        poses: Vec::new(),
+                        poses: Snapshots::default(),
                         abort: Some(Abort {
                             time: 0.0,
                             reason: format!("observer: {e}"),

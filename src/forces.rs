@@ -113,6 +113,36 @@ impl ForceProfile {
         }
     }
 
+    /// Where the force acts in time: `(on, off)` per window (s), `off` infinite for a force
+    /// that stays on (a sinusoid's window starts at `start`).
+    pub fn windows(&self) -> Vec<(f64, f64)> {
+        match self {
+            ForceProfile::Constant { .. } => vec![(0.0, f64::INFINITY)],
+            ForceProfile::OnOff { times, .. } => times
+                .chunks(2)
+                .map(|w| (w[0], w.get(1).copied().unwrap_or(f64::INFINITY)))
+                .collect(),
+            ForceProfile::Ramp { start, .. } | ForceProfile::Sinusoid { start, .. } => {
+                vec![(*start, f64::INFINITY)]
+            }
+        }
+    }
+
+    /// The moments the force starts or stops changing (s): each switch and the end of its edge,
+    /// a ramp's start and end; where the transients are.
+    pub fn edges(&self) -> Vec<f64> {
+        match self {
+            ForceProfile::Constant { rise, .. } => vec![0.0, *rise],
+            ForceProfile::OnOff { times, rise, .. } => {
+                times.iter().flat_map(|&t| [t, t + rise]).collect()
+            }
+            ForceProfile::Ramp {
+                start, duration, ..
+            } => vec![*start, start + duration],
+            ForceProfile::Sinusoid { start, .. } => vec![*start],
+        }
+    }
+
     /// The value the profile settles to, if it settles (for the steady-state comparison).
     pub fn final_value(&self) -> Option<Vector2<f64>> {
         match self {

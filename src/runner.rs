@@ -54,6 +54,8 @@ pub struct RunRequest {
     pub controllers: Vec<crate::control::ControllerKind>,
     /// Draw figures.
     pub figures: bool,
+    /// Write the arm animation (`animation.gif`).
+    pub animation: bool,
 }
 
 /// One finished run.
@@ -271,6 +273,9 @@ fn stream_run(
         ..Written::default()
     };
     output::write_report(dir, &out, &summary, req.figures, &mut written)?;
+    if req.animation {
+        output::write_animation(dir, &out, &summary, &mut written)?;
+    }
     Ok((out, summary, written))
 }
 

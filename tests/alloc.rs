@@ -99,8 +99,8 @@ fn run_allocations(r: &Resolved, plant: PlantKind) -> usize {
 
 #[test]
 fn a_run_allocates_the_same_for_1200_and_3600_steps() {
-    // Both durations are whole multiples of 12 control ticks, so the stroboscopic pose record
-    // (one pose every ticks / 12, a few small vectors, set-up in kind) has the same length.
+    // The snapshots of the arm (more for the longer run) sit in buffers reserved once, so
+    // their number does not change the count.
     let short = paper(1.2);
     let long = paper(3.6);
     assert_eq!((short.ticks, long.ticks), (1200, 3600));

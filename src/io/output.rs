@@ -45,6 +45,22 @@ pub struct Written {
     pub figures_seconds: f64,
 }
 
+/// Writes `bytes` to `path` through a temporary file in the same directory renamed into place,
+/// so a reader never sees a partial file under the final name.
+///
+/// # Errors
+/// The I/O error; the temporary file is removed.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    let tmp = path.with_file_name(name);
+    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 /// Makes sure `dir` exists and is writable, before any simulation starts.
 ///
 /// # Errors
@@ -85,6 +101,87 @@ pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), OutputError> 
         path: path.to_path_buf(),
         error,
     })
+}
+
+/// Writes `animation.gif`: the arm over the run with its tip trace, x0, the ideal tip x_imp
+/// (from the log, at each snapshot's time) and the forces.
+///
+/// # Errors
+/// [`OutputError::Plot`] naming the file.
+pub fn write_animation(
+    dir: &Path,
+    out: &RunOutput,
+    summary: &Summary,
+    written: &mut Written,
+) -> Result<(), OutputError> {
+    if out.poses.is_empty() {
+        return Ok(());
+    }
+    let t0 = Instant::now();
+    let snapshots = out.poses.to_vec();
+    let ideal = ideal_at_snapshots(out, &snapshots);
+    let title = format!(
+        "{}{}",
+        scenario_name(summary),
+        if out.abort.is_some() {
+            " (ABORTED)"
+        } else {
+            ""
+        }
+    );
+    let scene = crate::io::figures::AnimationScene {
+        title: &title,
+        x0: summary.reproduce.scenario.controller.x0,
+        ideal: ideal.as_deref(),
+    };
+    let p = dir.join("animation.gif");
+    crate::io::figures::arm_animation(&snapshots, &scene, &p)
+        .map_err(|e| OutputError::Plot(e.to_string()))?;
+    written.files.push(p);
+    written.figures_seconds += t0.elapsed().as_secs_f64();
+    Ok(())
+}
+
+/// x_imp at each snapshot: the log row at the snapshot's time (the last row at or before it).
+fn ideal_at_snapshots(
+    out: &RunOutput,
+    snapshots: &[crate::sim::Snapshot],
+) -> Option<Vec<[f64; 2]>> {
+    use crate::record::channels::{IDEAL, T};
+    let t = out.log.scalar(&T).ok()?;
+    let x = out.log.pair(&IDEAL).ok()?;
+    Some(
+        snapshots
+            .iter()
+            .map(|s| {
+                let i = t.partition_point(|&ti| ti <= s.t + 1e-9).saturating_sub(1);
+                x.get(i).map_or([f64::NAN; 2], |p| [p.x, p.y])
+            })
+            .collect(),
+    )
+}
+
+/// The scenario's file name (the description can be a paragraph).
+fn scenario_name(summary: &Summary) -> String {
+    Path::new(&summary.reproduce.scenario_file)
+        .file_name()
+        .map_or_else(
+            || "cosim run".to_string(),
+            |f| f.to_string_lossy().into_owned(),
+        )
+}
+
+/// Every force window `(on, off)` of the run (s), sorted.
+fn force_windows(summary: &Summary) -> Vec<(f64, f64)> {
+    let mut w: Vec<(f64, f64)> = summary
+        .reproduce
+        .scenario
+        .forces
+        .iter()
+        .flat_map(|f| f.profile.windows())
+        .collect();
+    w.sort_by(|a, b| a.0.total_cmp(&b.0));
+    w
 }
 
 /// Writes the CSV, the summary and (unless `figures` is false) the run's figures into `dir`.
@@ -155,8 +252,15 @@ pub fn write_report(
         written.files.push(p);
         let p = dir.join("poses.png");
         let x0 = summary.reproduce.scenario.controller.x0;
+        let windows = force_windows(summary);
+        let snapshots = out.poses.to_vec();
+        let poses: Vec<(f64, Vec<[f64; 2]>)> =
+            crate::io::figures::pose_moments(&snapshots, &windows, summary.metrics.settle_time)
+                .into_iter()
+                .map(|i| (snapshots[i].t, snapshots[i].points.clone()))
+                .collect();
         crate::io::figures::poses_figure(
-            &out.poses,
+            &poses,
             Some(x0),
             &format!("{title}: arm poses{status}"),
             &p,

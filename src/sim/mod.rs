@@ -14,12 +14,14 @@
 //! - [`mujoco_plant`]: [`MujocoPlant`], the only plant that knows MuJoCo ids.
 //! - [`sensing`], [`actuation`], [`safety`]: one stage each.
 //! - [`stepping`]: the loop, [`simulate`].
+//! - [`snapshots`]: the arm and its forces at chosen moments, for pictures and the animation.
 
 pub mod actuation;
 pub mod mujoco_plant;
 pub mod plant;
 pub mod safety;
 pub mod sensing;
+pub mod snapshots;
 pub mod stepping;
 
 pub use actuation::Actuation;
@@ -27,6 +29,7 @@ pub use mujoco_plant::{ForceSensor, MujocoPlant};
 pub use plant::{AnalyticPlant, ForcePoint, Plant, PlantError, PointForce};
 pub use safety::Workspace;
 pub use sensing::{ForceSource, NoiseLevels, Sensing};
+pub use snapshots::{Snapshot, Snapshots, snapshot_times};
 pub use stepping::{
     Abort, AppliedForce, LoopError, LoopSetup, MAX_FORCES, Outcome, Reference, Stages, simulate,
 };

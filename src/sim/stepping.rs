@@ -15,6 +15,7 @@ use super::actuation::Actuation;
 use super::plant::{ForcePoint, Plant, PointForce};
 use super::safety::{Workspace, finite_state};
 use super::sensing::{Sensing, Truth};
+use super::snapshots::{SnapshotRecorder, Snapshots};
 use crate::control::{Controller, IdealImpedance, ImpedanceTarget, TargetFactorisation};
 use crate::forces::ForceProfile;
 use crate::model::{PlanarChain, VecN};
@@ -28,9 +29,6 @@ use crate::scenario::FilterForce;
 
 /// Largest number of forces a run may apply (kept on the stack in the loop).
 pub const MAX_FORCES: usize = 8;
-
-/// Snapshots of the arm kept for the stroboscopic picture (plus the final pose).
-pub const POSES: usize = 13;
 
 /// An external force over time: where it acts and its profile (world frame, N, on the robot).
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +69,8 @@ pub struct LoopSetup<'a, const N: usize> {
     pub reference: &'a Reference,
     /// The plant's workspace.
     pub workspace: Workspace,
+    /// When to take [`Snapshot`]s of the arm (s, sorted; see [`super::snapshot_times`]).
+    pub snapshots: &'a [f64],
 }
 
 /// Why and when a run stopped early.
@@ -100,8 +100,8 @@ impl Abort {
 /// What a run produced besides its rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
-    /// (time, world points base → joints → tip) at [`POSES`] moments and at the end.
-    pub poses: Vec<(f64, Vec<[f64; 2]>)>,
+    /// The arm at the requested moments (the first tick at or after each).
+    pub poses: Snapshots,
     /// Set if the run stopped early.
     pub abort: Option<Abort>,
     /// The log's layout.
@@ -252,17 +252,6 @@ impl ImpedanceError {
     }
 }
 
-fn pose_points<const N: usize>(chain: &PlanarChain<N>, q: &VecN<N>) -> Vec<[f64; 2]> {
-    let mut pts: Vec<[f64; 2]> = chain
-        .joint_positions(q)
-        .iter()
-        .map(|p| [p.x, p.y])
-        .collect();
-    let tip = chain.tip_position(q);
-    pts.push([tip.x, tip.y]);
-    pts
-}
-
 /// The stages a run is made of besides the plant and the controller.
 #[derive(Debug, Clone)]
 pub struct Stages<const N: usize> {
@@ -339,8 +328,7 @@ where
     let mut lag = ImpedanceError::new(reference, dtc, &layout)?;
     sink.begin(&layout, ticks + 1)?;
 
-    let pose_every = ticks.div_ceil(POSES - 1).max(1);
-    let mut poses: Vec<(f64, Vec<[f64; 2]>)> = Vec::with_capacity(POSES + 1);
+    let mut poses = SnapshotRecorder::new(setup.snapshots, N, forces.len());
     let mut values = [PointForce {
         at: ForcePoint::Tip,
         force: Vector2::zeros(),
@@ -446,11 +434,9 @@ where
         controller.record(&mut fill);
         fill.finish()?;
         lag.push(&row, sink)?;
+        poses.offer(t, dtc, geometry, &q, values);
         if k == ticks {
             break;
-        }
-        if k % pose_every == 0 {
-            poses.push((t, pose_points(geometry, &q)));
         }
 
         for s in 0..every {
@@ -476,14 +462,10 @@ where
             }
         }
     }
-    let q = plant.q();
-    if abort.is_none() && q.iter().all(|v| v.is_finite()) {
-        poses.push((ticks as f64 * dtc, pose_points(geometry, &q)));
-    }
     lag.finish(sink)?;
     sink.end()?;
     Ok(Outcome {
-        poses,
+        poses: poses.finish(),
         abort,
         layout,
     })

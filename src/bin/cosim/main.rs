@@ -146,9 +146,12 @@ enum Command {
         /// controllers.csv and controllers.png)
         #[arg(long, value_enum, value_delimiter = ',')]
         controller: Vec<ControllerArg>,
-        /// Skip the figures.
+        /// Skip the figures (and the animation).
         #[arg(long)]
         no_figures: bool,
+        /// Skip the arm animation (animation.gif).
+        #[arg(long)]
+        no_animation: bool,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -251,6 +254,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 plant: PlantKind::Mujoco,
                 controllers: Vec::new(),
                 figures: true,
+                animation: true,
             },
             false,
         ),
@@ -262,6 +266,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             plant,
             controller,
             no_figures,
+            no_animation,
             json,
         }) => run_scenario(
             scenario,
@@ -274,6 +279,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 plant: plant.into(),
                 controllers: controller.into_iter().map(Into::into).collect(),
                 figures: !no_figures,
+                animation: !no_figures && !no_animation,
             },
             json,
         ),

@@ -15,11 +15,14 @@
 //! failure never leaves a half-drawn PNG behind. Non-finite samples are skipped (they break a
 //! curve instead of poisoning its axis range); a figure with nothing finite to show is an error.
 
+mod animation;
 mod run;
 mod sweep;
 
+pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
 pub use run::{
-    controllers_figure, errors_figure, force_levels_figure, poses_figure, torques_figure,
+    controllers_figure, errors_figure, force_levels_figure, pose_moments, poses_figure,
+    torques_figure,
 };
 pub use sweep::{heatmap_figure, sweep_line_figure};
 

@@ -299,6 +299,60 @@ pub fn controllers_figure(
     })
 }
 
+/// Most poses drawn in one stroboscopic picture.
+const MAX_POSES: usize = 12;
+
+/// The moments the stroboscopic picture shows, as indices into `snapshots` (sorted by time):
+/// the start; for each force window `(on, off)`: just before it switches on, 0.1 s into it
+/// (the transient), half-way, when it switches off, 0.1 s and 1 s after; the settle time; the
+/// end. Each moment takes the first snapshot at or after it; duplicates are merged.
+pub fn pose_moments(
+    snapshots: &[crate::sim::Snapshot],
+    windows: &[(f64, f64)],
+    settle_time: Option<f64>,
+) -> Vec<usize> {
+    let Some(last) = snapshots.last() else {
+        return Vec::new();
+    };
+    let end = last.t;
+    // (time, whether the snapshot just before it is wanted rather than the first at or after).
+    let mut moments = vec![(0.0, false)];
+    for &(on, off) in windows {
+        if on > 0.0 {
+            moments.push((on, true));
+        }
+        moments.push((on + 0.1, false));
+        if off.is_finite() {
+            moments.push((0.5 * (on + off), false));
+            moments.push((off, true));
+            moments.extend([(off + 0.1, false), (off + 1.0, false)]);
+        }
+    }
+    moments.extend(settle_time.map(|t| (t, false)));
+    moments.push((end, false));
+    let mut picked: Vec<usize> = moments
+        .iter()
+        .filter(|(m, _)| m.is_finite() && *m <= end)
+        .filter_map(|&(m, before)| {
+            let i = snapshots.partition_point(|s| s.t < m - 1e-9);
+            if before {
+                i.checked_sub(1)
+            } else {
+                Some(i.min(snapshots.len() - 1))
+            }
+        })
+        .collect();
+    picked.sort_unstable();
+    picked.dedup();
+    if picked.len() > MAX_POSES {
+        let keep: Vec<usize> = (0..MAX_POSES)
+            .map(|k| picked[k * (picked.len() - 1) / (MAX_POSES - 1)])
+            .collect();
+        picked = keep;
+    }
+    picked
+}
+
 /// Light-to-dark blue ramp for pose times: early poses stay visible on white, late ones read as
 /// "on top".
 fn pose_color(f: f64) -> RGBColor {
