@@ -324,3 +324,36 @@ fn the_observer_sees_nothing_at_the_first_tick() {
         "{a:?}"
     );
 }
+
+#[test]
+fn every_metric_and_every_column_carries_its_unit() {
+    let r = resolve_edited(|v| {
+        v["duration"] = serde_json::json!(0.2);
+        v["torque_limit"] = serde_json::json!(5000);
+    });
+    let out = run(&r, PlantKind::Mujoco).unwrap();
+    let s = cosim::io::report::summarize(&r, &out, PlantKind::Mujoco).unwrap();
+    let json = serde_json::to_value(&s).unwrap();
+    let units = json["metric_units"].as_object().unwrap();
+    for (k, v) in json["metrics"].as_object().unwrap() {
+        if let Some(inner) = v.as_object() {
+            for k2 in inner.keys() {
+                assert!(
+                    units.contains_key(&format!("{k}.{k2}")),
+                    "no unit for {k}.{k2}"
+                );
+            }
+        } else {
+            assert!(units.contains_key(k), "no unit for metric {k}");
+        }
+    }
+    let names: Vec<String> = s.columns.iter().map(|c| c.name.clone()).collect();
+    assert_eq!(names, out.log.layout().column_names());
+    assert!(
+        s.columns
+            .iter()
+            .all(|c| !c.unit.is_empty() && !c.description.is_empty())
+    );
+    let x = s.columns.iter().find(|c| c.name == "x").unwrap();
+    assert_eq!(x.unit, "m");
+}

@@ -56,6 +56,10 @@ pub struct Summary {
     pub analysis: Option<crate::study::analysis::AnalysisReport>,
     /// How to run it again.
     pub reproduce: Reproduce,
+    /// The unit of every key in `metrics` (`1`: a pure number).
+    pub metric_units: std::collections::BTreeMap<&'static str, &'static str>,
+    /// Every column of `timeseries.csv`: name, unit, meaning.
+    pub columns: Vec<crate::record::ColumnDoc>,
 }
 
 fn sha256_file(path: &std::path::Path) -> String {
@@ -161,5 +165,10 @@ pub fn summarize_metrics(
             controller_params: resolved.controller_params.clone(),
             plant,
         },
+        metric_units: crate::record::metrics::METRIC_UNITS
+            .iter()
+            .copied()
+            .collect(),
+        columns: acc.columns().to_vec(),
     }
 }

@@ -89,6 +89,35 @@ pub struct Metrics {
     pub max_condition: Option<f64>,
 }
 
+/// The unit of every [`Metrics`] field, by its key in `summary.json` (`1`: a pure number).
+pub const METRIC_UNITS: &[(&str, &str)] = &[
+    ("rows", "1"),
+    ("simulated_time", "s"),
+    ("transient", "s"),
+    ("rms_e", "m"),
+    ("max_e", "m"),
+    ("max_e_after_transient", "m"),
+    ("final_e", "m"),
+    ("rms_w", "N"),
+    ("max_w_after_transient", "N"),
+    ("final_w", "N"),
+    ("max_z_after_transient", "m/s"),
+    ("steady_state.force", "N"),
+    ("steady_state.predicted_displacement", "m"),
+    ("steady_state.measured_displacement", "m"),
+    ("steady_state.relative_error", "1"),
+    ("settle_time", "s"),
+    ("settle_time_resolution", "s"),
+    ("peak_tau", "N m"),
+    ("peak_tau_applied", "N m"),
+    ("saturated_fraction", "1"),
+    ("peak_tau_x", "N"),
+    ("peak_tau_n", "N m"),
+    ("max_joint_excursion", "rad"),
+    ("final_posture_error", "rad"),
+    ("max_condition", "1"),
+];
+
 /// What the accumulator needs to know about the run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MetricsSpec {
@@ -140,6 +169,7 @@ pub struct MetricsSink {
     max_cond: f64,
     last: Vec<f64>,
     settle: SettleTracker,
+    columns: Vec<super::ColumnDoc>,
 }
 
 fn offset(layout: &Layout, c: &Channel) -> Result<usize, SinkError> {
@@ -176,6 +206,7 @@ impl MetricsSink {
             max_cond: 0.0,
             last: Vec::new(),
             settle: SettleTracker::default(),
+            columns: Vec::new(),
         }
     }
 
@@ -191,6 +222,11 @@ impl MetricsSink {
         }
         m.end()?;
         Ok(m)
+    }
+
+    /// The log's columns with units (empty before the first row is declared).
+    pub fn columns(&self) -> &[super::ColumnDoc] {
+        &self.columns
     }
 
     /// The tip position at the last row.
@@ -272,6 +308,7 @@ impl MetricsSink {
 
 impl RecordSink for MetricsSink {
     fn begin(&mut self, layout: &Layout, rows: usize) -> Result<(), SinkError> {
+        self.columns = layout.column_docs();
         let q = layout.slot(&Q)?;
         let tau = layout.slot(&TAU)?;
         let tau_applied = layout.slot(&TAU_APPLIED)?;

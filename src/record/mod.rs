@@ -34,6 +34,17 @@ pub enum Columns {
     Indexed,
 }
 
+/// One CSV column: its name, SI unit and meaning.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct ColumnDoc {
+    /// The header in `timeseries.csv`.
+    pub name: String,
+    /// SI unit (`1` for a pure number).
+    pub unit: &'static str,
+    /// What it is.
+    pub description: &'static str,
+}
+
 /// A named signal in the log.
 #[derive(Debug, Clone, Copy)]
 pub struct Channel {
@@ -197,6 +208,23 @@ impl Layout {
         self.slots
             .iter()
             .flat_map(|s| s.channel.column_names(s.width))
+            .collect()
+    }
+
+    /// Every column with its unit and what it is (for `summary.json`'s `columns`).
+    pub fn column_docs(&self) -> Vec<ColumnDoc> {
+        self.slots
+            .iter()
+            .flat_map(|s| {
+                s.channel
+                    .column_names(s.width)
+                    .into_iter()
+                    .map(move |name| ColumnDoc {
+                        name,
+                        unit: s.channel.unit,
+                        description: s.channel.doc,
+                    })
+            })
             .collect()
     }
 
