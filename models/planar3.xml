@@ -13,9 +13,12 @@
   - One torque motor per joint (gear 1, no control limits), no joint limits, no contacts.
   - Site "tip" marks the end-effector (the tip of link 3).
   - Bodies "ee" (at the tip) and "elbow" (at joint 2, on link 1) are the points external forces
-    act on: MuJoCo applies xfrc_applied at a body's centre of mass, so each carries an explicit
-    1e-6 kg inertial at its own origin. `cosim verify` folds them into their links exactly; the
-    Table I controller model ignores them (2e-6 kg against 20 kg).
+    act on: MuJoCo applies xfrc_applied at a body's centre of mass (xipos), so each carries an
+    explicit inertial at its own origin, with zero mass and zero inertia. MuJoCo 2.2 accepts
+    that for a welded body (no joint): it places xipos at the inertial's pos and adds nothing to
+    M, C q̇ or g, so this file is Table I exactly (`cosim inspect` and tests/analytic_vs_mujoco.rs
+    compare it with the Table I model to round-off). A model without a body at the tip gets one
+    of these added in memory when it is loaded for a run (src/mj/inject.rs).
   - <size nstack njmax nconmax> keeps each mjData small: 2.2's default reserves ~10 MB of
     stack and zeroes ~2 MB of constraint arrays per data (20 rows cover the dry-friction rows a
     sweep may add; the arm has no contacts).
@@ -39,7 +42,7 @@
       <inertial pos="0.8 0 0" mass="10" diaginertia="25 25 50"/>
       <geom fromto="0 0 0 1.6 0 0"/>
       <body name="elbow" pos="1.6 0 0">
-        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+        <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
       </body>
       <body name="link2" pos="1.6 0 0">
         <joint name="joint2"/>
@@ -51,7 +54,7 @@
           <geom fromto="0 0 0 0.7 0 0"/>
           <site name="tip" pos="0.7 0 0" size="0.05"/>
           <body name="ee" pos="0.7 0 0">
-            <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+            <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
           </body>
         </body>
       </body>

@@ -21,8 +21,8 @@
   - <size njmax nconmax>: the friction rows need the constraint arrays; small bounds keep each
     mjData small (the 2.2 defaults reserve room for 500 rows).
 
-  Unchanged: geometry, masses, inertias, motors, markers ("ee" at the tip, "elbow" at joint 2,
-  1e-6 kg each) and the site "tip". Conventions as planar3.xml: hinges about +z, gravity along
+  Unchanged: geometry, masses, inertias, motors, zero-mass markers ("ee" at the tip,
+  "elbow" at joint 2) and the site "tip". Conventions as planar3.xml: hinges about +z, gravity along
   -y, one torque motor per joint (gear 1), no limits, no contacts, timestep 1 ms, RK4.
 -->
 <mujoco model="planar3_friction">
@@ -44,7 +44,7 @@
       <inertial pos="0.8 0 0" mass="10" diaginertia="25 25 50"/>
       <geom fromto="0 0 0 1.6 0 0"/>
       <body name="elbow" pos="1.6 0 0">
-        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+        <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
       </body>
       <body name="link2" pos="1.6 0 0">
         <joint name="joint2"/>
@@ -56,7 +56,7 @@
           <geom fromto="0 0 0 0.7 0 0"/>
           <site name="tip" pos="0.7 0 0" size="0.05"/>
           <body name="ee" pos="0.7 0 0">
-            <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+            <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
           </body>
         </body>
       </body>

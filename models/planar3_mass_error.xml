@@ -11,10 +11,10 @@
   - Every COM is shifted +0.05 m along its link and 0.02 m off the link axis (+y of the link
     frame): lc = [0.85, 0.70, 0.40] m along, 0.02 m across, instead of [0.8, 0.65, 0.35] on the
     axis. An off-axis COM gives gravity and Coriolis terms the Table I structure lacks.
-  - Geometry, joints, motors, markers ("ee" at the tip, "elbow" at joint 2, 1e-6 kg each) and
+  - Geometry, joints, motors, zero-mass markers ("ee" at the tip, "elbow" at joint 2) and
     the site "tip" are unchanged, so kinematics, forces and the controller's tip are exact; only
     the dynamics are wrong.
-  - `cosim verify` reads these masses (plus the 1e-6 kg markers) and passes: the analytic model
+  - `cosim verify` reads these masses (the markers add nothing) and passes: the analytic model
     can represent this arm exactly; the mismatch is only against Table I.
 
   Conventions as planar3.xml: hinges about +z, gravity along -y, one torque motor per joint
@@ -39,7 +39,7 @@
       <inertial pos="0.85 0.02 0" mass="12" diaginertia="30 30 60"/>
       <geom fromto="0 0 0 1.6 0 0"/>
       <body name="elbow" pos="1.6 0 0">
-        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+        <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
       </body>
       <body name="link2" pos="1.6 0 0">
         <joint name="joint2"/>
@@ -51,7 +51,7 @@
           <geom fromto="0 0 0 0.7 0 0"/>
           <site name="tip" pos="0.7 0 0" size="0.05"/>
           <body name="ee" pos="0.7 0 0">
-            <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+            <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
           </body>
         </body>
       </body>

@@ -11,9 +11,9 @@
     of m g = 9.81 N along -y (plus 1 kg of unmodelled tip inertia in motion). NOTES.md
     "Mismatch": at rest the tip sags by m g / (Kp_ctrl Υ) ≈ 1.36 mm for the consistent set.
   - `cosim verify` folds the payload into link 3 (from_mjcf combines welded bodies exactly):
-    link 3 becomes 3.000001 kg with its COM at 0.466667 m and Izz = 50.082667 kg m² about it
+    link 3 becomes 3 kg with its COM at 0.466667 m and Izz = 50.082667 kg m² about it
     (tests/models.rs), and the analytic model of that chain matches MuJoCo to round-off.
-  - Forces and the controller's tip are unchanged: the marker bodies "ee" (1e-6 kg, COM at the
+  - Forces and the controller's tip are unchanged: the marker bodies "ee" (zero mass, COM at the
     tip; comes first, so `tip_marker_body` finds it) and "elbow" and the site "tip" are as in
     planar3.xml. The payload's COM also sits at the tip, so a force applied to either body
     through xfrc_applied acts at the same point.
@@ -40,7 +40,7 @@
       <inertial pos="0.8 0 0" mass="10" diaginertia="25 25 50"/>
       <geom fromto="0 0 0 1.6 0 0"/>
       <body name="elbow" pos="1.6 0 0">
-        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+        <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
       </body>
       <body name="link2" pos="1.6 0 0">
         <joint name="joint2"/>
@@ -52,7 +52,7 @@
           <geom fromto="0 0 0 0.7 0 0"/>
           <site name="tip" pos="0.7 0 0" size="0.05"/>
           <body name="ee" pos="0.7 0 0">
-            <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+            <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
           </body>
           <!-- The unmodelled payload: welded (no joint), 1 kg, COM at the tip. -->
           <body name="payload" pos="0.7 0 0">

@@ -14,7 +14,7 @@
     touches is the vertical plane x = 0.46 m. The y extent keeps the box clear of links 1 and 2
     near the Section IV start (link 2 crosses x = 0.46 at y ≈ 1.58 m).
   - A sphere geom of radius r = 0.01 m sits on the "ee" marker body, centred on the tip. Its
-    explicit 1e-6 kg inertial is unchanged (an explicit <inertial> overrides geom-derived mass),
+    explicit zero-mass inertial is unchanged (an explicit <inertial> overrides geom-derived mass),
     so the arm's dynamics are planar3's exactly while the contact is not active. Contact begins
     when the TIP (site "tip", the controller's x) reaches x = 0.46 - r = 0.45 m: the Section IV
     start (tip at [0.4, 2.0], link 3 along +x, q0 ≈ [1.022148, 1.609267, -2.631415]) is 5 cm
@@ -37,7 +37,7 @@
     sensor "tip_force" (3 values in sensordata). SIGN AND FRAME: MuJoCo's force sensor returns
     the force that the PARENT body (link3) exerts on the sensor's body (ee), expressed in the
     SITE frame: sensordata = R_ftᵀ f_(link3→ee), R_ft = site_xmat of "ft" (row-major 3×3).
-    ee is massless (1e-6 kg) and in static balance f_(link3→ee) + f_contact ≈ 0, so the contact
+    ee is massless (zero mass and inertia) and in static balance f_(link3→ee) + f_contact = 0, so the contact
     force ON the robot in the world frame is  f = -R_ft · sensordata  (its x, y components).
     tests/models.rs checks this against a known push: robot torque τ = g(q) + Jᵀ p pushing with
     p on the wall gives f = -p. Anything else acting on ee (an xfrc_applied push from the
@@ -77,7 +77,7 @@
       <inertial pos="0.8 0 0" mass="10" diaginertia="25 25 50"/>
       <geom fromto="0 0 0 1.6 0 0"/>
       <body name="elbow" pos="1.6 0 0">
-        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+        <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
       </body>
       <body name="link2" pos="1.6 0 0">
         <joint name="joint2"/>
@@ -89,7 +89,7 @@
           <geom fromto="0 0 0 0.7 0 0"/>
           <site name="tip" pos="0.7 0 0" size="0.05"/>
           <body name="ee" pos="0.7 0 0">
-            <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+            <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
             <!-- The contact point: the only geom of the arm that collides. -->
             <geom name="tip_sphere" class="contact" type="sphere" size="0.01" contype="1"
                   conaffinity="0" rgba="0.9 0.2 0.2 1"/>

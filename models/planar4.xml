@@ -2,7 +2,7 @@
   planar4.xml: a redundant 4-link planar arm (n = 4 joints, m = 2 task coordinates, null space
   of dimension 2), so that nothing in the harness is tuned to n = 3 or to Table I.
   Its analytic parameters are models/planar4.json (ChainParams format), which matches this file
-  exactly except for the two 1e-6 kg marker bodies.
+  exactly (the two marker bodies have zero mass).
 
   What differs from planar3.xml (SI units, radians):
   - Four links: length l = [1.2, 1.0, 0.8, 0.6] m (reach 3.6 m, as planar3),
@@ -15,8 +15,9 @@
   Same conventions as planar3.xml: every hinge turns about +z, q = 0 lays the arm along +x,
   gravity along -y, one torque motor per joint (gear 1, no control limits), no joint limits,
   contacts disabled, timestep 1 ms, RK4, site "tip" at the end of link 4, marker bodies "ee"
-  (at the tip, on link 4) and "elbow" (at joint 2, on link 1), each with an explicit 1e-6 kg
-  inertial at its origin because xfrc_applied acts at a body's centre of mass.
+  (at the tip, on link 4) and "elbow" (at joint 2, on link 1), each with an explicit inertial at
+  its origin because xfrc_applied acts at a body's centre of mass; zero mass and inertia, as in
+  planar3.xml, so they add nothing to the dynamics.
   <size nstack> keeps each mjData small.
 -->
 <mujoco model="planar4">
@@ -38,7 +39,7 @@
       <inertial pos="0.6 0 0" mass="8" diaginertia="0.01 0.96 0.96"/>
       <geom fromto="0 0 0 1.2 0 0"/>
       <body name="elbow" pos="1.2 0 0">
-        <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+        <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
       </body>
       <body name="link2" pos="1.2 0 0">
         <joint name="joint2"/>
@@ -54,7 +55,7 @@
             <geom fromto="0 0 0 0.6 0 0"/>
             <site name="tip" pos="0.6 0 0" size="0.05"/>
             <body name="ee" pos="0.6 0 0">
-              <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
+              <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
             </body>
           </body>
         </body>
