@@ -27,7 +27,8 @@ pub use crate::sim::{Abort, MAX_FORCES};
 pub enum PlantKind {
     /// MuJoCo, the physics engine.
     Mujoco,
-    /// The analytic model of the plant MJCF, integrated with RK4 at the physics step.
+    /// The analytic model of the plant MJCF, integrated at the physics step with the scheme the
+    /// model's `integrator` selects.
     Analytic,
 }
 
@@ -343,7 +344,10 @@ pub fn run_with<const N: usize, C: Controller<N>, S: RecordSink>(
             simulate(&setup, &mut p, controller, &mut stages, sink).map_err(map)
         }
         PlantKind::Analytic => {
-            let mut p = AnalyticPlant::new(geometry.clone(), &q0, &qd0, resolved.physics_dt);
+            // The scheme the plant model selects, so both plants take the same steps.
+            let scheme = crate::mjcf::analytic_scheme(resolved.model.integrator());
+            let mut p = AnalyticPlant::new(geometry.clone(), &q0, &qd0, resolved.physics_dt)
+                .with_scheme(scheme);
             simulate(&setup, &mut p, controller, &mut stages, sink).map_err(map)
         }
     }

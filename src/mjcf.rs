@@ -8,11 +8,16 @@
 //! jointless bodies attached to the world are environment (a wall, a table) and ignored.
 //! Joint damping and armature are carried over; what the analytic model cannot represent
 //! (dry friction, joint stiffness, limits) is reported in [`MjcfChain::unmodelled`].
+//! Loading a plant so that a tip force has a body to act on is [`load_with_tip_body`].
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
-use crate::mj::{JointKind, MjError, Model, ObjKind};
-use crate::model::{ChainParams, LinkParams};
+mod tip_body;
+
+pub use tip_body::{PlantModel, TIP_BODY_NAME, TipBodyError, add_tip_body, load_with_tip_body};
+
+use crate::mj::{Integrator, JointKind, MjError, Model, ObjKind};
+use crate::model::{ChainParams, LinkParams, Scheme};
 
 /// Why a model is not a planar chain the analytic model can represent.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -72,7 +77,9 @@ impl MjcfChain {
 }
 
 /// A jointless body on the last link whose centre of mass is the tip (planar3's `ee`): forces
-/// applied to it through `xfrc_applied` act exactly at the end-effector.
+/// applied to it through `xfrc_applied` act exactly at the end-effector. Its mass does not
+/// matter (the shipped markers have none; a payload at the tip qualifies too): only where its
+/// centre of mass is.
 pub fn tip_marker_body(model: &Model, chain: &MjcfChain) -> Option<usize> {
     let n = chain.params.n();
     let tip = chain.params.links[n - 1].next;
@@ -83,6 +90,16 @@ pub fn tip_marker_body(model: &Model, chain: &MjcfChain) -> Option<usize> {
             && matches!(chain.body_com[b], Some((l, p)) if l == n - 1
                 && (p[0] - tip[0]).abs() < 1e-12 && (p[1] - tip[1]).abs() < 1e-12)
     })
+}
+
+/// The analytic integration scheme that takes the same steps as MuJoCo's `integrator` (see
+/// [`crate::model::integrate`]): the analytic plant and `verify` use the one the model selects.
+pub fn analytic_scheme(integrator: Integrator) -> Scheme {
+    match integrator {
+        Integrator::Euler => Scheme::SemiImplicitEuler,
+        Integrator::Rk4 => Scheme::Rk4,
+        Integrator::Implicit => Scheme::ImplicitVelocity,
+    }
 }
 
 /// Rotation about z of a unit quaternion (w, x, y, z), or `None` if it tilts the z axis.

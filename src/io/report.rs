@@ -150,7 +150,11 @@ pub fn summarize_metrics(
             mujoco_version: crate::mj::version_string(),
             integrator: match plant {
                 PlantKind::Mujoco => resolved.model.integrator().label(),
-                PlantKind::Analytic => "RK4 (analytic)",
+                PlantKind::Analytic => match resolved.model.integrator() {
+                    crate::mj::Integrator::Euler => "Euler (analytic)",
+                    crate::mj::Integrator::Rk4 => "RK4 (analytic)",
+                    crate::mj::Integrator::Implicit => "implicit (analytic)",
+                },
             },
             physics_dt: resolved.physics_dt,
             control_period: dtc,

@@ -182,6 +182,49 @@ fn load_hint(text: &str) -> Option<&'static str> {
     }
 }
 
+/// Compiles `xml` through MuJoCo's virtual file system, handing the loader `name` (whose
+/// directory, if any, is where MuJoCo looks for included and asset files on disk).
+fn load_vfs(xml: &str, name: &str, source_name: &str) -> Result<Model, MjError> {
+    let load_err = |message: String| MjError::Load {
+        source_name: source_name.to_string(),
+        message,
+    };
+    let size = c_int::try_from(xml.len())
+        .map_err(|_| load_err("document larger than 2 GiB".to_string()))?;
+    let cname =
+        CString::new(name).map_err(|_| load_err("the name contains a NUL byte".to_string()))?;
+    // mjVFS is ~2 MB: keep it on the heap.
+    let mut vfs: Box<std::mem::MaybeUninit<sys::mjVFS>> = Box::new_uninit();
+    // SAFETY: `mj_defaultVFS` fully initialises the struct it is given.
+    unsafe { sys::mj_defaultVFS(vfs.as_mut_ptr()) };
+    // SAFETY: initialised just above.
+    let mut vfs: Box<sys::mjVFS> = unsafe { vfs.assume_init() };
+    // SAFETY: `vfs` is an initialised VFS and `cname` is NUL-terminated.
+    let rc = unsafe { sys::mj_makeEmptyFileVFS(&mut *vfs, cname.as_ptr(), size) };
+    if rc != 0 {
+        // SAFETY: the VFS is initialised; deleting frees whatever it allocated.
+        unsafe { sys::mj_deleteVFS(&mut *vfs) };
+        return Err(load_err(format!(
+            "MuJoCo's VFS refused the file (code {rc})"
+        )));
+    }
+    // SAFETY: `mj_findFileVFS` only reads the initialised VFS.
+    let idx = unsafe { sys::mj_findFileVFS(&*vfs, cname.as_ptr()) };
+    let result = if idx < 0 {
+        Err(load_err("MuJoCo's VFS lost the file".to_string()))
+    } else {
+        let dst = vfs.filedata[idx as usize] as *mut u8;
+        // SAFETY: `mj_makeEmptyFileVFS` allocated `size` = `xml.len()` bytes at `dst`, and
+        // the regions cannot overlap (one is ours, one is MuJoCo's fresh allocation).
+        unsafe { std::ptr::copy_nonoverlapping(xml.as_ptr(), dst, xml.len()) };
+        load(&cname, &*vfs, source_name)
+    };
+    // SAFETY: frees the buffers allocated by `mj_makeEmptyFileVFS`; the model does not keep
+    // references into the VFS after loading.
+    unsafe { sys::mj_deleteVFS(&mut *vfs) };
+    result
+}
+
 impl Model {
     /// Loads and compiles an MJCF file.
     ///
@@ -219,44 +262,31 @@ impl Model {
     /// # Errors
     /// As [`Model::from_xml`].
     pub fn from_xml_str(xml: &str) -> Result<Model, MjError> {
-        const NAME: &str = "model.xml";
-        let load_err = |message: String| MjError::Load {
-            source_name: "<in-memory MJCF>".to_string(),
-            message,
-        };
-        let size = c_int::try_from(xml.len())
-            .map_err(|_| load_err("document larger than 2 GiB".to_string()))?;
-        let cname = CString::new(NAME).expect("constant has no NUL");
-        // mjVFS is ~2 MB: keep it on the heap.
-        let mut vfs: Box<std::mem::MaybeUninit<sys::mjVFS>> = Box::new_uninit();
-        // SAFETY: `mj_defaultVFS` fully initialises the struct it is given.
-        unsafe { sys::mj_defaultVFS(vfs.as_mut_ptr()) };
-        // SAFETY: initialised just above.
-        let mut vfs: Box<sys::mjVFS> = unsafe { vfs.assume_init() };
-        // SAFETY: `vfs` is an initialised VFS and `cname` is NUL-terminated.
-        let rc = unsafe { sys::mj_makeEmptyFileVFS(&mut *vfs, cname.as_ptr(), size) };
-        if rc != 0 {
-            // SAFETY: the VFS is initialised; deleting frees whatever it allocated.
-            unsafe { sys::mj_deleteVFS(&mut *vfs) };
-            return Err(load_err(format!(
-                "MuJoCo's VFS refused the file (code {rc})"
-            )));
-        }
-        // SAFETY: `mj_findFileVFS` only reads the initialised VFS.
-        let idx = unsafe { sys::mj_findFileVFS(&*vfs, cname.as_ptr()) };
-        let result = if idx < 0 {
-            Err(load_err("MuJoCo's VFS lost the file".to_string()))
-        } else {
-            let dst = vfs.filedata[idx as usize] as *mut u8;
-            // SAFETY: `mj_makeEmptyFileVFS` allocated `size` = `xml.len()` bytes at `dst`, and
-            // the regions cannot overlap (one is ours, one is MuJoCo's fresh allocation).
-            unsafe { std::ptr::copy_nonoverlapping(xml.as_ptr(), dst, xml.len()) };
-            load(&cname, &*vfs, "<in-memory MJCF>")
-        };
-        // SAFETY: frees the buffers allocated by `mj_makeEmptyFileVFS`; the model does not keep
-        // references into the VFS after loading.
-        unsafe { sys::mj_deleteVFS(&mut *vfs) };
-        result
+        load_vfs(xml, "model.xml", "<in-memory MJCF>")
+    }
+
+    /// Compiles an MJCF document held in memory as if it were the file `path`: MuJoCo resolves
+    /// `<include file>`, mesh and texture paths relative to `path`'s directory, on disk, as it
+    /// would for the file itself. Used to compile an edited copy of a user's file (see
+    /// [`crate::mjcf::load_with_tip_body`]) without writing anything next to it.
+    ///
+    /// The document is served from MuJoCo's virtual file system, which matches files by their
+    /// name without the directory (2.2.2 strips paths on both insert and lookup); it is stored
+    /// under `<file name>.cosim-in-memory.xml`, so no included file can be mistaken for it.
+    ///
+    /// # Errors
+    /// As [`Model::from_xml`]; `path` names the model in messages.
+    pub fn from_xml_str_as(xml: &str, path: &Path) -> Result<Model, MjError> {
+        let shown = path.display().to_string();
+        let file = path
+            .file_name()
+            .map_or_else(|| "model".into(), |f| f.to_string_lossy().into_owned());
+        let vfs_path = path.with_file_name(format!("{file}.cosim-in-memory.xml"));
+        let vfs_name = vfs_path.to_str().ok_or_else(|| MjError::Load {
+            source_name: shown.clone(),
+            message: "the path is not valid UTF-8".to_string(),
+        })?;
+        load_vfs(xml, vfs_name, &shown)
     }
 
     pub(super) fn raw(&self) -> *const sys::mjModel {

@@ -5,7 +5,8 @@
 //! - [`chain`]: kinematics (x, J, J̇ of the tip and of any point on a link) and the terms of the
 //!   dynamics (7), `M(q) q̈ + C(q, q̇) q̇ + g(q) + b∘q̇ = τ + Jᵀ f`, with `f` the force applied ON
 //!   the robot at the tip and C in Christoffel form so that `Ṁ − 2C` is skew-symmetric.
-//! - [`integrate`]: an RK4 forward simulation of the same model, for checks against MuJoCo.
+//! - [`integrate`]: forward simulation of the same model with the schemes MuJoCo offers (RK4,
+//!   semi-implicit Euler, implicit), for the analytic plant and checks against MuJoCo.
 //! - [`ik`]: inverse kinematics of the tip with fixed distal angles and an elbow branch.
 //! - [`spd`]: a fixed-size Cholesky factorisation for M and the controller's small SPD matrices.
 //!
@@ -20,6 +21,6 @@ pub mod spd;
 
 pub use chain::{Dynamics, Kinematics, Mat2N, MatN, PlanarChain, VecN};
 pub use ik::{Elbow, IkError, inverse_kinematics};
-pub use integrate::{State, rk4_step};
+pub use integrate::{Scheme, State, rk4_step, step};
 pub use params::{ChainParams, LinkParams, ParamError};
 pub use spd::SpdFactor;

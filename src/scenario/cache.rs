@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use super::Scenario;
 use crate::mj::{MjError, Model, ObjKind};
-use crate::mjcf::{MjcfChain, MjcfError, from_mjcf};
+use crate::mjcf::{MjcfChain, MjcfError, TipBodyError, from_mjcf, load_with_tip_body};
 
 /// Why the plant could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -21,6 +21,10 @@ pub(super) enum LoadError {
     /// The model is not a planar chain the adapter can read.
     #[error(transparent)]
     Chain(MjcfError),
+    /// The model has no body at the tip and one could not be added (see
+    /// [`crate::mjcf::load_with_tip_body`]).
+    #[error(transparent)]
+    TipBody(TipBodyError),
 }
 
 /// Plant models shared between the cases of a sweep, keyed by everything that changes a model
@@ -76,7 +80,14 @@ impl Scenario {
         if let Some(hit) = cache.and_then(|c| c.get(&key)) {
             return Ok(hit);
         }
-        let mut model = Model::from_xml(model_path).map_err(LoadError::Model)?;
+        // A model without a body at the tip gets a zero-mass one, so that the tip force takes
+        // MuJoCo's `xfrc_applied` path (re-evaluated at every RK4 stage) whatever the file.
+        let mut model = load_with_tip_body(model_path, &self.plant.tip_site)
+            .map_err(|e| match e {
+                TipBodyError::Mj(e) => LoadError::Model(e),
+                e => LoadError::TipBody(e),
+            })?
+            .model;
         if let Some(dt) = self.physics_dt {
             model.set_timestep(dt);
         }

@@ -26,16 +26,12 @@ pub struct MujocoPlant<'m, const N: usize> {
     dofs: [usize; N],
     /// (actuator, 1 / gear) per joint.
     actuators: [(usize, f64); N],
-    tip_site: usize,
-    tip_body: usize,
     /// The jointless body whose centre of mass is the tip, if the model has one.
     tip_marker: Option<usize>,
     /// (link, point in the link frame, body) for every arm body: forces at a body's centre of
     /// mass go to `xfrc_applied`, which MuJoCo applies there.
     coms: Vec<(usize, [f64; 2], usize)>,
     sensor: Option<ForceSensor>,
-    /// `qfrc_applied` holds forces this plant applied with `mj_applyFT`.
-    qfrc_written: bool,
 }
 
 impl<'m, const N: usize> MujocoPlant<'m, N> {
@@ -73,12 +69,9 @@ impl<'m, const N: usize> MujocoPlant<'m, N> {
             qpos_adr,
             dofs,
             actuators,
-            tip_site: chain.tip_site,
-            tip_body: model.site_bodyid()[chain.tip_site] as usize,
             tip_marker: tip_marker_body(model, chain),
             coms,
             sensor: None,
-            qfrc_written: false,
         })
     }
 
@@ -131,48 +124,26 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
     }
 
     fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {
-        // xfrc_applied and qfrc_applied persist across steps; this plant owns both, so clear
-        // every body it may have written and the generalized force.
+        // xfrc_applied persists across steps; this plant owns it, so clear every body it may
+        // have written. Every force goes through xfrc_applied, which MuJoCo applies at the
+        // body's centre of mass at every RK4 stage, as the analytic plant does; a tip force
+        // therefore needs a body at the tip, which `mjcf::load_with_tip_body` (the scenario's
+        // loader) adds when the file has none. There is no second path through mj_applyFT:
+        // it would hold the generalized force of q_k over the step, a different discretisation
+        // (issue 10).
         for &(_, _, b) in &self.coms {
             self.data.xfrc_applied_mut()[b] = [0.0; 6];
         }
         if let Some(b) = self.tip_marker {
             self.data.xfrc_applied_mut()[b] = [0.0; 6];
         }
-        let mut needs_ft = false;
         for f in forces {
-            match self.body_at(&f.at) {
-                Some(b) => {
-                    let row = &mut self.data.xfrc_applied_mut()[b];
-                    row[0] += f.force.x;
-                    row[1] += f.force.y;
-                }
-                None => needs_ft = true,
-            }
-        }
-        if needs_ft || self.qfrc_written {
-            self.data
-                .qfrc_applied_mut()
-                .iter_mut()
-                .for_each(|x| *x = 0.0);
-            self.qfrc_written = needs_ft;
-        }
-        if needs_ft {
-            // No marker body at the tip: apply the force at the tip site as a generalized force,
-            // which needs the tip's position at the current state (after mj_step the derived quantities
-            // describe the state before the step). Held constant over the step.
-            self.data.kinematics()?;
-            for f in forces {
-                if self.body_at(&f.at).is_some() {
-                    continue;
-                }
-                let ForcePoint::Tip = f.at else {
-                    return Err(PlantError::NoBodyAt { at: f.at });
-                };
-                let (body, p) = (self.tip_body, self.data.site_xpos()[self.tip_site]);
-                self.data
-                    .apply_ft(body, p, [f.force.x, f.force.y, 0.0], [0.0; 3])?;
-            }
+            let b = self
+                .body_at(&f.at)
+                .ok_or(PlantError::NoBodyAt { at: f.at })?;
+            let row = &mut self.data.xfrc_applied_mut()[b];
+            row[0] += f.force.x;
+            row[1] += f.force.y;
         }
         Ok(())
     }

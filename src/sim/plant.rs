@@ -5,7 +5,7 @@
 use nalgebra::Vector2;
 
 use crate::mj::MjError;
-use crate::model::{PlanarChain, State, VecN, rk4_step};
+use crate::model::{PlanarChain, Scheme, State, VecN, step};
 
 /// Where on the arm a force acts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,8 +42,11 @@ pub enum PlantError {
     #[error("analytic plant: the mass matrix is not positive definite (non-finite state)")]
     Analytic,
     /// The plant cannot apply a force at this point (MuJoCo: no body has its centre of mass
-    /// there, and only the tip has a site to apply a force at).
-    #[error("the plant cannot apply a force at {at:?}: no body has its centre of mass there")]
+    /// there; a scenario's forces always name a body or the tip, and the scenario loader adds
+    /// a body at the tip when the model has none, see `mjcf::load_with_tip_body`).
+    #[error(
+        "the plant cannot apply a force at {at:?}: no body has its centre of mass there (load the model with mjcf::load_with_tip_body to get one at the tip)"
+    )]
     NoBodyAt {
         /// The point.
         at: ForcePoint,
@@ -81,30 +84,51 @@ pub trait Plant<const N: usize> {
     fn tip_force_sensor(&mut self) -> Result<Vector2<f64>, PlantError>;
 }
 
-/// The analytic model as the plant (RK4 at the physics step). Forces at the tip act at every
-/// RK4 stage (as MuJoCo applies `xfrc_applied`); forces elsewhere enter as a generalized force
-/// frozen over the step. It lacks whatever the analytic model lacks (dry friction, contacts).
+/// The analytic model as the plant, integrated at the physics step with the scheme the plant
+/// MJCF selects (RK4, MuJoCo's semi-implicit Euler or its implicit Euler; see
+/// [`crate::model::integrate`]). Every external force acts at its point wherever each stage of
+/// the scheme puts it (as MuJoCo applies `xfrc_applied` at the body's centre of mass at every
+/// RK4 stage). It lacks whatever the analytic model lacks (dry friction, contacts).
 #[derive(Debug, Clone)]
 pub struct AnalyticPlant<const N: usize> {
     chain: PlanarChain<N>,
+    scheme: Scheme,
     state: State<N>,
     tau: VecN<N>,
-    tau_ext: VecN<N>,
     f_tip: Vector2<f64>,
+    /// Forces on points of links: (link, point in its frame, world force). Capacity reserved
+    /// up front, so `set_forces` does not allocate per tick.
+    link_forces: Vec<(usize, Vector2<f64>, Vector2<f64>)>,
     dt: f64,
 }
 
+/// Forces [`AnalyticPlant`] holds without allocating (the loop applies at most
+/// `crate::sim::MAX_FORCES`; more only cost an allocation).
+const RESERVED_FORCES: usize = 8;
+
 impl<const N: usize> AnalyticPlant<N> {
-    /// The analytic plant in state (q, q̇) with physics step `dt` (s).
+    /// The analytic plant in state (q, q̇) with physics step `dt` (s), integrated with RK4.
     pub fn new(chain: PlanarChain<N>, q: &VecN<N>, qd: &VecN<N>, dt: f64) -> Self {
         AnalyticPlant {
             chain,
+            scheme: Scheme::Rk4,
             state: State { q: *q, qd: *qd },
             tau: VecN::<N>::zeros(),
-            tau_ext: VecN::<N>::zeros(),
             f_tip: Vector2::zeros(),
+            link_forces: Vec::with_capacity(RESERVED_FORCES),
             dt,
         }
+    }
+
+    /// The same plant integrated with `scheme` (the one the plant model selects).
+    pub fn with_scheme(mut self, scheme: Scheme) -> Self {
+        self.scheme = scheme;
+        self
+    }
+
+    /// The integration scheme.
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
     }
 }
 
@@ -123,13 +147,15 @@ impl<const N: usize> Plant<N> for AnalyticPlant<N> {
 
     fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {
         self.f_tip = Vector2::zeros();
-        self.tau_ext = VecN::<N>::zeros();
+        self.link_forces.clear();
         for f in forces {
             match f.at {
                 ForcePoint::Tip => self.f_tip += f.force,
                 ForcePoint::Link { link, point } => {
-                    let j = self.chain.point_jacobian(link, point, &self.state.q);
-                    self.tau_ext += j.transpose() * f.force;
+                    if link >= N {
+                        return Err(PlantError::NoBodyAt { at: f.at });
+                    }
+                    self.link_forces.push((link, point, f.force));
                 }
             }
         }
@@ -142,8 +168,16 @@ impl<const N: usize> Plant<N> for AnalyticPlant<N> {
     }
 
     fn step(&mut self) -> Result<(), PlantError> {
-        let tau = self.tau + self.tau_ext;
-        self.state = rk4_step(&self.chain, &self.state, self.dt, &tau, &self.f_tip)
+        let (chain, f_tip, links) = (&self.chain, self.f_tip, &self.link_forces);
+        // The generalized force of every point force at the configuration of each stage.
+        let ext = |q: &VecN<N>| {
+            let mut t = chain.jacobian(q).transpose() * f_tip;
+            for &(link, point, f) in links {
+                t += chain.point_jacobian(link, point, q).transpose() * f;
+            }
+            t
+        };
+        self.state = step(chain, self.scheme, &self.state, self.dt, &self.tau, &ext)
             .ok_or(PlantError::Analytic)?;
         Ok(())
     }

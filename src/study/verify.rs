@@ -1,5 +1,12 @@
 //! `cosim verify` and `cosim inspect`: the analytic model read out of an MJCF chain against
-//! MuJoCo's own numbers on random states, plus an open-loop trajectory through both RK4s.
+//! MuJoCo's own numbers on random states, plus an open-loop trajectory through MuJoCo and the
+//! analytic model with the integrator the model selects (and RK4 as well when it selects
+//! another), each side with the same scheme ([`crate::mjcf::analytic_scheme`]).
+//!
+//! A model file without a body at the tip is checked as the harness runs it: with the zero-mass
+//! tip body [`crate::mjcf::load_with_tip_body`] adds, so the tip force takes MuJoCo's
+//! `xfrc_applied` path. A model handed to [`verify_model`] directly without one gets the tip
+//! force through `mj_applyFT` instead, held over each step on both sides.
 
 use std::path::Path;
 
@@ -9,8 +16,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::mj::{Data, Integrator, MjError, Model, ObjKind};
-use crate::mjcf::{MjcfChain, MjcfError, Unmodelled, from_mjcf};
-use crate::model::{ChainParams, PlanarChain, State, VecN, rk4_step};
+use crate::mjcf::{
+    MjcfChain, MjcfError, TipBodyError, Unmodelled, analytic_scheme, from_mjcf, load_with_tip_body,
+};
+use crate::model::{ChainParams, PlanarChain, Scheme, State, VecN, step};
 
 /// Errors of `verify` / `inspect`.
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +41,18 @@ pub enum VerifyError {
     /// Something about the request is wrong (chain size, state length, actuators).
     #[error("{0}")]
     Invalid(String),
+    /// The model has no body at the tip and one could not be added.
+    #[error(transparent)]
+    TipBody(TipBodyError),
+}
+
+impl From<TipBodyError> for VerifyError {
+    fn from(e: TipBodyError) -> Self {
+        match e {
+            TipBodyError::Mj(e) => VerifyError::Mj(e),
+            e => VerifyError::TipBody(e),
+        }
+    }
 }
 
 /// Options of `cosim verify`.
@@ -100,10 +121,17 @@ pub struct VerifyReport {
     pub model: String,
     /// MuJoCo library version.
     pub mujoco_version: String,
-    /// Integrator of the open-loop comparison.
+    /// Integrator the model selects: the one the open-loop comparison checks first.
     pub integrator: &'static str,
-    /// Integrator the model file selects.
-    pub model_integrator: &'static str,
+    /// Every integrator the open-loop comparison ran, MuJoCo and the analytic model each with
+    /// it: the model's, then RK4 if the model selects another.
+    pub integrators_checked: Vec<&'static str>,
+    /// Body the tip force acts through (`xfrc_applied` at its centre of mass); `None` when
+    /// the model has none and the force went through `mj_applyFT` (only for a model handed to
+    /// [`verify_model`] directly).
+    pub tip_force_body: Option<String>,
+    /// Name of the zero-mass body added at the tip in memory, when the file has none.
+    pub tip_body_added: Option<String>,
     /// Time step (s) of the open-loop comparison.
     pub timestep: f64,
     /// Number of joints.
@@ -130,10 +158,12 @@ pub struct VerifyReport {
 /// O(1..300) in SI units; double-precision round-off through a few dozen operations is ~1e-13.
 const ROUNDOFF_TOL: f64 = 1e-9;
 
-/// Tolerance of the 2 s open-loop joint-angle gap between MuJoCo's RK4 and the analytic RK4
-/// (both at the model time step, same zero-order-hold torques and tip force). Both integrate the
-/// same ODE with the same scheme and the same stage evaluations, so the gap is round-off
-/// amplified by the chaotic dynamics: measured 4.4e-16 rad on planar3 (`cosim verify`). 1e-9 rad
+/// Tolerance of the 2 s open-loop joint-angle gap between MuJoCo and the analytic model with the
+/// same integrator (both at the model time step, same zero-order-hold torques and tip force).
+/// Both integrate the same ODE with the same scheme and the same stage evaluations, so the gap
+/// is round-off amplified by the chaotic dynamics: measured 4.4e-16 rad on planar3 with RK4
+/// (`cosim verify`), 6.7e-16 rad on an Euler copy, 1.8e-15 rad on an Euler copy with joint
+/// damping and 1.2e-15 rad on an implicit copy (tests/plant_paths.rs). 1e-9 rad
 /// leaves six orders of magnitude for more chaotic user chains, while any genuine modelling
 /// difference (a parameter off in its 9th digit) moves q by more within 2 s.
 const TRAJECTORY_TOL: f64 = 1e-9;
@@ -172,7 +202,8 @@ impl Acc {
 }
 
 fn load_chain(path: &Path, tip_site: &str) -> Result<(Model, MjcfChain), VerifyError> {
-    let model = Model::from_xml(path)?;
+    // As a run loads it: with a zero-mass body at the tip if the file has none.
+    let model = load_with_tip_body(path, tip_site)?.model;
     let chain = from_mjcf(&model, tip_site).map_err(|error| VerifyError::Chain {
         path: path.display().to_string(),
         error,
@@ -214,7 +245,10 @@ fn dof_vec<const N: usize>(v: &[f64], chain: &MjcfChain) -> VecN<N> {
 /// # Errors
 /// A model MuJoCo refuses, a model that is not a planar chain, or a chain size outside 2..=6.
 pub fn verify(path: &Path, opts: &VerifyOptions) -> Result<VerifyReport, VerifyError> {
-    verify_model(Model::from_xml(path)?, path, opts)
+    let loaded = load_with_tip_body(path, &opts.tip_site)?;
+    let mut r = verify_model(loaded.model, path, opts)?;
+    r.tip_body_added = loaded.added_tip_body;
+    Ok(r)
 }
 
 /// [`verify`] on a model already loaded (e.g. from an XML string); `path` names it in reports.
@@ -260,9 +294,7 @@ fn verify_n<const N: usize>(
 ) -> Result<VerifyReport, VerifyError> {
     let analytic = PlanarChain::<N>::new(&chain.params)
         .map_err(|e| VerifyError::Invalid(format!("{}: {e}", path.display())))?;
-    let model_integrator = model.integrator().label();
-    model.set_integrator(Integrator::Rk4);
-    let model = model;
+    let model_integrator = model.integrator();
     let nv = model.nv();
     if nv != N {
         return Err(VerifyError::Invalid(format!(
@@ -346,7 +378,7 @@ fn verify_n<const N: usize>(
         acc_inv.add(inv.as_slice(), inv_mj.as_slice());
     }
 
-    let (traj_q, traj_x) = open_loop::<N>(&model, &chain, &analytic, ee_body, opts.duration)?;
+    drop(d);
     let mut checks = vec![
         acc_m.check("mass matrix M(q)", ROUNDOFF_TOL, "kg m²"),
         acc_cqd.check("Coriolis C(q,q̇) q̇", ROUNDOFF_TOL, "N m"),
@@ -357,16 +389,28 @@ fn verify_n<const N: usize>(
         acc_jtf.check("Jᵀ f (tip force)", ROUNDOFF_TOL, "N m"),
         acc_inv.check("inverse dynamics τ(q,q̇,q̈)", ROUNDOFF_TOL, "N m"),
     ];
-    checks.push(traj_q.check(
-        &format!("open-loop q(t), {} s RK4", opts.duration),
-        TRAJECTORY_TOL,
-        "rad",
-    ));
-    checks.push(traj_x.check(
-        &format!("open-loop tip x(t), {} s RK4", opts.duration),
-        TRAJECTORY_TOL,
-        "m",
-    ));
+    // The model's own integrator first (what a run uses), RK4 as well if it selects another.
+    let mut integrators = vec![model_integrator];
+    if model_integrator != Integrator::Rk4 {
+        integrators.push(Integrator::Rk4);
+    }
+    for &i in &integrators {
+        model.set_integrator(i);
+        let scheme = analytic_scheme(i);
+        let (traj_q, traj_x) =
+            open_loop::<N>(&model, &chain, &analytic, ee_body, opts.duration, scheme)?;
+        checks.push(traj_q.check(
+            &format!("open-loop q(t), {} s {}", opts.duration, i.label()),
+            TRAJECTORY_TOL,
+            "rad",
+        ));
+        checks.push(traj_x.check(
+            &format!("open-loop tip x(t), {} s {}", opts.duration, i.label()),
+            TRAJECTORY_TOL,
+            "m",
+        ));
+    }
+    model.set_integrator(model_integrator);
     let (controller_model, param_diff) = match &opts.controller_params {
         Some((name, p)) => (Some(name.clone()), param_diff(p, &chain, &model)),
         None => (None, Vec::new()),
@@ -375,8 +419,10 @@ fn verify_n<const N: usize>(
     Ok(VerifyReport {
         model: path.display().to_string(),
         mujoco_version: crate::mj::version_string(),
-        integrator: Integrator::Rk4.label(),
-        model_integrator,
+        integrator: model_integrator.label(),
+        integrators_checked: integrators.iter().map(|i| i.label()).collect(),
+        tip_force_body: ee_body.and_then(|b| model.name(ObjKind::Body, b)),
+        tip_body_added: None,
         timestep: model.timestep(),
         joints: N,
         states: opts.states,
@@ -408,6 +454,7 @@ fn open_loop<const N: usize>(
     analytic: &PlanarChain<N>,
     ee_body: Option<usize>,
     duration: f64,
+    scheme: Scheme,
 ) -> Result<(Acc, Acc), VerifyError> {
     let mut d = Data::new(model)?;
     let dt = model.timestep();
@@ -440,13 +487,17 @@ fn open_loop<const N: usize>(
             }
         }
         d.step()?;
-        let (tau_a, f_a) = match ee_body {
-            Some(_) => (tau, f),
-            None => (tau + tau_extra, Vector2::zeros()),
+        // With a tip body MuJoCo applies the force where each stage puts the tip; with
+        // mj_applyFT the generalized force of q_k is held over the step.
+        let tip = |q: &VecN<N>| analytic.jacobian(q).transpose() * f;
+        let held = |_: &VecN<N>| tau_extra;
+        let ext: &dyn Fn(&VecN<N>) -> VecN<N> = match ee_body {
+            Some(_) => &tip,
+            None => &held,
         };
-        s = rk4_step(analytic, &s, dt, &tau_a, &f_a).ok_or_else(|| {
+        s = step(analytic, scheme, &s, dt, &tau, ext).ok_or_else(|| {
             VerifyError::Invalid(format!(
-                "analytic RK4 failed at t = {t:.3} s (mass matrix not positive definite)"
+                "analytic {scheme:?} step failed at t = {t:.3} s (mass matrix not positive definite)"
             ))
         })?;
         let q_mj =

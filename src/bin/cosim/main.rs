@@ -428,16 +428,21 @@ fn run_verify(opts: VerifyOptions, model: PathBuf, json: bool) -> Result<ExitCod
 
 fn print_verify(r: &VerifyReport) {
     outln!(
-        "verify {} — MuJoCo {}, {} joints, {} random states (seed {}); trajectory: {} at dt = {} s for {} s (model file selects {})",
+        "verify {} — MuJoCo {}, {} joints, {} random states (seed {}); trajectory: {} at dt = {} s for {} s (the model selects {}){}",
         r.model,
         r.mujoco_version,
         r.joints,
         r.states,
         r.seed,
-        r.integrator,
+        r.integrators_checked.join(" and "),
         r.timestep,
         r.trajectory_duration,
-        r.model_integrator
+        r.integrator,
+        match &r.tip_body_added {
+            Some(b) =>
+                format!("; tip force through zero-mass body '{b}' added at the tip in memory"),
+            None => String::new(),
+        }
     );
     outln!(
         "{:<34} {:>12} {:>12} {:>10}  {:<6} result",
