@@ -37,14 +37,14 @@
     sensor "tip_force" (3 values in sensordata). SIGN AND FRAME: MuJoCo's force sensor returns
     the force that the PARENT body (link3) exerts on the sensor's body (ee), expressed in the
     SITE frame: sensordata = R_ftᵀ f_(link3→ee), R_ft = site_xmat of "ft" (row-major 3×3).
-    ee is massless (zero mass and inertia) and in static balance f_(link3→ee) + f_contact = 0, so the contact
+    ee is massless (zero mass and inertia), so f_(link3→ee) + f_contact = 0 exactly and the contact
     force ON the robot in the world frame is  f = -R_ft · sensordata  (its x, y components).
     tests/models.rs checks this against a known push: robot torque τ = g(q) + Jᵀ p pushing with
     p on the wall gives f = -p. Anything else acting on ee (an xfrc_applied push from the
     harness) is included in the reading, as with a real wrist force/torque sensor.
     Measured (tests/models.rs, pushes of 20-32 N with link 3 at -0.03 and 0.6 rad): -R_ft ·
-    sensordata equals the contact force that balances the rigid-body dynamics to 5e-7
-    (relative), and the commanded push to 3e-6 (normal push) / 0.25 % (with a tangential part).
+    sensordata equals the contact force that balances the rigid-body dynamics to 1e-15
+    (relative; ee is massless), and the commanded push to 3e-6 (normal push) / 0.25 % (with a tangential part).
   - The contact acts on the sphere's surface, r = 1 cm beyond the tip along the wall normal,
     not at the tip: a tangential force f_t has a moment r f_t about the tip that a tip-force
     controller does not see (the sensor reports force only). With condim 3 there is no rolling

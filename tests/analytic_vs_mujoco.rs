@@ -95,23 +95,9 @@ fn from_mjcf_reads_table1_from_planar3() {
     let c = from_mjcf(&m, "tip").unwrap();
     let t1 = ChainParams::table1();
     assert_eq!(c.joints, ["joint1", "joint2", "joint3"]);
-    for (a, b) in c.params.links.iter().zip(&t1.links) {
-        assert_eq!(a.next, b.next);
-        // The 1e-6 kg marker bodies (elbow on link 1, ee on link 3) are folded in exactly.
-        assert!(
-            (a.mass - b.mass).abs() <= 1e-6 + 1e-15,
-            "{} vs {}",
-            a.mass,
-            b.mass
-        );
-        assert!(
-            (a.inertia - b.inertia).abs() < 2e-6,
-            "{} vs {}",
-            a.inertia,
-            b.inertia
-        );
-        assert!((a.com[0] - b.com[0]).abs() < 1e-6 && a.com[1] == 0.0);
-    }
+    // The marker bodies (elbow on link 1, ee on link 3) have zero mass: folding them in adds
+    // nothing, so the parameters are Table I bit for bit.
+    assert_eq!(c.params.links, t1.links);
     assert_eq!(c.params.gravity, [0.0, -9.81]);
     assert!(c.unmodelled.is_empty());
 }

@@ -54,8 +54,8 @@ fn impedance_baselines_settle_at_the_targets_displacement() {
         let moved = last_tip(&out) - Vector2::from(r.scenario.controller.x0);
         let rel = (moved - target_displacement()).norm() / target_displacement().norm();
         println!("{}: relative error {rel:.3e}", kind.name());
-        // The bar is 1 %. Measured: osc 2.2e-9 (the 2e-6 kg of marker bodies the Table I
-        // model lacks), jt 1.8e-5 (the residue of its ringing after 60 s).
+        // The bar is 1 %. Measured: osc 1.4e-11 (the settle after 60 s; the plant is
+        // Table I exactly, its markers have zero mass), jt 1.8e-5 (the residue of its ringing).
         assert!(rel < 1e-2, "{kind:?}: {rel}");
     }
 }
@@ -93,8 +93,8 @@ fn an_unmeasured_payload_sags_each_law_by_its_prediction() {
     let predicted = (Matrix2::identity() * 0.1 / 200.0) * lambda_inv * d;
     let sag = last_tip(&osc) - x0 - target_displacement();
     println!("osc-impedance sag {sag:?} m, predicted {predicted:?}");
-    // The prediction is 0.19 mm; measured agreement 2e-10 m (the marker bodies and the settle
-    // after 12 s), so 1 % of the prediction is a bar that could fail.
+    // The prediction is 0.19 mm; measured agreement 2.8e-11 m (the settle after 12 s), so 1 %
+    // of the prediction is a bar that could fail.
     assert!(
         (sag - predicted).norm() < 1e-2 * predicted.norm(),
         "{sag} vs {predicted}"
@@ -116,7 +116,8 @@ fn pd_gravity_settles_where_its_joint_stiffness_balances_the_force() {
         "pd-gravity equilibrium residual {:.3e} N m",
         residual.norm()
     );
-    // The plant's 2e-6 kg of marker bodies leave ≤ 7e-5 N m of uncompensated gravity.
+    // Measured 1.4e-6 N m: the PD loop's settle (the plant's markers have zero mass, so no
+    // gravity is left uncompensated; with the former 1e-6 kg markers up to 7e-5 N m was).
     assert!(residual.norm() < 1e-4, "{residual}");
     // Not an impedance: the tip does not move by Gd⁻¹ f.
     let moved = last_tip(&out) - Vector2::from(r.scenario.controller.x0);
@@ -180,8 +181,8 @@ fn an_elbow_push_moves_the_tip_as_each_law_predicts_while_the_null_space_yields(
             kind.name(),
             (q - q0).amax()
         );
-        // Measured agreement: jt 3.7e-5 m of 0.116 m, osc 2.6e-10 m of 0.39 mm (the ringing left
-        // after 60 s, the marker bodies); 1 % of the prediction is a bar either could fail.
+        // Measured agreement: jt 3.7e-5 m of 0.116 m, osc 8e-16 m of 0.39 mm (the ringing left
+        // after 60 s); 1 % of the prediction is a bar either could fail.
         assert!(
             (moved - predicted).norm() < 1e-2 * predicted.norm(),
             "{kind:?}: {moved} vs {predicted}"

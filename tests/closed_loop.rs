@@ -116,8 +116,9 @@ fn steady_state_displacement_equals_gd_inverse_f_at_every_force_level() {
         println!(
             "{label:?}: measured {measured:?} vs Gd⁻¹f {predicted:?}: relative error {rel:.2e}"
         );
-        // Issue bar: 1 %. Measured ~1.6e-8: the matched model leaves only the 2e-6 kg marker
-        // bodies of planar3.xml unmodelled.
+        // Issue bar: 1 %. Measured 1.0e-11 to 1.8e-10: the matched model is the plant exactly
+        // (planar3's markers have zero mass; 1.6e-8 when they weighed 1e-6 kg); what is left
+        // is the transient at 12 s.
         assert!(rel < 0.01, "{rel}");
     }
 }
@@ -163,8 +164,8 @@ fn mujoco_and_analytic_plants_agree() {
         .fold(0.0, f64::max);
     println!("max tip gap MuJoCo vs analytic plant over 12 s: {gap:.3e} m");
     // Both are RK4 at 1 ms of the same chain under the same ZOH torques, so they differ by
-    // round-off grown through the closed loop: measured 1.0e-15 m. 1e-9 m would still flag any
-    // modelling difference (the 2e-6 kg markers are in both).
+    // round-off grown through the closed loop: measured 1.1e-15 m. 1e-9 m would still flag any
+    // modelling difference. (tests/plant_paths.rs does the same with Euler and without markers.)
     assert!(gap < 1e-9, "{gap}");
 }
 

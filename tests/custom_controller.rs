@@ -62,10 +62,10 @@ fn the_custom_controller_example_runs_and_settles_where_its_closed_loop_says() {
     let q = VecN::<3>::from_fn(|i, _| last[col(&format!("q{}", i + 1))].parse().unwrap());
 
     // Equilibrium of the PD loop with exact gravity compensation: Kp (q* − q) = τe = −Jᵀ(q) f,
-    // f the final tip force, Kp = 2000 N m/rad as in the example. The plant's 2e-6 kg of marker
-    // bodies are not in the Table I model: their uncompensated gravity torque is at most
-    // 2e-6 kg · 9.81 · 3.6 m = 7e-5 N m (measured residual 1.5e-5 N m). With Kd = 1500 the
-    // slowest mode decays as e^{-t / 0.75 s}: e^-16 after the 12 s run.
+    // f the final tip force, Kp = 2000 N m/rad as in the example. The plant is Table I exactly
+    // (its marker bodies have zero mass), so what is left is the settle: measured residual
+    // 1.4e-6 N m. With Kd = 1500 the slowest mode decays as e^{-t / 0.75 s}: e^-16 after the
+    // 12 s run.
     let j = table1().kinematics(&q, &VecN::zeros()).jacobian;
     let q_star = VecN::<3>::from(SECTION_IV_Q0);
     // The scenario's q0 is the IK of x0, which the fixture's Section IV start rounds to 1e-6 rad.

@@ -53,11 +53,12 @@ fn assert_all_pass(r: &VerifyReport) {
     assert!(r.pass);
 }
 
-/// Tolerance on parameters read back through the 1e-6 kg marker bodies: folding a 1e-6 kg
-/// marker into a link moves its mass by 1e-6 kg, its COM by 1e-6 · (l − lc) / m < 1e-7 m and
-/// its Izz by ≈ 1e-6 · (l − lc)² < 1e-6 kg m² for these links; 2e-6 (relative to
-/// max(1, |value|)) bounds all of them and is far below any parameter a model changes on purpose.
-const MARKER_TOL: f64 = 2e-6;
+/// Tolerance on parameters read back from the MJCF (relative to max(1, |value|)). The marker
+/// bodies have zero mass and fold in as nothing, so only the round-off of combining welded
+/// bodies (COM = Σ m c / Σ m, parallel-axis Izz) is left: measured up to 1.4e-16 over
+/// these models. (With the former 1e-6 kg markers this had to be 2e-6.) 1e-12 is far below any
+/// parameter a model changes on purpose.
+const READ_TOL: f64 = 1e-12;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * b.abs().max(1.0)
@@ -65,6 +66,23 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 fn assert_params_close(got: &ChainParams, want: &ChainParams, what: &str) {
     assert_eq!(got.links.len(), want.links.len(), "{what}: link count");
+    let worst = got
+        .links
+        .iter()
+        .zip(&want.links)
+        .flat_map(|(g, w)| {
+            [
+                (g.mass, w.mass),
+                (g.inertia, w.inertia),
+                (g.com[0], w.com[0]),
+                (g.com[1], w.com[1]),
+                (g.next[0], w.next[0]),
+                (g.next[1], w.next[1]),
+            ]
+        })
+        .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+        .fold(0.0, f64::max);
+    println!("{what}: parameters read back within {worst:.1e} (relative)");
     assert_eq!(got.gravity, want.gravity, "{what}: gravity");
     for k in 0..2 {
         assert!(close(got.base[k], want.base[k], 1e-12), "{what}: base");
@@ -83,7 +101,7 @@ fn assert_params_close(got: &ChainParams, want: &ChainParams, what: &str) {
         ];
         for (name, a, b) in fields {
             assert!(
-                close(a, b, MARKER_TOL),
+                close(a, b, READ_TOL),
                 "{what}: links[{i}].{name} = {a}, expected {b}"
             );
         }
@@ -103,12 +121,11 @@ fn payload_model_verifies_and_folds_the_payload_into_link3() {
         .expect("verify"),
     );
     let (model, chain) = load("planar3_payload.xml");
-    // Table I plus the markers on links 1 and 3 and the 1 kg payload (COM at the tip) on link 3.
+    // Table I plus the 1 kg payload (COM at the tip) on link 3; the markers add nothing.
     let mut want = ChainParams::table1();
-    want.links[0].mass += 1e-6;
     let l3 = &mut want.links[2];
     let (m2, c2) = (2.0, 0.35);
-    let (mp, cp) = (1.0 + 1e-6, 0.7);
+    let (mp, cp) = (1.0, 0.7);
     l3.mass = m2 + mp;
     l3.com[0] = (m2 * c2 + mp * cp) / l3.mass;
     l3.inertia = 50.0 + 1e-3 + m2 * (c2 - l3.com[0]).powi(2) + mp * (cp - l3.com[0]).powi(2);
@@ -117,7 +134,7 @@ fn payload_model_verifies_and_folds_the_payload_into_link3() {
         chain.params.links[2].mass, chain.params.links[2].com, chain.params.links[2].inertia
     );
     assert_params_close(&chain.params, &want, "planar3_payload");
-    // The force point is still the 1e-6 kg `ee` marker, not the payload (both sit at the tip).
+    // The force point is still the zero-mass `ee` marker, not the payload (both sit at the tip).
     let ee = model.id(ObjKind::Body, "ee").expect("ee");
     assert_eq!(cosim::mjcf::tip_marker_body(&model, &chain), Some(ee));
     assert!(chain.unmodelled.is_empty());
@@ -140,9 +157,7 @@ fn mass_error_model_verifies_with_heavier_links_and_shifted_coms() {
         l.inertia *= 1.2;
         l.com = [table1.links[i].com[0] + 0.05, 0.02];
     }
-    // The markers: 1e-6 kg at joint 2 on link 1 and at the tip on link 3 (inside MARKER_TOL).
-    want.links[0].mass += 1e-6;
-    want.links[2].mass += 1e-6;
+    // The markers (at joint 2 on link 1, at the tip on link 3) have zero mass: nothing to add.
     let masses: Vec<f64> = chain.params.links.iter().map(|l| l.mass).collect();
     println!("mass_error: masses read {masses:?} kg (Table I × 1.2 = [12, 9.6, 2.4])");
     assert_params_close(&chain.params, &want, "planar3_mass_error");
@@ -493,11 +508,11 @@ fn wall_force_sensor_measures_the_contact_force() {
             );
         }
         // Sign and frame, tightly: against the contact force that balances the final state of
-        // the rigid-body dynamics, the sensor differs only by the 1e-6 kg marker's m (a − g)
-        // (~1e-5 N of ~20 N, 5e-7); 1e-5 leaves margin for the contact point's position
-        // (taken midway through a ~2e-5 m penetration).
+        // the rigid-body dynamics. The sensor body `ee` is massless, so it is in exact balance
+        // and the two agree to round-off: measured 6.4e-16, 1.0e-15, 2.5e-16 (relative) for the
+        // three pushes (5e-7 when `ee` carried 1e-6 kg, whose m (a − g) the sensor included).
         assert!(
-            rel_balance < 1e-5,
+            rel_balance < 1e-12,
             "{what}: sensor {f} vs static balance {}",
             r.balance
         );
@@ -559,8 +574,8 @@ fn observer_with_the_table1_model_measures_the_payload_weight() {
         "observer (Table I model) on planar3_payload at rest: f̂ = {:?} N (payload weight [0, -9.81])",
         f.as_slice()
     );
-    // At rest r = g_plant − g_model = Jᵀ (m_p g) exactly for a payload at the tip, plus the
-    // markers' 2e-6 kg (2e-5 N) that Table I also lacks; the hold's residual motion after 3 s
-    // is ~1e-9 rad/s. 1e-3 N bounds both.
+    // At rest r = g_plant − g_model = Jᵀ (m_p g) exactly for a payload at the tip (the markers
+    // have zero mass, so Table I lacks nothing else); what is left is the hold's residual
+    // motion after 3 s (~1e-9 rad/s): measured |f̂ − m_p g| = 8e-8 N. 1e-3 N bounds it.
     assert!((f - Vector2::new(0.0, -9.81)).norm() < 1e-3, "{f}");
 }

@@ -350,3 +350,19 @@ fn verify_checks_the_integrator_the_model_selects() {
         );
     }
 }
+
+#[test]
+fn a_push_on_a_link_body_acts_at_every_stage_on_both_plants() {
+    // scenarios/elbow-push.json: 30 N on the `elbow` marker (joint 2) for 2 s. MuJoCo applies
+    // xfrc_applied at the marker at every RK4 stage; the analytic plant now does the same
+    // (it used to hold Jᵀ(q_k) f over the step).
+    let p = Path::new(ROOT).join("scenarios/elbow-push.json");
+    let r = Scenario::from_file(&p).unwrap().resolve(&p, None).unwrap();
+    let a = run(&r, PlantKind::Mujoco).unwrap();
+    let b = run(&r, PlantKind::Analytic).unwrap();
+    assert!(a.abort.is_none() && b.abort.is_none());
+    let gap = max_gap(&a, &b);
+    println!("elbow push, 14 s: MuJoCo vs analytic tip gap {gap:.2e} m");
+    // Measured 1.1e-15 m (round-off). The bar for the tip force, 1e-9 m, applies here.
+    assert!(gap <= 1e-9, "{gap}");
+}

@@ -30,9 +30,9 @@ pub struct ResolvedForce {
     pub spec: ForceSpec,
     /// Whether it acts at the end-effector.
     pub at_tip: bool,
-    /// MuJoCo body it is applied to (`xfrc_applied` at its COM), if any; `None` for a tip
-    /// force on a model without a marker body at the tip (then applied with `mj_applyFT` at the
-    /// tip site, refreshed each physics step).
+    /// MuJoCo body it is applied to (`xfrc_applied` at its COM). Always set for a model loaded
+    /// by the scenario: a model without a body at the tip gets a zero-mass one
+    /// (`mjcf::load_with_tip_body`); `None` only for a model built otherwise.
     pub body: Option<usize>,
     /// Link (0-based) and point in the link frame where it acts, for the analytic models.
     pub link_point: (usize, [f64; 2]),
