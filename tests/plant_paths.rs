@@ -216,12 +216,19 @@ fn compiler_options_that_would_change_the_added_body_are_refused_clearly() {
     let fused = load_with_tip_body(&p, "tip").unwrap();
     let b = fused.model.id(ObjKind::Body, "cosim_tip").unwrap();
     assert_eq!(fused.model.body_mass()[b], 0.0);
-    // boundmass gives the added body mass.
-    for (name, compiler, expect) in [(
-        "bound.xml",
-        r#"<compiler angle="radian" autolimits="false" boundmass="0.001"/>"#,
-        "boundmass",
-    )] {
+    // boundmass gives the added body mass, boundinertia inertia.
+    for (name, compiler, expect) in [
+        (
+            "bound.xml",
+            r#"<compiler angle="radian" autolimits="false" boundmass="0.001"/>"#,
+            "boundmass",
+        ),
+        (
+            "boundinertia.xml",
+            r#"<compiler angle="radian" autolimits="false" boundinertia="0.001"/>"#,
+            "boundinertia",
+        ),
+    ] {
         let p = s.write(
             name,
             &bare.replace(r#"<compiler angle="radian" autolimits="false"/>"#, compiler),

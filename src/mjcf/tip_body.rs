@@ -258,7 +258,7 @@ fn check_faithful(orig: &Model, edited: &Model, name: &str, site: usize) -> Resu
     }
     if edited.body_mass()[added] != 0.0 || edited.body_inertia()[added] != [0.0; 3] {
         return Err(format!(
-            "the added body got mass {} and inertia {:?} instead of zero (a <compiler boundmass/boundinertia> raises every body's mass, and a force point must add none)",
+            "the added body got mass {} and inertia {:?} instead of zero (a <compiler boundmass/boundinertia> raises every body to the bound, and the harness adds no mass to an arm on its own: if a body of that mass at the tip is acceptable)",
             edited.body_mass()[added],
             edited.body_inertia()[added]
         ));
