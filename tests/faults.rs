@@ -232,22 +232,26 @@ fn assert_time(a: &Aborted, t: f64) {
 
 #[test]
 fn mujoco_instability_stops_the_run_with_its_warning() {
-    let c = Case::new("badqvel");
+    let c = Case::new("badctrl");
     let s = c.scenario("huge_gain.json", |v| {
         v["controller"]["kp_ctrl"] = json!(1e9)
     });
     let a = c.run(&s, &[]);
-    assert_time(&a, 0.004);
+    // The torque grows ~3e4-fold per tick and passes MuJoCo's 1e10 bound on ctrl at 3 ms
+    // (1.06e10 N m). With the former 1e-6 kg marker bodies the loop started from a slightly
+    // different error and this run failed one tick later on qvel (BADQVEL, which
+    // tests/mj_wrapper.rs and tests/lifecycle.rs cover); either is MuJoCo's instability check.
+    assert_time(&a, 0.003);
     assert!(
         a.reason.starts_with(
-            "plant: MuJoCo warning at t = 0.0040 s (BADQVEL): Nan, Inf or huge value in QVEL"
+            "plant: MuJoCo warning at t = 0.0030 s (BADCTRL): Nan, Inf or huge value in CTRL"
         ) && a.reason.contains("The simulation is unstable"),
         "{}",
         a.reason
     );
-    // Ticks 0..=4 ms were logged; the step from the last one failed, and the abort state is the
+    // Ticks 0..=3 ms were logged; the step from the last one failed, and the abort state is the
     // state of that last row.
-    assert_eq!(a.rows.len(), 5);
+    assert_eq!(a.rows.len(), 4);
     let last = a.rows.last().unwrap();
     assert_same(&a.q_of(last), &a.q);
     assert_same(&a.qd_of(last), &a.qd);
