@@ -423,3 +423,28 @@ fn one_model_steps_in_parallel_threads_identically() {
 fn version_is_2_2_2() {
     assert_eq!(cosim::mj::version_string(), "2.2.2");
 }
+
+#[test]
+fn an_in_memory_copy_compiles_as_if_it_were_the_file() {
+    // Model::from_xml_str_as: includes resolve relative to the named file's directory, on
+    // disk, and errors name that file (what the tip-body loader relies on).
+    let dir = std::env::temp_dir().join(format!("cosim-vfs-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("parts")).unwrap();
+    std::fs::write(
+        dir.join("parts/arm.xml"),
+        r#"<mujoco><worldbody><body name="b"><joint type="hinge"/><geom size="0.1"/></body></worldbody></mujoco>"#,
+    )
+    .unwrap();
+    let path = dir.join("model.xml");
+    let m = Model::from_xml_str_as(r#"<mujoco><include file="parts/arm.xml"/></mujoco>"#, &path)
+        .unwrap();
+    assert_eq!(m.id(ObjKind::Body, "b").unwrap(), 1);
+    // The in-memory text is what is compiled, not a file of that name (there is none).
+    assert!(!path.exists());
+    let e = Model::from_xml_str_as("<mujoco><worldbody><body>", &path).unwrap_err();
+    assert!(
+        matches!(&e, MjError::Load { source_name, .. } if source_name == &path.display().to_string()),
+        "{e:?}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
