@@ -16,9 +16,9 @@
     act on: MuJoCo applies xfrc_applied at a body's centre of mass (xipos), so each carries an
     explicit inertial at its own origin, with zero mass and zero inertia. MuJoCo 2.2 accepts
     that for a welded body (no joint): it places xipos at the inertial's pos and adds nothing to
-    M, C q̇ or g, so this file is Table I exactly (`cosim inspect` and tests/analytic_vs_mujoco.rs
-    compare it with the Table I model to round-off). A model without a body at the tip gets one
-    of these added in memory when it is loaded for a run (src/mj/inject.rs).
+    M, C q̇ or g, so this file is Table I exactly (tests/plant_paths.rs: M to 1.7e-13, x and J
+    to 1.2e-15 against the Table I model; `cosim inspect` shows it at one state). A model without a body at the tip gets one
+    of these added in memory when it is loaded (src/mjcf/tip_body.rs).
   - <size nstack njmax nconmax> keeps each mjData small: 2.2's default reserves ~10 MB of
     stack and zeroes ~2 MB of constraint arrays per data (20 rows cover the dry-friction rows a
     sweep may add; the arm has no contacts).
