@@ -261,7 +261,7 @@ fn a_marker_less_model_and_its_marker_twin_run_the_same_and_match_the_analytic_p
     let s = Scratch::new("twin");
     let bare = s.write("bare.xml", &planar3_without_markers());
     let marked = Path::new(ROOT).join("models/planar3.xml");
-    for integrator in ["rk4", "euler"] {
+    for integrator in ["rk4", "euler", "implicit"] {
         let rm = paper_on(
             &s,
             &format!("m-{integrator}.json"),
@@ -282,10 +282,10 @@ fn a_marker_less_model_and_its_marker_twin_run_the_same_and_match_the_analytic_p
         println!(
             "{integrator}, 12 s paper scenario: MuJoCo marker vs marker-less {twin:.2e} m; MuJoCo vs analytic: with markers {gap_marked:.2e} m, without {gap_bare:.2e} m"
         );
-        // Measured with RK4 and with Euler alike: the twins are bit for bit identical (0 m: the
-        // added body sits where `ee` is, and zero-mass bodies add no arithmetic), and MuJoCo vs
-        // the analytic plant is 1.1e-15 m with or without markers, round-off through 12 000
-        // closed-loop ticks. Before issue 10 the marker-less model took mj_applyFT (1.5e-7 m
+        // Measured with RK4, Euler and implicit alike: the twins are bit for bit identical (0 m:
+        // the added body sits where `ee` is, and zero-mass bodies add no arithmetic), and MuJoCo
+        // vs the analytic plant is 1.1e-15 m (implicit 1.05e-15 m) with or without markers,
+        // round-off through 12 000 closed-loop ticks. Before issue 10 the marker-less model took mj_applyFT (1.5e-7 m
         // from its twin) and the analytic plant always RK4 (6e-4 m from MuJoCo under Euler).
         // The issue's bar for both is 1e-9 m.
         assert!(twin <= 1e-9, "{twin}");
