@@ -44,7 +44,8 @@
     harness) is included in the reading, as with a real wrist force/torque sensor.
     Measured (tests/models.rs, pushes of 20-32 N with link 3 at -0.03 and 0.6 rad): -R_ft ·
     sensordata equals the contact force that balances the rigid-body dynamics to 1e-15
-    (relative; ee is massless), and the commanded push to 3e-6 (normal push) / 0.25 % (with a tangential part).
+    (relative; ee is massless), and the commanded push to 3e-6 (normal push) / 0.25 % (with a
+    tangential part).
   - The contact acts on the sphere's surface, r = 1 cm beyond the tip along the wall normal,
     not at the tip: a tangential force f_t has a moment r f_t about the tip that a tip-force
     controller does not see (the sensor reports force only). With condim 3 there is no rolling

@@ -161,7 +161,7 @@ const ROUNDOFF_TOL: f64 = 1e-9;
 /// Tolerance of the 2 s open-loop joint-angle gap between MuJoCo and the analytic model with the
 /// same integrator (both at the model time step, same zero-order-hold torques and tip force).
 /// Both integrate the same ODE with the same scheme and the same stage evaluations, so the gap
-/// is round-off amplified by the chaotic dynamics: measured 4.4e-16 rad on planar3 with RK4
+/// is round-off amplified by the chaotic dynamics: measured 6.7e-16 rad on planar3 with RK4
 /// (`cosim verify`), 6.7e-16 rad on an Euler copy, 1.8e-15 rad on an Euler copy with joint
 /// damping and 1.2e-15 rad on an implicit copy (tests/plant_paths.rs). 1e-9 rad
 /// leaves six orders of magnitude for more chaotic user chains, while any genuine modelling
