@@ -17,8 +17,8 @@
 //! - [`mj`] owns every `unsafe` line: the bindgen FFI, the safe [`mj::Model`] / [`mj::Data`]
 //!   wrapper and the error/warning handlers. [`mjcf`] reads an analytic parameter set out of a
 //!   loaded MJCF planar chain (the adapter beside the wrapper).
-//! - [`model`]: the controllers' own rigid-body model (kinematics, dynamics, RK4, IK); it never
-//!   touches MuJoCo.
+//! - [`model`]: the controllers' own rigid-body model (kinematics, dynamics, integrators, IK);
+//!   it never touches MuJoCo.
 //! - [`control`]: the [`control::Controller`] trait, what controllers share, and one folder per
 //!   controller (the paper's in [`control::paper`]).
 //! - [`sim`]: the [`sim::Plant`] trait and plants, the stages (sensing, actuation, safety) and

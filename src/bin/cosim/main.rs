@@ -30,7 +30,8 @@ use cosim::model::ChainParams;
 enum PlantArg {
     /// MuJoCo, the physics engine.
     Mujoco,
-    /// The analytic model of the plant MJCF, integrated with RK4 at the physics step.
+    /// The analytic model of the plant MJCF, integrated at the physics step with the model's
+    /// integrator (RK4, semi-implicit Euler or implicit, as MuJoCo takes them).
     Analytic,
 }
 
@@ -138,7 +139,7 @@ enum Command {
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// The plant: MuJoCo, or the analytic model integrated with RK4.
+        /// The plant: MuJoCo, or the analytic model integrated with the model's integrator.
         #[arg(long, value_enum, default_value = "mujoco")]
         plant: PlantArg,
         /// The control law, replacing the scenario's `controller.kind` (docs/controllers.md);
