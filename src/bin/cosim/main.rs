@@ -30,7 +30,8 @@ use cosim::model::ChainParams;
 enum PlantArg {
     /// MuJoCo, the physics engine.
     Mujoco,
-    /// The analytic model of the plant MJCF, integrated with RK4 at the physics step.
+    /// The analytic model of the plant MJCF, integrated at the physics step with the model's
+    /// integrator (RK4, semi-implicit Euler or implicit, as MuJoCo takes them).
     Analytic,
 }
 
@@ -138,7 +139,7 @@ enum Command {
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// The plant: MuJoCo, or the analytic model integrated with RK4.
+        /// The plant: MuJoCo, or the analytic model integrated with the model's integrator.
         #[arg(long, value_enum, default_value = "mujoco")]
         plant: PlantArg,
         /// The control law, replacing the scenario's `controller.kind` (docs/controllers.md);
@@ -434,16 +435,21 @@ fn run_verify(opts: VerifyOptions, model: PathBuf, json: bool) -> Result<ExitCod
 
 fn print_verify(r: &VerifyReport) {
     outln!(
-        "verify {} — MuJoCo {}, {} joints, {} random states (seed {}); trajectory: {} at dt = {} s for {} s (model file selects {})",
+        "verify {} — MuJoCo {}, {} joints, {} random states (seed {}); trajectory: {} at dt = {} s for {} s (the model selects {}){}",
         r.model,
         r.mujoco_version,
         r.joints,
         r.states,
         r.seed,
-        r.integrator,
+        r.integrators_checked.join(" and "),
         r.timestep,
         r.trajectory_duration,
-        r.model_integrator
+        r.integrator,
+        match &r.tip_body_added {
+            Some(b) =>
+                format!("; tip force through zero-mass body '{b}' added at the tip in memory"),
+            None => String::new(),
+        }
     );
     outln!(
         "{:<34} {:>12} {:>12} {:>10}  {:<6} result",
