@@ -1406,3 +1406,78 @@ fn merge_with_a_shard_missing() {
         "run the missing shards or --resume them",
     ]);
 }
+
+// =============================================================================================
+// `cosim sweep` Monte-Carlo arguments: `--samples N --seed S --dist NAME=KIND:A:B`.
+
+const DIST_SYNTAX: &str = "expected NAME=uniform:LO:HI, NAME=uniform-int:LO:HI";
+
+#[test]
+fn sweep_dist_unknown_distribution() {
+    let c = Case::new("mc_kind");
+    sweep(&c, &["--samples", "10", "--dist", "mass_scale=gamma:1:2"]).rejects(&[
+        "--dist 'mass_scale=gamma:1:2': unknown distribution 'gamma'",
+        DIST_SYNTAX,
+    ]);
+}
+
+#[test]
+fn sweep_dist_zero_sigma() {
+    let c = Case::new("mc_sigma");
+    sweep(&c, &["--samples", "10", "--dist", "com_shift_x=normal:0:0"])
+        .rejects(&["--dist 'com_shift_x=normal:0:0': SIGMA = 0: expected > 0"]);
+}
+
+#[test]
+fn sweep_dist_support_leaves_the_domain() {
+    let c = Case::new("mc_domain");
+    sweep(
+        &c,
+        &["--samples", "10", "--dist", "mass_scale=normal:1:0.1"],
+    )
+    .rejects(&[
+        "mass_scale must be > 0",
+        "never clamped",
+        "lognormal:MU:SIGMA",
+    ]);
+}
+
+#[test]
+fn sweep_dist_zero_samples() {
+    let c = Case::new("mc_n0");
+    sweep(&c, &["--samples", "0", "--dist", "payload=uniform:0:1"])
+        .rejects(&["--samples 0: expected a number of cases from 1 to 100000"]);
+}
+
+#[test]
+fn sweep_dist_absurd_samples() {
+    let c = Case::new("mc_nbig");
+    sweep(
+        &c,
+        &["--samples", "1000000000", "--dist", "payload=uniform:0:1"],
+    )
+    .rejects(&["--samples 1000000000: expected a number of cases from 1 to 100000"]);
+}
+
+#[test]
+fn sweep_dist_without_samples() {
+    let c = Case::new("mc_nosamples");
+    sweep(&c, &["--dist", "payload=uniform:0:1"]).rejects(&["--dist needs --samples N"]);
+}
+
+#[test]
+fn sweep_dist_with_vary() {
+    let c = Case::new("mc_vary");
+    sweep(
+        &c,
+        &[
+            "--samples",
+            "10",
+            "--dist",
+            "payload=uniform:0:1",
+            "--vary",
+            "kq=50:100:2",
+        ],
+    )
+    .rejects(&["--vary cannot be combined with --samples/--dist"]);
+}

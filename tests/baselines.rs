@@ -215,6 +215,7 @@ fn a_sweep_compares_controllers_as_a_categorical_parameter() {
             .iter()
             .map(|v| v.parse::<Vary>().unwrap())
             .collect(),
+        sampling: None,
         threads: Some(2),
         shard: None,
         out: dir.join("out"),

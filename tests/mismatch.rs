@@ -191,6 +191,7 @@ fn sweep_req(
     SweepRequest {
         scenario,
         vary: vary.iter().map(|v| v.parse::<Vary>().unwrap()).collect(),
+        sampling: None,
         threads: Some(threads),
         shard,
         out,

@@ -19,6 +19,8 @@ macro_rules! outln {
         }
     }};
 }
+mod study;
+
 use clap::{Parser, Subcommand};
 
 use cosim::control::ControllerKind;
@@ -80,41 +82,11 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run a scenario: the paper's controller against MuJoCo (or the analytic plant), writing
-    /// the time series, summary.json and figures. Plain `cosim` runs scenarios/paper.json.
     /// Run a grid of variations of a scenario in parallel (plant perturbations, force level,
-    /// gains, control period, noise, delay) and write the table, a figure and a report.
-    Sweep {
-        /// Base scenario JSON file.
-        #[arg(long, default_value = "scenarios/paper.json")]
-        scenario: PathBuf,
-        /// A varied parameter: NAME=LO:HI:N (N evenly spaced values) or NAME=A,B,C (these;
-        /// controller=paper,jt-impedance compares laws); repeat for a grid; see `cosim sweep --list`.
-        #[arg(long = "vary", value_name = "NAME=LO:HI:N|NAME=A,B,C")]
-        vary: Vec<String>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Run only the K-th of N interleaved slices of the grid, K/N.
-        #[arg(long, value_name = "K/N")]
-        shard: Option<String>,
-        /// Output directory (default: out/sweep).
-        #[arg(long, default_value = "out/sweep")]
-        out: PathBuf,
-        /// Skip the cases already finished in --out and run the rest.
-        #[arg(long)]
-        resume: bool,
-        /// Steady-state error tolerance of the report (m).
-        #[arg(long, default_value_t = 1e-3)]
-        tolerance: f64,
-        /// The control law of every case, replacing the scenario's (docs/controllers.md); to
-        /// compare laws, vary it instead: --vary controller=paper,jt-impedance.
-        #[arg(long, value_enum)]
-        controller: Option<ControllerArg>,
-        /// List the parameters that can be varied and exit.
-        #[arg(long)]
-        list: bool,
-    },
+    /// gains, control period, noise, delay), or a Monte-Carlo sample of random mismatches, and
+    /// write the table, a figure and a report.
+    #[command(after_help = study::SWEEP_EXAMPLES)]
+    Sweep(study::SweepArgs),
     /// Join the output directories of a sharded sweep into the table the unsharded sweep writes.
     Merge {
         /// Shard output directories.
@@ -124,6 +96,8 @@ enum Command {
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
     },
+    /// Run a scenario: the paper's controller against MuJoCo (or the analytic plant), writing
+    /// the time series, summary.json and figures. Plain `cosim` runs scenarios/paper.json.
     Run {
         /// Scenario JSON file.
         #[arg(long, default_value = "scenarios/paper.json")]
@@ -277,52 +251,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             },
             json,
         ),
-        Some(Command::Sweep {
-            scenario,
-            vary,
-            threads,
-            shard,
-            out,
-            resume,
-            tolerance,
-            controller,
-            list,
-        }) => {
-            if list {
-                for (n, u, d) in cosim::study::sweep::PARAMETERS {
-                    outln!("{n:<20} {u:<10} {d}");
-                }
-                return Ok(ExitCode::SUCCESS);
-            }
-            let vary = vary
-                .iter()
-                .map(|v| v.parse::<cosim::study::sweep::Vary>())
-                .collect::<std::result::Result<Vec<_>, _>>()?;
-            let shard = shard
-                .map(|s| s.parse::<cosim::study::sweep::Shard>())
-                .transpose()?;
-            if !(tolerance.is_finite() && tolerance > 0.0) {
-                anyhow::bail!("--tolerance {tolerance}: expected a finite error > 0 m");
-            }
-            let req = cosim::study::sweep::SweepRequest {
-                scenario,
-                vary,
-                threads,
-                shard,
-                out,
-                resume,
-                tolerance,
-                controller: controller.map(Into::into),
-            };
-            let o = cosim::study::sweep::run_sweep_with(&req, &ProgressBar::new())?;
-            print_sweep(&o);
-            Ok(ExitCode::SUCCESS)
-        }
-        Some(Command::Merge { dirs, out }) => {
-            let o = cosim::study::sweep::merge(&dirs, &out)?;
-            print_sweep(&o);
-            Ok(ExitCode::SUCCESS)
-        }
+        Some(Command::Sweep(args)) => study::sweep(args),
+        Some(Command::Merge { dirs, out }) => study::merge(&dirs, &out),
         Some(Command::Verify {
             model,
             states,
@@ -684,54 +614,5 @@ fn print_runs(set: &RunSet) {
     }
     if let Some(c) = &set.comparison {
         outln!("\ncomparison: {}", c.display());
-    }
-}
-
-fn print_sweep(o: &cosim::study::sweep::SweepOutcome) {
-    let count = |st: &str| o.rows.iter().filter(|r| r.status == st).count();
-    outln!(
-        "{} cases: {} ok, {} diverged, {} could not run{}",
-        o.rows.len(),
-        count("ok"),
-        count("diverged"),
-        count("error"),
-        if o.resumed > 0 {
-            format!(" ({} resumed from an earlier run)", o.resumed)
-        } else {
-            String::new()
-        }
-    );
-    for f in &o.files {
-        outln!("  wrote {}", f.display());
-    }
-}
-
-/// The sweep's progress bar on stderr (indicatif).
-struct ProgressBar(indicatif::ProgressBar);
-
-impl ProgressBar {
-    fn new() -> Self {
-        let b = indicatif::ProgressBar::hidden();
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:40}] {pos}/{len} cases, ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        ProgressBar(b)
-    }
-}
-
-impl cosim::study::sweep::Progress for ProgressBar {
-    fn start(&self, cases: usize) {
-        self.0.set_length(cases as u64);
-        self.0
-            .set_draw_target(indicatif::ProgressDrawTarget::stderr());
-    }
-    fn case_done(&self) {
-        self.0.inc(1);
-    }
-    fn finish(&self) {
-        self.0.finish_and_clear();
     }
 }

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SweepError;
 use super::params::{Shard, Vary};
+use super::sample::Sampling;
 
 /// The metrics of one case (all SI).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -79,6 +80,36 @@ pub struct SweepMeta {
     /// The control law that replaced the scenario's (`cosim sweep --controller`), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller: Option<crate::control::ControllerKind>,
+    /// The Monte-Carlo draws (`--samples`, `--seed`, `--dist`), instead of a grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<Sampling>,
+}
+
+impl SweepMeta {
+    /// The parameter columns of the table: the varied or the sampled parameters, in order.
+    pub fn param_names(&self) -> Vec<String> {
+        match &self.sampling {
+            Some(s) => s.dists.iter().map(|d| d.name.clone()).collect(),
+            None => self.vary.iter().map(|v| v.name.clone()).collect(),
+        }
+    }
+
+    /// How parameter `k`'s value `v` is shown in tables (a categorical one by its name).
+    pub fn label(&self, k: usize, v: f64) -> String {
+        match self.vary.get(k) {
+            Some(vary) if self.sampling.is_none() => vary.label(v),
+            _ => format!("{v}"),
+        }
+    }
+
+    /// Whether `other` describes the same cases (the scenario, the grid or the draws, the
+    /// controller).
+    pub fn same_cases(&self, other: &SweepMeta) -> bool {
+        self.scenario == other.scenario
+            && self.vary == other.vary
+            && self.sampling == other.sampling
+            && self.controller == other.controller
+    }
 }
 
 pub(super) fn io_err(path: &Path, e: impl std::fmt::Display) -> SweepError {

@@ -3,21 +3,28 @@
 //! by case, then gathered into one table, a figure and a short report.
 //!
 //! Files in the output directory:
-//! - `sweep-meta.json`: the grid (scenario, varied parameters, case count, shard);
+//! - `sweep-meta.json`: the grid (scenario, varied parameters, case count, shard) or the
+//!   Monte-Carlo draws (`--samples`, `--seed`, `--dist`: see [`sample`]);
 //! - `cases.jsonl` (or `shard-K-of-N.jsonl`): one JSON row per finished case, appended and
 //!   flushed as each case finishes, in completion order, so an interrupted sweep keeps every
 //!   finished case and `--resume` runs only the missing ones;
 //! - `sweep.csv`, `sweep.json`: the table in case order (identical whatever the thread count);
 //! - `sweep.png`: a line plot (one varied parameter) or a heat map (two);
-//! - `report.md`: where the controller stays within tolerance, degrades, or goes unstable.
+//! - `report.md`: where the controller stays within tolerance, degrades, or goes unstable; for
+//!   a Monte-Carlo sweep the fractions within tolerance and stable with their 95 % intervals,
+//!   the quantiles of every metric and the worst cases ([`montecarlo`]).
 
 //!
 //! - [`params`]: the parameter table, `--vary` and `--shard`;
 //! - [`journal`]: the grid and the journal of finished cases on disk;
+//! - [`sample`]: the Monte-Carlo distributions and draws;
+//! - [`montecarlo`]: the Monte-Carlo summary (fractions, intervals, quantiles, worst cases);
 //! - [`table`]: the table, the figure and the report.
 
 pub mod journal;
+pub mod montecarlo;
 pub mod params;
+pub mod sample;
 pub mod table;
 
 use std::collections::BTreeMap;
@@ -30,7 +37,9 @@ use rayon::prelude::*;
 
 pub use self::journal::{CaseMetrics, CaseRow, SweepMeta};
 use self::journal::{io_err, read_rows, stream_name};
+pub use self::montecarlo::MonteCarloSummary;
 pub use self::params::{ArgumentError, PARAMETERS, Shard, UnknownParameter, Vary, apply, grid};
+pub use self::sample::{Dist, DistSpec, Domain, Sampling};
 pub use self::table::report_markdown;
 use self::table::write_table;
 use crate::cosim::{self, PlantKind};
@@ -70,6 +79,8 @@ pub struct SweepRequest {
     pub scenario: PathBuf,
     /// Varied parameters (the grid is their Cartesian product, the last varying fastest).
     pub vary: Vec<Vary>,
+    /// Random draws instead of a grid (then `vary` must be empty).
+    pub sampling: Option<Sampling>,
     /// Worker threads (default: all cores).
     pub threads: Option<usize>,
     /// Run only this slice.
@@ -94,6 +105,8 @@ pub struct SweepOutcome {
     pub files: Vec<PathBuf>,
     /// Cases skipped because `--resume` found them done.
     pub resumed: usize,
+    /// The Monte-Carlo summary, when the sweep drew its cases and the whole table is here.
+    pub summary: Option<MonteCarloSummary>,
 }
 
 /// Predicted steady-state error of unmeasured static forces, for the law that ran
@@ -130,7 +143,7 @@ fn predicted_error<const N: usize>(r: &Resolved, q: &VecN<N>) -> Option<f64> {
     Some((compliance * f_u).norm())
 }
 
-fn run_case(
+pub(crate) fn run_case(
     base: &Scenario,
     path: &Path,
     case: usize,
@@ -250,9 +263,15 @@ pub fn run_sweep_with(
     req: &SweepRequest,
     progress: &dyn Progress,
 ) -> Result<SweepOutcome, SweepError> {
-    if req.vary.is_empty() {
+    if req.vary.is_empty() && req.sampling.is_none() {
         return Err(SweepError::Argument(
-            "give at least one --vary NAME=LO:HI:N".to_string(),
+            "give at least one --vary NAME=LO:HI:N, or --samples N with --dist NAME=KIND:A:B"
+                .to_string(),
+        ));
+    }
+    if !req.vary.is_empty() && req.sampling.is_some() {
+        return Err(SweepError::Argument(
+            "--vary and --dist cannot be combined: a grid sweep varies, a Monte-Carlo sweep draws; fix the other parameters in the scenario".to_string(),
         ));
     }
     let mut seen = std::collections::HashSet::new();
@@ -277,7 +296,10 @@ pub fn run_sweep_with(
     base.clone().resolve(&req.scenario, None)?;
     crate::io::output::ensure_writable_dir(&req.out)
         .map_err(|e| SweepError::Output(e.to_string()))?;
-    let cases = grid(&req.vary);
+    let cases = match &req.sampling {
+        Some(s) => s.cases().map_err(|e| SweepError::Argument(e.0))?,
+        None => grid(&req.vary),
+    };
     let meta = SweepMeta {
         scenario: req.scenario.display().to_string(),
         vary: req.vary.clone(),
@@ -285,6 +307,7 @@ pub fn run_sweep_with(
         shard: req.shard,
         tolerance: req.tolerance,
         controller: req.controller,
+        sampling: req.sampling.clone(),
     };
     let meta_path = req.out.join("sweep-meta.json");
     if req.resume
@@ -292,16 +315,21 @@ pub fn run_sweep_with(
     {
         {
             let old: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&meta_path, e))?;
-            if old.vary != meta.vary
-                || old.scenario != meta.scenario
-                || old.shard != meta.shard
-                || old.controller != meta.controller
-            {
+            if !old.same_cases(&meta) || old.shard != meta.shard {
                 return Err(SweepError::Argument(format!(
-                    "--resume: {} describes another sweep ({} with {:?}); use a fresh --out",
+                    "--resume: {} describes another sweep ({} with {} {:?}{}); use a fresh --out",
                     meta_path.display(),
                     old.scenario,
-                    old.vary.iter().map(|v| &v.name).collect::<Vec<_>>()
+                    if old.sampling.is_some() {
+                        "draws of"
+                    } else {
+                        "a grid of"
+                    },
+                    old.param_names(),
+                    old.sampling.as_ref().map_or_else(String::new, |s| format!(
+                        ", {} samples, seed {}",
+                        s.samples, s.seed
+                    ))
                 )));
             }
         }
@@ -383,13 +411,16 @@ pub fn run_sweep_with(
     rows.sort_by_key(|r| r.case);
     rows.dedup_by_key(|r| r.case);
     let mut files = vec![meta_path, stream_path];
+    let mut summary = None;
     if req.shard.is_none() {
         files.extend(write_table(&req.out, &meta, &rows)?);
+        summary = montecarlo::summarize(&meta, &rows, &table::metric_columns());
     }
     Ok(SweepOutcome {
         rows,
         files,
         resumed: done_ids.len(),
+        summary,
     })
 }
 
@@ -407,7 +438,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
             .map_err(|e| io_err(&mp, format!("{e} (is this a sweep output directory?)")))?;
         let m: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&mp, e))?;
         if let Some(first) = &meta
-            && (first.vary != m.vary || first.scenario != m.scenario)
+            && !first.same_cases(&m)
         {
             return Err(SweepError::Argument(format!(
                 "{} belongs to another sweep than {}",
@@ -440,9 +471,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         .map_err(|e| io_err(&mp, e))?;
     let mut files = vec![mp];
     files.extend(write_table(out, &meta, &rows)?);
+    let summary = montecarlo::summarize(&meta, &rows, &table::metric_columns());
     Ok(SweepOutcome {
         rows,
         files,
         resumed: 0,
+        summary,
     })
 }

@@ -9,9 +9,9 @@ use super::journal::{CaseMetrics, CaseRow, SweepMeta, io_err};
 use super::params::PARAMETERS;
 
 /// A metric column: header (name and unit) and how to read it from a row.
-type MetricColumn = (&'static str, fn(&CaseMetrics) -> Option<f64>);
+pub(super) type MetricColumn = (&'static str, fn(&CaseMetrics) -> Option<f64>);
 
-fn metric_columns() -> Vec<MetricColumn> {
+pub(super) fn metric_columns() -> Vec<MetricColumn> {
     vec![
         ("rms_e_m", |m| m.rms_e),
         ("max_e_m", |m| m.max_e),
@@ -43,7 +43,7 @@ pub(super) fn write_table(
     let csv_path = out.join("sweep.csv");
     let mut w = csv::Writer::from_path(&csv_path).map_err(|e| io_err(&csv_path, e))?;
     let mut header: Vec<String> = vec!["case".into()];
-    header.extend(meta.vary.iter().map(|v| v.name.clone()));
+    header.extend(meta.param_names());
     header.extend(["status".into(), "diverged_at_s".into()]);
     header.extend(metric_columns().iter().map(|(n, _)| n.to_string()));
     header.push("reason".into());
@@ -53,8 +53,8 @@ pub(super) fn write_table(
         rec.extend(
             r.params
                 .iter()
-                .zip(&meta.vary)
-                .map(|((_, v), vary)| vary.label(*v)),
+                .enumerate()
+                .map(|(k, (_, v))| meta.label(k, *v)),
         );
         rec.push(r.status.clone());
         rec.push(fmt(r.diverged_at));
@@ -64,14 +64,25 @@ pub(super) fn write_table(
     }
     w.flush().map_err(|e| io_err(&csv_path, e))?;
     let json_path = out.join("sweep.json");
-    let doc = serde_json::json!({ "meta": meta, "rows": rows });
+    let summary = super::montecarlo::summarize(meta, rows, &metric_columns());
+    let doc = match &summary {
+        Some(sum) => serde_json::json!({ "meta": meta, "summary": sum, "rows": rows }),
+        None => serde_json::json!({ "meta": meta, "rows": rows }),
+    };
     std::fs::write(
         &json_path,
         serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n",
     )
     .map_err(|e| io_err(&json_path, e))?;
-    let png = out.join("sweep.png");
     let mut files = vec![csv_path, json_path];
+    if let Some(sum) = &summary {
+        // A Monte-Carlo sweep has no grid to draw: its report is the numbers.
+        let md = out.join("report.md");
+        std::fs::write(&md, monte_carlo_report(meta, sum)).map_err(|e| io_err(&md, e))?;
+        files.push(md);
+        return Ok(files);
+    }
+    let png = out.join("sweep.png");
     let ok = |r: &CaseRow, f: fn(&CaseMetrics) -> Option<f64>| {
         if r.status == "ok" {
             f(&r.metrics)
@@ -203,6 +214,21 @@ fn axis_label(name: &str) -> String {
         Some((n, u, _)) if !u.is_empty() => format!("{n} ({u})"),
         _ => name.to_string(),
     }
+}
+
+fn monte_carlo_report(meta: &SweepMeta, sum: &super::montecarlo::MonteCarloSummary) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Monte-Carlo sweep report\n");
+    let _ = writeln!(
+        s,
+        "Scenario `{}`{}; tolerance: steady-state error against the ideal impedance (|x(end) − x0 − Gd⁻¹ f|) ≤ {} m.\n",
+        meta.scenario,
+        meta.controller
+            .map_or_else(String::new, |k| format!(", controller `{}`", k.name())),
+        meta.tolerance
+    );
+    s.push_str(&sum.markdown());
+    s
 }
 
 /// The short markdown report: how many cases are within tolerance, degraded, unstable; where
