@@ -4,8 +4,10 @@
 //! - [`perturb`]: in-memory changes of the plant or of the controller's model (the mismatch).
 //! - [`analysis`]: the realized impedance and the null-space audit (extra probe runs).
 //! - [`sweep`]: a grid of variations run in parallel, journaled, merged and reported.
+//! - [`margin`]: how far one parameter can move before a criterion stops holding.
 
 pub mod analysis;
+pub mod margin;
 pub mod perturb;
 pub mod sweep;
 pub mod verify;

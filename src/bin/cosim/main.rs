@@ -87,6 +87,11 @@ enum Command {
     /// write the table, a figure and a report.
     #[command(after_help = study::SWEEP_EXAMPLES)]
     Sweep(study::SweepArgs),
+    /// Search along one parameter (bracketing outward from its nominal value, then bisection)
+    /// for where a criterion stops holding: the steady-state error or the max transient error
+    /// within a tolerance, or stability. Prints each margin with its bracket and run count.
+    #[command(after_help = study::MARGIN_EXAMPLES)]
+    Margin(study::MarginArgs),
     /// Join the output directories of a sharded sweep into the table the unsharded sweep writes.
     Merge {
         /// Shard output directories.
@@ -252,6 +257,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             json,
         ),
         Some(Command::Sweep(args)) => study::sweep(args),
+        Some(Command::Margin(args)) => study::margin(args),
         Some(Command::Merge { dirs, out }) => study::merge(&dirs, &out),
         Some(Command::Verify {
             model,

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 
+use cosim::study::margin::{self, Criterion, MarginReport, MarginRequest, SideOutcome};
 use cosim::study::sweep::{self, DistSpec, Sampling, Shard, SweepOutcome, SweepRequest, Vary};
 
 use crate::ControllerArg;
@@ -115,6 +116,233 @@ pub fn sweep(a: SweepArgs) -> Result<ExitCode> {
     let o = sweep::run_sweep_with(&req, &ProgressBar::new("cases"))?;
     print_sweep(&o);
     Ok(ExitCode::SUCCESS)
+}
+
+/// Examples under `cosim margin --help`.
+pub const MARGIN_EXAMPLES: &str = "Examples:
+  cosim margin --param payload --criterion steady-state --tolerance 1e-3
+  cosim margin --param payload --criterion steady-state --controller jt-impedance --duration 60
+  cosim margin --param mass_scale --param delay --criterion stable
+
+Default ranges (without --range): payload, ctrl_payload 0:100 kg; mass_scale, inertia_scale and
+their ctrl_ forms 0.01:100; com_shift_x/y -1:1 m; damping, friction 0:1e4; armature 0:1e3;
+gravity_scale -10:10; force_scale -100:100; kp_ctrl, kv, kq, gd, cd, md nominal/1000 to
+nominal*1000; delay 0:1000 ticks; noise_q 0:1, noise_qd 0:10, noise_f 0:1000.";
+
+/// `--criterion`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CriterionArg {
+    /// |x(end) − x0 − Gd⁻¹ f| ≤ tolerance.
+    SteadyState,
+    /// max |x − x_imp| over the run ≤ tolerance.
+    Transient,
+    /// The run does not diverge (stop early).
+    Stable,
+}
+
+/// `cosim margin`.
+#[derive(Debug, clap::Args)]
+pub struct MarginArgs {
+    /// Base scenario JSON file.
+    #[arg(long, default_value = "scenarios/paper.json")]
+    scenario: PathBuf,
+    /// A parameter to search along (see `cosim sweep --list`); repeat for one margin each.
+    #[arg(long = "param", value_name = "NAME", required = true)]
+    params: Vec<String>,
+    /// The search range LO:HI: once for every --param, or once per --param in order.
+    #[arg(long = "range", value_name = "LO:HI", allow_hyphen_values = true)]
+    ranges: Vec<String>,
+    /// What must hold.
+    #[arg(long, value_enum)]
+    criterion: CriterionArg,
+    /// The bound of steady-state and transient (m; default 1e-3); not for stable.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Relative width of the final bracket, (fails − holds) / |boundary|.
+    #[arg(long, default_value_t = margin::DEFAULT_PRECISION)]
+    precision: f64,
+    /// The control law, replacing the scenario's (docs/controllers.md).
+    #[arg(long, value_enum)]
+    controller: Option<ControllerArg>,
+    /// Simulated time of every run, replacing the scenario's (s); a slowly settling law
+    /// (jt-impedance) needs a longer one for its steady state.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the report as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_range(s: &str) -> Result<(f64, f64)> {
+    let bad = |why: &str| anyhow::anyhow!("--range '{s}': {why}; expected LO:HI, e.g. 0:2");
+    let (lo, hi) = s.split_once(':').ok_or_else(|| bad("no ':'"))?;
+    let num = |p: &str, what: &str| {
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(&format!("{what} '{p}' is not a finite number")))
+    };
+    let (lo, hi) = (num(lo, "LO")?, num(hi, "HI")?);
+    if lo >= hi {
+        return Err(bad(&format!("LO = {lo} is not below HI = {hi}")));
+    }
+    Ok((lo, hi))
+}
+
+/// Runs `cosim margin`.
+pub fn margin(a: MarginArgs) -> Result<ExitCode> {
+    let ranges = a
+        .ranges
+        .iter()
+        .map(|r| parse_range(r))
+        .collect::<Result<Vec<_>>>()?;
+    let params: Vec<(String, Option<(f64, f64)>)> = match ranges.len() {
+        0 => a.params.iter().map(|p| (p.clone(), None)).collect(),
+        1 => a
+            .params
+            .iter()
+            .map(|p| (p.clone(), Some(ranges[0])))
+            .collect(),
+        n if n == a.params.len() => a
+            .params
+            .iter()
+            .zip(&ranges)
+            .map(|(p, r)| (p.clone(), Some(*r)))
+            .collect(),
+        n => anyhow::bail!(
+            "--range is given {n} times for {} --param: give it once (for all) or once per --param",
+            a.params.len()
+        ),
+    };
+    let req = MarginRequest {
+        scenario: a.scenario,
+        params,
+        criterion: match a.criterion {
+            CriterionArg::SteadyState => Criterion::SteadyState,
+            CriterionArg::Transient => Criterion::Transient,
+            CriterionArg::Stable => Criterion::Stable,
+        },
+        tolerance: a.tolerance,
+        precision: a.precision,
+        controller: a.controller.map(Into::into),
+        duration: a.duration,
+        threads: a.threads,
+    };
+    let bar = Spinner::new();
+    let r = margin::find_margins(&req, &bar);
+    bar.0.finish_and_clear();
+    let r = r?;
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        print_margins(&r);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_margins(r: &MarginReport) {
+    outln!(
+        "{} — controller {}, criterion {}{}, {} s per run",
+        r.scenario,
+        r.controller,
+        r.criterion.name(),
+        r.tolerance
+            .map_or_else(String::new, |t| format!(" (tolerance {t} m)")),
+        r.duration
+    );
+    outln!(
+        "nominal: {} ({})",
+        if r.nominal.holds { "holds" } else { "FAILS" },
+        r.nominal.why
+    );
+    for n in &r.notes {
+        outln!("note: {n}");
+    }
+    if !r.nominal.holds {
+        outln!(
+            "the criterion already fails at the nominal value of {}: there is no margin to search",
+            r.margins
+                .iter()
+                .map(|m| format!("{} = {}", m.param, m.nominal))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let n = |v: f64| {
+        if v.fract() == 0.0 {
+            format!("{v}")
+        } else {
+            format!("{v:.6}")
+        }
+    };
+    for m in r.margins.iter().filter(|_| r.nominal.holds) {
+        let u = if m.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", m.unit)
+        };
+        outln!(
+            "{} (nominal {}{u}, range {}..{}{u}):",
+            m.param,
+            m.nominal,
+            m.range[0],
+            m.range[1]
+        );
+        for s in &m.sides {
+            match &s.outcome {
+                SideOutcome::Boundary {
+                    holds_at,
+                    fails_at,
+                    estimate,
+                    fails_because,
+                } => outln!(
+                    "  {:<4} margin {}{u}: holds at {}, fails at {} ({fails_because}); {} runs",
+                    s.direction,
+                    n(*estimate),
+                    n(*holds_at),
+                    n(*fails_at),
+                    s.runs
+                ),
+                SideOutcome::HoldsToRangeEnd { reached } => outln!(
+                    "  {:<4} holds up to the range end {reached}{u} (no boundary inside the range); {} runs",
+                    s.direction,
+                    s.runs
+                ),
+            }
+        }
+    }
+    outln!("{} runs in all", r.runs);
+}
+
+/// The margin search's spinner on stderr (indicatif).
+struct Spinner(indicatif::ProgressBar);
+
+impl Spinner {
+    fn new() -> Self {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} {spinner} {pos} runs; last: {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
+        Spinner(b)
+    }
+}
+
+impl margin::MarginProgress for Spinner {
+    fn run_done(&self, param: &str, value: f64, holds: bool) {
+        self.0.inc(1);
+        self.0.set_message(format!(
+            "{param} = {value:.6} {}",
+            if holds { "holds" } else { "fails" }
+        ));
+    }
 }
 
 /// Runs `cosim merge`.

@@ -1,0 +1,630 @@
+//! `cosim margin`: how far one parameter can move from its nominal value before a criterion
+//! stops holding. For each parameter the search checks the nominal scenario, then walks outward
+//! from the nominal value toward each end of the range in doubling steps (the first step is
+//! 1/1024 of the distance to the end, the last lands on the end) until the criterion fails,
+//! and bisects between the last value that holds and the first that fails.
+//!
+//! Criteria: `steady-state` |x(end) − x0 − Gd⁻¹ f| ≤ T; `transient` max |x − x_imp| ≤ T over
+//! the run; `stable` the run does not stop early (divergence, singularity, engine warning).
+//! A diverged run fails every criterion. Each run is one sweep case ([`super::sweep::apply`]
+//! then the sweep's case runner) without the analysis probes.
+//!
+//! The bisection finds *a* boundary inside the bracket: if the criterion changes more than
+//! once between two samples of the outward walk, the boundary found may not be the nearest.
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::sweep::journal::CaseRow;
+use super::sweep::{Domain, PARAMETERS, run_case};
+use crate::control::{ControllerKind, Gain};
+use crate::scenario::{PlantCache, Scenario, ScenarioError};
+
+/// Why a margin search cannot run or finish.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MarginError {
+    /// An argument is wrong; the message names the flag and value.
+    #[error("{0}")]
+    Argument(String),
+    /// The base scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A run could not be made at all (not a divergence: the scenario is invalid there).
+    #[error("{param} = {value}: the run could not be made: {reason}")]
+    Case {
+        /// The parameter.
+        param: String,
+        /// Its value.
+        value: f64,
+        /// Why.
+        reason: String,
+    },
+    /// The criterion cannot be measured on this scenario.
+    #[error("{0}")]
+    NotMeasurable(String),
+}
+
+/// What must hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Criterion {
+    /// |steady-state error| ≤ T.
+    SteadyState,
+    /// max |x − x_imp| ≤ T.
+    Transient,
+    /// No divergence.
+    Stable,
+}
+
+impl Criterion {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::SteadyState => "steady-state",
+            Criterion::Transient => "transient",
+            Criterion::Stable => "stable",
+        }
+    }
+}
+
+/// The search range of a parameter when `--range` is not given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DefaultRange {
+    /// From `lo` to `hi`.
+    Absolute(f64, f64),
+    /// From nominal / k to nominal · k.
+    Factor(f64),
+}
+
+/// The default search range of each parameter (see [`DefaultRange`]).
+pub fn default_range(name: &str) -> Option<DefaultRange> {
+    use DefaultRange::{Absolute, Factor};
+    Some(match name {
+        "payload" | "ctrl_payload" => Absolute(0.0, 100.0),
+        "mass_scale" | "inertia_scale" | "ctrl_mass_scale" | "ctrl_inertia_scale" => {
+            Absolute(0.01, 100.0)
+        }
+        "com_shift_x" | "com_shift_y" => Absolute(-1.0, 1.0),
+        "damping" | "friction" => Absolute(0.0, 1e4),
+        "armature" => Absolute(0.0, 1e3),
+        "gravity_scale" => Absolute(-10.0, 10.0),
+        "force_scale" => Absolute(-100.0, 100.0),
+        "kp_ctrl" | "kv" | "kq" | "gd" | "cd" | "md" => Factor(1000.0),
+        "delay" => Absolute(0.0, 1000.0),
+        "noise_q" => Absolute(0.0, 1.0),
+        "noise_qd" => Absolute(0.0, 10.0),
+        "noise_f" => Absolute(0.0, 1000.0),
+        _ => return None,
+    })
+}
+
+/// What to search.
+#[derive(Debug, Clone)]
+pub struct MarginRequest {
+    /// Base scenario.
+    pub scenario: PathBuf,
+    /// Parameters, each with its range (`None`: [`default_range`]).
+    pub params: Vec<(String, Option<(f64, f64)>)>,
+    /// What must hold.
+    pub criterion: Criterion,
+    /// The bound of `steady-state` and `transient` (m); must be `None` for `stable`.
+    pub tolerance: Option<f64>,
+    /// Relative width of the final bracket, (fails_at − holds_at) / |boundary|.
+    pub precision: f64,
+    /// The control law, replacing the scenario's.
+    pub controller: Option<ControllerKind>,
+    /// The simulated time of every run, replacing the scenario's (s).
+    pub duration: Option<f64>,
+    /// Worker threads (default: all cores); the searches of each parameter and side run in
+    /// parallel, each one sequentially.
+    pub threads: Option<usize>,
+}
+
+/// The default `--tolerance` (m), as `cosim sweep`'s.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+/// The default `--precision`.
+pub const DEFAULT_PRECISION: f64 = 1e-3;
+const MAX_BISECTIONS: usize = 60;
+/// The outward walk's first step is the distance to the range end over this.
+const FIRST_STEP_DIVISOR: f64 = 1024.0;
+
+/// One run's verdict.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// Whether the criterion holds.
+    pub holds: bool,
+    /// The measured quantity (m), for `steady-state` and `transient` when the run completed.
+    pub value: Option<f64>,
+    /// In words: the value against the tolerance, or why the run stopped.
+    pub why: String,
+}
+
+/// How one side of the search ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum SideOutcome {
+    /// The criterion holds at `holds_at` and fails at `fails_at`; the boundary is between.
+    Boundary {
+        /// The last value tried where it holds.
+        holds_at: f64,
+        /// The first value tried where it fails.
+        fails_at: f64,
+        /// The margin: the bracket's midpoint (a whole-number parameter: `holds_at`).
+        estimate: f64,
+        /// What happened at `fails_at`.
+        fails_because: String,
+    },
+    /// The criterion held everywhere tried, up to and including the range end.
+    HoldsToRangeEnd {
+        /// The range end reached (not a boundary).
+        reached: f64,
+    },
+}
+
+/// One direction from the nominal value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Side {
+    /// `up` (toward the range's upper end) or `down`.
+    pub direction: &'static str,
+    /// The range end of this side.
+    pub end: f64,
+    /// How it ended.
+    pub outcome: SideOutcome,
+    /// Runs made on this side.
+    pub runs: usize,
+}
+
+/// The margin of one parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Margin {
+    /// Parameter name.
+    pub param: String,
+    /// Its unit.
+    pub unit: &'static str,
+    /// Its value in the scenario.
+    pub nominal: f64,
+    /// The search range.
+    pub range: [f64; 2],
+    /// One per direction the range extends from the nominal value (none when the criterion
+    /// fails at the nominal value).
+    pub sides: Vec<Side>,
+}
+
+/// Everything a margin search found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginReport {
+    /// Scenario file.
+    pub scenario: String,
+    /// The law that ran.
+    pub controller: &'static str,
+    /// Criterion.
+    pub criterion: Criterion,
+    /// Its tolerance (m), if it has one.
+    pub tolerance: Option<f64>,
+    /// Relative precision of the brackets.
+    pub precision: f64,
+    /// Simulated time of each run (s).
+    pub duration: f64,
+    /// The criterion at the nominal scenario.
+    pub nominal: Verdict,
+    /// One per parameter.
+    pub margins: Vec<Margin>,
+    /// Runs made in all (the nominal one included).
+    pub runs: usize,
+    /// Warnings about what the numbers mean (e.g. a run that had not settled).
+    pub notes: Vec<String>,
+}
+
+/// Told how a search advances (from worker threads).
+pub trait MarginProgress: Sync {
+    /// One run finished: `param` at `value`, and whether the criterion held.
+    fn run_done(&self, _param: &str, _value: f64, _holds: bool) {}
+}
+
+/// No progress report.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Quiet;
+
+impl MarginProgress for Quiet {}
+
+/// The value of a parameter in a scenario.
+///
+/// # Errors
+/// A parameter that has no single value there (a non-scalar gain) or cannot be searched.
+pub fn nominal(s: &Scenario, name: &str) -> Result<f64, MarginError> {
+    let scalar_gain = |g: &Gain, what: &str| match g {
+        Gain::Scalar(k) => Ok(*k),
+        Gain::Diagonal(d) if d.windows(2).all(|w| w[0] == w[1]) && !d.is_empty() => Ok(d[0]),
+        _ => Err(MarginError::Argument(format!(
+            "--param {what}: the scenario's {what} is not a multiple of the identity, so it has no single nominal value to search from"
+        ))),
+    };
+    let scalar_matrix = |m: &nalgebra::Matrix2<f64>, what: &str| {
+        if m[(0, 1)] == 0.0 && m[(1, 0)] == 0.0 && m[(0, 0)] == m[(1, 1)] {
+            Ok(m[(0, 0)])
+        } else {
+            Err(MarginError::Argument(format!(
+                "--param {what}: the scenario's {what} is not a multiple of the identity, so it has no single nominal value to search from"
+            )))
+        }
+    };
+    let p = &s.plant_perturbation;
+    let c = &s.controller_perturbation;
+    Ok(match name {
+        "payload" => p.payload,
+        "mass_scale" => p.mass_scale,
+        "inertia_scale" => p.inertia_scale,
+        "com_shift_x" => p.com_shift[0],
+        "com_shift_y" => p.com_shift[1],
+        "damping" => p.damping,
+        "friction" => p.friction,
+        "armature" => p.armature,
+        "gravity_scale" => p.gravity_scale,
+        "ctrl_payload" => c.payload,
+        "ctrl_mass_scale" => c.mass_scale,
+        "ctrl_inertia_scale" => c.inertia_scale,
+        "force_scale" => 1.0,
+        "kp_ctrl" => scalar_gain(&s.controller.kp_ctrl, name)?,
+        "kv" => scalar_gain(&s.controller.kv, name)?,
+        "kq" => scalar_gain(&s.controller.kq, name)?,
+        "gd" => scalar_matrix(&s.controller.target.gd, name)?,
+        "cd" => scalar_matrix(&s.controller.target.cd, name)?,
+        "md" => scalar_matrix(&s.controller.target.md, name)?,
+        "delay" => s.delay_ticks as f64,
+        "noise_q" => s.noise.q,
+        "noise_qd" => s.noise.qd,
+        "noise_f" => s.noise.force,
+        _ => {
+            let names: Vec<&str> = PARAMETERS
+                .iter()
+                .map(|p| p.0)
+                .filter(|n| default_range(n).is_some())
+                .collect();
+            return Err(MarginError::Argument(format!(
+                "--param {name}: {}; a margin can be searched for: {}",
+                if PARAMETERS.iter().any(|p| p.0 == name) {
+                    "not a continuous quantity with a nominal value"
+                } else {
+                    "unknown parameter"
+                },
+                names.join(", ")
+            )));
+        }
+    })
+}
+
+struct Search<'a> {
+    base: &'a Scenario,
+    path: &'a Path,
+    cache: &'a PlantCache,
+    criterion: Criterion,
+    tolerance: f64,
+    precision: f64,
+    progress: &'a dyn MarginProgress,
+}
+
+impl Search<'_> {
+    fn verdict(&self, row: &CaseRow) -> Result<Verdict, String> {
+        match row.status.as_str() {
+            "ok" => {}
+            "diverged" => {
+                return Ok(Verdict {
+                    holds: false,
+                    value: None,
+                    why: format!(
+                        "diverged at t = {:.4} s: {}",
+                        row.diverged_at.unwrap_or(f64::NAN),
+                        row.reason.clone().unwrap_or_default()
+                    ),
+                });
+            }
+            _ => return Err(row.reason.clone().unwrap_or_default()),
+        }
+        let (value, what) = match self.criterion {
+            Criterion::Stable => {
+                return Ok(Verdict {
+                    holds: true,
+                    value: None,
+                    why: "completed".to_string(),
+                });
+            }
+            Criterion::SteadyState => (row.metrics.steady_state_error, "steady-state error"),
+            Criterion::Transient => (row.metrics.max_e, "max |x − x_imp|"),
+        };
+        let v = value.ok_or_else(|| {
+            format!("no {what}: the criterion needs a tip force that settles to a constant")
+        })?;
+        let holds = v <= self.tolerance;
+        Ok(Verdict {
+            holds,
+            value: Some(v),
+            why: format!(
+                "{what} {v:.4e} m {} {} m",
+                if holds { "≤" } else { ">" },
+                self.tolerance
+            ),
+        })
+    }
+
+    fn run(&self, param: &str, value: f64) -> Result<(Verdict, CaseRow), MarginError> {
+        let row = run_case(
+            self.base,
+            self.path,
+            0,
+            &[(param.to_string(), value)],
+            self.cache,
+        );
+        let v = self.verdict(&row).map_err(|reason| MarginError::Case {
+            param: param.to_string(),
+            value,
+            reason,
+        })?;
+        self.progress.run_done(param, value, v.holds);
+        Ok((v, row))
+    }
+
+    /// Walks from `v0` (where the criterion holds) toward `end`, then bisects.
+    fn side(&self, param: &str, v0: f64, end: f64, whole: bool) -> Result<Side, MarginError> {
+        let mut runs = 0;
+        let round = |v: f64| if whole { v.round() } else { v };
+        let mut holds_at = v0;
+        let mut fail: Option<(f64, String)> = None;
+        let mut k = 0.0_f64;
+        loop {
+            let frac = (2f64.powf(k) / FIRST_STEP_DIVISOR).min(1.0);
+            let v = if frac >= 1.0 {
+                end
+            } else {
+                round(v0 + (end - v0) * frac)
+            };
+            k += 1.0;
+            if v == holds_at {
+                continue;
+            }
+            let (verdict, _) = self.run(param, v)?;
+            runs += 1;
+            if verdict.holds {
+                holds_at = v;
+                if v == end {
+                    break;
+                }
+            } else {
+                fail = Some((v, verdict.why));
+                break;
+            }
+        }
+        let direction = if end > v0 { "up" } else { "down" };
+        let Some((mut fails_at, mut because)) = fail else {
+            return Ok(Side {
+                direction,
+                end,
+                outcome: SideOutcome::HoldsToRangeEnd { reached: end },
+                runs,
+            });
+        };
+        let floor = 1e-12 * (end - v0).abs();
+        for _ in 0..MAX_BISECTIONS {
+            let width = (fails_at - holds_at).abs();
+            let done = if whole {
+                width <= 1.0
+            } else {
+                width <= self.precision * holds_at.abs().max(fails_at.abs()) || width <= floor
+            };
+            if done {
+                break;
+            }
+            let mid = if whole {
+                ((holds_at + fails_at) / 2.0).floor()
+            } else {
+                0.5 * (holds_at + fails_at)
+            };
+            let (verdict, _) = self.run(param, mid)?;
+            runs += 1;
+            if verdict.holds {
+                holds_at = mid;
+            } else {
+                fails_at = mid;
+                because = verdict.why;
+            }
+        }
+        Ok(Side {
+            direction,
+            end,
+            outcome: SideOutcome::Boundary {
+                holds_at,
+                fails_at,
+                estimate: if whole {
+                    holds_at
+                } else {
+                    0.5 * (holds_at + fails_at)
+                },
+                fails_because: because,
+            },
+            runs,
+        })
+    }
+}
+
+fn check_request(req: &MarginRequest) -> Result<f64, MarginError> {
+    let arg = |m: String| Err(MarginError::Argument(m));
+    if req.params.is_empty() {
+        return arg("give at least one --param NAME".to_string());
+    }
+    for (i, (n, _)) in req.params.iter().enumerate() {
+        if req.params[..i].iter().any(|(m, _)| m == n) {
+            return arg(format!("--param {n} is given twice"));
+        }
+    }
+    if !(req.precision.is_finite() && req.precision > 0.0 && req.precision < 1.0) {
+        return arg(format!(
+            "--precision {}: expected a relative bracket width between 0 and 1 (e.g. 1e-3)",
+            req.precision
+        ));
+    }
+    if let Some(d) = req.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return arg(format!("--duration {d}: expected a finite time > 0 s"));
+    }
+    if req.threads == Some(0) {
+        return arg("--threads 0: expected at least 1 worker thread".to_string());
+    }
+    match (req.criterion, req.tolerance) {
+        (Criterion::Stable, Some(t)) => arg(format!(
+            "--tolerance {t}: the criterion 'stable' has no tolerance (it asks only that the run does not diverge)"
+        )),
+        (Criterion::Stable, None) => Ok(f64::INFINITY),
+        (_, t) => {
+            let t = t.unwrap_or(DEFAULT_TOLERANCE);
+            if t.is_finite() && t > 0.0 {
+                Ok(t)
+            } else {
+                arg(format!("--tolerance {t}: expected a finite error > 0 m"))
+            }
+        }
+    }
+}
+
+/// The range of a parameter: checked against its domain and the nominal value.
+fn range_of(name: &str, v0: f64, given: Option<(f64, f64)>) -> Result<(f64, f64), MarginError> {
+    let domain = Domain::of(name).unwrap_or(Domain::Real);
+    let (lo, hi) = match (given, default_range(name)) {
+        (Some(r), _) => r,
+        (None, Some(DefaultRange::Absolute(lo, hi))) => (lo.min(v0), hi.max(v0)),
+        (None, Some(DefaultRange::Factor(k))) => (v0 / k, v0 * k),
+        (None, None) => (v0, v0),
+    };
+    let bad = |why: String| {
+        Err(MarginError::Argument(format!(
+            "--range {lo}:{hi} for --param {name}: {why}"
+        )))
+    };
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return bad("expected finite LO < HI".to_string());
+    }
+    for v in [lo, hi] {
+        if !domain.contains(v) {
+            return bad(format!(
+                "{v} is outside {name}'s domain ({})",
+                domain.describe()
+            ));
+        }
+    }
+    if !(lo <= v0 && v0 <= hi) {
+        return bad(format!(
+            "the nominal value {v0} is outside it (the search starts there)"
+        ));
+    }
+    Ok((lo, hi))
+}
+
+/// Searches the margin of every parameter of `req`.
+///
+/// # Errors
+/// A bad argument or scenario (before anything runs), a run that cannot be made, or a
+/// criterion that cannot be measured on this scenario.
+pub fn find_margins(
+    req: &MarginRequest,
+    progress: &dyn MarginProgress,
+) -> Result<MarginReport, MarginError> {
+    let tolerance = check_request(req)?;
+    let mut base = Scenario::from_file(&req.scenario)?;
+    if let Some(k) = req.controller {
+        base.controller.kind = k;
+    }
+    if let Some(d) = req.duration {
+        base.duration = d;
+    }
+    base.analysis.realized_impedance = false;
+    base.analysis.null_space_audit = false;
+    base.clone().resolve(&req.scenario, None)?;
+    let mut plan = Vec::new();
+    for (name, given) in &req.params {
+        let v0 = nominal(&base, name)?;
+        let (lo, hi) = range_of(name, v0, *given)?;
+        let unit = PARAMETERS
+            .iter()
+            .find(|p| p.0 == name.as_str())
+            .map_or("", |p| p.1);
+        plan.push((name.clone(), unit, v0, lo, hi));
+    }
+    let cache = PlantCache::default();
+    let search = Search {
+        base: &base,
+        path: &req.scenario,
+        cache: &cache,
+        criterion: req.criterion,
+        tolerance,
+        precision: req.precision,
+        progress,
+    };
+    let nominal_row = run_case(&base, &req.scenario, 0, &[], &cache);
+    let nominal = search
+        .verdict(&nominal_row)
+        .map_err(MarginError::NotMeasurable)?;
+    let mut notes = Vec::new();
+    if req.criterion == Criterion::SteadyState
+        && let Some(t) = nominal_row.metrics.settle_time
+        && t > 0.5 * base.duration
+    {
+        notes.push(format!(
+            "the nominal run settles (2 % band) only at {t:.2} s of {} s: its final error may still hold a transient; lengthen --duration until the margin stops changing",
+            base.duration
+        ));
+    }
+    let mut margins: Vec<Margin> = plan
+        .iter()
+        .map(|(name, unit, v0, lo, hi)| Margin {
+            param: name.clone(),
+            unit,
+            nominal: *v0,
+            range: [*lo, *hi],
+            sides: Vec::new(),
+        })
+        .collect();
+    let mut runs = 1;
+    if nominal.holds {
+        let jobs: Vec<(usize, f64)> = plan
+            .iter()
+            .enumerate()
+            .flat_map(|(i, (_, _, v0, lo, hi))| {
+                [(i, *hi), (i, *lo)]
+                    .into_iter()
+                    .filter(move |(_, end)| end != v0)
+            })
+            .collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(req.threads.unwrap_or(0))
+            .build()
+            .map_err(|e| MarginError::Argument(format!("cannot start the worker threads: {e}")))?;
+        let sides: Vec<Result<(usize, Side), MarginError>> = pool.install(|| {
+            jobs.par_iter()
+                .map(|(i, end)| {
+                    let (name, _, v0, _, _) = &plan[*i];
+                    let whole = Domain::of(name) == Some(Domain::Whole);
+                    search.side(name, *v0, *end, whole).map(|s| (*i, s))
+                })
+                .collect()
+        });
+        for s in sides {
+            let (i, side) = s?;
+            runs += side.runs;
+            margins[i].sides.push(side);
+        }
+    }
+    Ok(MarginReport {
+        scenario: req.scenario.display().to_string(),
+        controller: base.controller.kind.name(),
+        criterion: req.criterion,
+        tolerance: (req.criterion != Criterion::Stable).then_some(tolerance),
+        precision: req.precision,
+        duration: base.duration,
+        nominal,
+        margins,
+        runs,
+        notes,
+    })
+}

@@ -1,0 +1,161 @@
+//! Margins (issue 13, part 2): the payload margin of the paper's law and of jt-impedance
+//! against the static theory, and the searches that have no boundary to find.
+
+use std::path::{Path, PathBuf};
+
+use cosim::control::ControllerKind;
+use cosim::mj::Integrator;
+use cosim::scenario::Scenario;
+use cosim::study::margin::{self, Criterion, MarginRequest, Quiet, SideOutcome};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// paper.json with MuJoCo's Euler integrator, written to a temp directory. The margin is a
+/// static balance, which the integrator does not change: with the durations below Euler and
+/// RK4 gave the same brackets to 1e-4 (payload margin of the paper's law at 2, 4, 6 and 12 s,
+/// precision 1e-4), and Euler runs 3.3× faster.
+fn euler_paper(name: &str) -> (PathBuf, Scenario) {
+    let dir = std::env::temp_dir().join(format!("cosim-margin-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut s = Scenario::from_file(&root().join("scenarios/paper.json")).unwrap();
+    s.integrator = Some(Integrator::Euler);
+    s.plant.model = root().join("models/planar3.xml").display().to_string();
+    let p = dir.join("paper-euler.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    (p, s)
+}
+
+/// 1e-3 m of sag under an unmeasured payload: m g / k = 1e-3 with k the law's stiffness to
+/// unmeasured forces (docs/controllers.md), g from the plant model.
+fn theory(s: &Scenario, path: &Path, stiffness: f64) -> f64 {
+    let r = s.clone().resolve(path, None).unwrap();
+    let g = -r.model.gravity()[1];
+    assert!(g > 9.0, "gravity along -y: {g}");
+    1e-3 * stiffness / g
+}
+
+fn request(path: PathBuf, range: (f64, f64), duration: f64, precision: f64) -> MarginRequest {
+    MarginRequest {
+        scenario: path,
+        params: vec![("payload".to_string(), Some(range))],
+        criterion: Criterion::SteadyState,
+        tolerance: Some(1e-3),
+        precision,
+        controller: None,
+        duration: Some(duration),
+        threads: Some(1),
+    }
+}
+
+fn boundary(r: &margin::MarginReport) -> (f64, f64, f64) {
+    match &r.margins[0].sides[..] {
+        [side] => match side.outcome {
+            SideOutcome::Boundary {
+                holds_at,
+                fails_at,
+                estimate,
+                ..
+            } => (holds_at, fails_at, estimate),
+            ref o => panic!("{o:?}"),
+        },
+        s => panic!("{s:?}"),
+    }
+}
+
+#[test]
+fn payload_margin_of_the_paper_law_is_its_inner_stiffness_times_the_tolerance() {
+    let (p, s) = euler_paper("paper");
+    let c = &s.controller;
+    let kp = match c.kp_ctrl {
+        cosim::control::Gain::Scalar(k) => k,
+        ref g => panic!("{g:?}"),
+    };
+    // Unmeasured forces see Kp_ctrl Υ (docs/equations.md §3.4); Υ the larger root per axis.
+    let upsilon = c.target.factorise().unwrap().upsilon()[(1, 1)];
+    let m = theory(&s, &p, kp * upsilon);
+    // 4 s: the sag has settled (the margin found with 2 s is 0.19 % high, with 4, 6 and 12 s
+    // within 2e-5 of the theory).
+    let r = margin::find_margins(&request(p, (0.0, 2.0), 4.0, 1e-3), &Quiet).unwrap();
+    assert!(r.nominal.holds);
+    let (lo, hi, est) = boundary(&r);
+    println!(
+        "paper: margin {est} kg in [{lo}, {hi}], theory {m} kg, {} runs",
+        r.runs
+    );
+    assert!(lo < hi && (hi - lo) <= 1e-3 * hi);
+    // 1e-3: half the bracket (precision 1e-3 → ≤ 5e-4 relative) plus the 2e-5 left of the
+    // transient at 4 s. (The issue asks for 1 %.)
+    assert!((est - m).abs() / m < 1e-3, "{est} vs {m}");
+}
+
+#[test]
+fn payload_margin_of_jt_impedance_is_gd_times_the_tolerance() {
+    let (p, s) = euler_paper("jt");
+    let gd = s.controller.target.gd[(1, 1)];
+    let m = theory(&s, &p, gd);
+    // jt-impedance keeps the arm's inertia (ζ ≈ 0.07): its ringing decays as e^{−0.2 t}, and the
+    // scenario's 12 s leave 1.6 mm, more than the tolerance. At 60 s the nominal error is
+    // 1.7e-6 m (0.17 % of the tolerance); 40 s leave 1.2e-4 m (12 %), 50 s 1.7e-5 m.
+    let mut req = request(p, (0.0, 1.0), 60.0, 2e-3);
+    req.controller = Some(ControllerKind::JtImpedance);
+    let r = margin::find_margins(&req, &Quiet).unwrap();
+    assert!(r.nominal.holds, "{:?}", r.nominal);
+    assert!(r.notes.is_empty(), "{:?}", r.notes);
+    let (lo, hi, est) = boundary(&r);
+    println!(
+        "jt-impedance: margin {est} kg in [{lo}, {hi}], theory {m} kg, {} runs",
+        r.runs
+    );
+    // 1 %: half the bracket (≤ 1e-3 relative) plus the 0.17 % of ringing left at 60 s, with
+    // room to spare. (The issue asks for 2 %.)
+    assert!((est - m).abs() / m < 1e-2, "{est} vs {m}");
+}
+
+#[test]
+fn a_criterion_failing_at_nominal_or_holding_to_the_range_end_says_so() {
+    let (p, _) = euler_paper("ends");
+    // jt-impedance on the scenario's own 12 s: still ringing, 1.6 mm off at zero payload.
+    let mut req = request(p.clone(), (0.0, 1.0), 12.0, 1e-3);
+    req.controller = Some(ControllerKind::JtImpedance);
+    let r = margin::find_margins(&req, &Quiet).unwrap();
+    assert!(!r.nominal.holds);
+    assert!(r.nominal.why.contains("> 0.001 m"), "{}", r.nominal.why);
+    assert!(r.margins[0].sides.is_empty());
+    assert_eq!(r.runs, 1);
+    assert!(r.notes[0].contains("lengthen --duration"), "{:?}", r.notes);
+    // The paper's law sags 0.68 mm under 0.5 kg: within 1 mm all the way to the range end.
+    let r = margin::find_margins(&request(p.clone(), (0.0, 0.5), 1.0, 1e-3), &Quiet).unwrap();
+    match &r.margins[0].sides[..] {
+        [side] => assert_eq!(side.outcome, SideOutcome::HoldsToRangeEnd { reached: 0.5 }),
+        s => panic!("{s:?}"),
+    }
+    // Bad arguments name the flag and the value.
+    let mut bad = request(p.clone(), (-1.0, 1.0), 1.0, 1e-3);
+    let e = margin::find_margins(&bad, &Quiet).unwrap_err().to_string();
+    assert!(
+        e.contains("--range -1:1 for --param payload") && e.contains(">= 0"),
+        "{e}"
+    );
+    bad = request(p.clone(), (0.5, 1.0), 1.0, 1e-3);
+    let e = margin::find_margins(&bad, &Quiet).unwrap_err().to_string();
+    assert!(e.contains("nominal value 0 is outside"), "{e}");
+    bad = request(p.clone(), (0.0, 1.0), 1.0, 1e-3);
+    bad.criterion = Criterion::Stable;
+    let e = margin::find_margins(&bad, &Quiet).unwrap_err().to_string();
+    assert!(
+        e.contains("--tolerance 0.001") && e.contains("'stable' has no tolerance"),
+        "{e}"
+    );
+    bad = request(p.clone(), (0.0, 1.0), 1.0, 0.0);
+    let e = margin::find_margins(&bad, &Quiet).unwrap_err().to_string();
+    assert!(e.contains("--precision 0"), "{e}");
+    bad = request(p, (0.0, 1.0), 1.0, 1e-3);
+    bad.params = vec![("controller".to_string(), None)];
+    let e = margin::find_margins(&bad, &Quiet).unwrap_err().to_string();
+    assert!(
+        e.contains("--param controller") && e.contains("payload"),
+        "{e}"
+    );
+}
