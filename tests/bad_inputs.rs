@@ -1481,3 +1481,87 @@ fn sweep_dist_with_vary() {
     )
     .rejects(&["--vary cannot be combined with --samples/--dist"]);
 }
+
+// =============================================================================================
+// `cosim margin` arguments: `--param NAME [--range LO:HI] --criterion C [--tolerance T]`.
+
+fn margin(c: &Case, extra: &[&str]) -> Run {
+    let s = format!("{ROOT}/scenarios/paper.json");
+    let mut args = vec!["margin", "--scenario", &s];
+    args.extend_from_slice(extra);
+    c.cosim(&args)
+}
+
+#[test]
+fn margin_unknown_parameter() {
+    let c = Case::new("mg_param");
+    margin(&c, &["--param", "stiffness", "--criterion", "stable"])
+        .rejects(&["--param stiffness: unknown parameter", "payload"]);
+}
+
+#[test]
+fn margin_range_without_colon() {
+    let c = Case::new("mg_range");
+    margin(
+        &c,
+        &[
+            "--param",
+            "payload",
+            "--range",
+            "0-2",
+            "--criterion",
+            "steady-state",
+        ],
+    )
+    .rejects(&["--range '0-2': no ':'; expected LO:HI, e.g. 0:2"]);
+}
+
+#[test]
+fn margin_range_outside_the_domain() {
+    let c = Case::new("mg_domain");
+    margin(
+        &c,
+        &[
+            "--param",
+            "mass_scale",
+            "--range",
+            "-1:2",
+            "--criterion",
+            "stable",
+        ],
+    )
+    .rejects(&["--range -1:2 for --param mass_scale: -1 is outside mass_scale's domain (> 0)"]);
+}
+
+#[test]
+fn margin_tolerance_for_stable() {
+    let c = Case::new("mg_tol");
+    margin(
+        &c,
+        &[
+            "--param",
+            "payload",
+            "--criterion",
+            "stable",
+            "--tolerance",
+            "1e-3",
+        ],
+    )
+    .rejects(&["--tolerance 0.001: the criterion 'stable' has no tolerance"]);
+}
+
+#[test]
+fn margin_negative_tolerance() {
+    let c = Case::new("mg_negtol");
+    margin(
+        &c,
+        &[
+            "--param",
+            "payload",
+            "--criterion",
+            "transient",
+            "--tolerance=-1",
+        ],
+    )
+    .rejects(&["--tolerance -1: expected a finite error > 0 m"]);
+}

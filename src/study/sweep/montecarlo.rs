@@ -235,14 +235,19 @@ impl MonteCarloSummary {
         let f =
             |x: &Option<Fraction>| x.map_or_else(|| "n/a (no case ran)".into(), |f| f.display());
         v.push(format!(
-            "within tolerance (steady-state error ≤ {} m): {} (95 % Wilson interval)",
-            self.tolerance,
+            "{:<46} {}",
+            format!(
+                "within tolerance (steady-state error ≤ {} m)",
+                self.tolerance
+            ),
             f(&self.within_tolerance)
         ));
         v.push(format!(
-            "stable (did not diverge):            {}",
+            "{:<46} {}",
+            "stable (did not diverge)",
             f(&self.stable)
         ));
+        v.push("(fractions: value [95 % Wilson score interval] (cases))".to_string());
         if self.errors > 0 {
             v.push(format!(
                 "{} case(s) could not run and are not counted",
