@@ -216,6 +216,7 @@ fn a_sweep_compares_controllers_as_a_categorical_parameter() {
             .map(|v| v.parse::<Vary>().unwrap())
             .collect(),
         sampling: None,
+        criteria: None,
         threads: Some(2),
         shard: None,
         out: dir.join("out"),

@@ -192,6 +192,7 @@ fn sweep_req(
         scenario,
         vary: vary.iter().map(|v| v.parse::<Vary>().unwrap()).collect(),
         sampling: None,
+        criteria: None,
         threads: Some(threads),
         shard,
         out,

@@ -46,6 +46,7 @@ fn req(scenario: &Path, out: PathBuf, threads: usize, shard: Option<Shard>) -> S
         scenario: scenario.to_path_buf(),
         vary: Vec::new(),
         sampling: Some(sampling(11)),
+        criteria: None,
         threads: Some(threads),
         shard,
         out,

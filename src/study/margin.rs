@@ -6,7 +6,8 @@
 //!
 //! Criteria: `steady-state` |x(end) − x0 − Gd⁻¹ f| ≤ T; `transient` max |x − x_imp| ≤ T over
 //! the run; `stable` the run does not stop early (divergence, singularity, engine warning).
-//! A diverged run fails every criterion. Each run is one sweep case ([`super::sweep::apply`]
+//! A diverged run, or one whose joints pass the sweep's joint-speed bound
+//! ([`super::sweep::criteria::DEFAULT_JOINT_SPEED`]), fails every criterion. Each run is one sweep case ([`super::sweep::apply`]
 //! then the sweep's case runner) without the analysis probes.
 //!
 //! The bisection finds *a* boundary inside the bracket: if the criterion changes more than
@@ -17,6 +18,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::sweep::criteria::DEFAULT_JOINT_SPEED;
 use super::sweep::journal::CaseRow;
 use super::sweep::{Domain, PARAMETERS, run_case};
 use crate::control::{ControllerKind, Gain};
@@ -323,6 +325,17 @@ impl Search<'_> {
             }
             _ => return Err(row.reason.clone().unwrap_or_default()),
         }
+        if let Some(v) = row.metrics.max_joint_speed
+            && v > DEFAULT_JOINT_SPEED
+        {
+            return Ok(Verdict {
+                holds: false,
+                value: None,
+                why: format!(
+                    "unstable: a joint reached {v:.3e} rad/s, above the bound {DEFAULT_JOINT_SPEED} rad/s"
+                ),
+            });
+        }
         let (value, what) = match self.criterion {
             Criterion::Stable => {
                 return Ok(Verdict {
@@ -356,6 +369,7 @@ impl Search<'_> {
             0,
             &[(param.to_string(), value)],
             self.cache,
+            DEFAULT_JOINT_SPEED,
         );
         let v = self.verdict(&row).map_err(|reason| MarginError::Case {
             param: param.to_string(),
@@ -561,7 +575,7 @@ pub fn find_margins(
         precision: req.precision,
         progress,
     };
-    let nominal_row = run_case(&base, &req.scenario, 0, &[], &cache);
+    let nominal_row = run_case(&base, &req.scenario, 0, &[], &cache, DEFAULT_JOINT_SPEED);
     let nominal = search
         .verdict(&nominal_row)
         .map_err(MarginError::NotMeasurable)?;

@@ -59,6 +59,10 @@ pub struct SweepArgs {
     /// Steady-state error tolerance of the report (m).
     #[arg(long, default_value_t = 1e-3)]
     tolerance: f64,
+    /// More classification thresholds, a JSON file: {"transient": m, "overshoot": fraction,
+    /// "settle_time": s, "peak_torque": N m or "limit", "joint_speed": rad/s}, each optional.
+    #[arg(long, value_name = "FILE.json")]
+    criteria: Option<PathBuf>,
     /// The control law of every case, replacing the scenario's (docs/controllers.md); to
     /// compare laws, vary it instead: --vary controller=paper,jt-impedance.
     #[arg(long, value_enum)]
@@ -102,10 +106,16 @@ pub fn sweep(a: SweepArgs) -> Result<ExitCode> {
     if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
         anyhow::bail!("--tolerance {}: expected a finite error > 0 m", a.tolerance);
     }
+    let criteria = a
+        .criteria
+        .as_deref()
+        .map(sweep::criteria::Criteria::from_file)
+        .transpose()?;
     let req = SweepRequest {
         scenario: a.scenario,
         vary,
         sampling,
+        criteria,
         threads: a.threads,
         shard,
         out: a.out,

@@ -45,6 +45,15 @@ pub struct CaseMetrics {
     pub null_tip_drift: Option<f64>,
     /// Null-space audit: null-space motion under the push (rad).
     pub null_motion: Option<f64>,
+    /// How far the tip passed the target along Gd⁻¹ f, over |Gd⁻¹ f| (0: never).
+    #[serde(default)]
+    pub overshoot: Option<f64>,
+    /// max_i peak |τ_i| / torque_limit_i, for a scenario with a torque limit.
+    #[serde(default)]
+    pub torque_use: Option<f64>,
+    /// The largest joint speed |q̇_i| (rad/s).
+    #[serde(default)]
+    pub max_joint_speed: Option<f64>,
 }
 
 /// One row of the table.
@@ -62,6 +71,10 @@ pub struct CaseRow {
     pub diverged_at: Option<f64>,
     /// Metrics.
     pub metrics: CaseMetrics,
+    /// Why it diverged (or went faster than the joint-speed bound), from what the run did
+    /// before it stopped ([`super::watch::Watch::cause`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cause: Option<super::watch::Cause>,
 }
 
 /// The grid, written to `sweep-meta.json`.
@@ -83,6 +96,9 @@ pub struct SweepMeta {
     /// The Monte-Carlo draws (`--samples`, `--seed`, `--dist`), instead of a grid.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sampling: Option<Sampling>,
+    /// The classification thresholds beside the tolerance (`--criteria`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub criteria: Option<super::criteria::Criteria>,
 }
 
 impl SweepMeta {
@@ -100,6 +116,16 @@ impl SweepMeta {
             Some(vary) if self.sampling.is_none() => vary.label(v),
             _ => format!("{v}"),
         }
+    }
+
+    /// The criteria in force (none given: only the tolerance and the default speed bound).
+    pub fn criteria(&self) -> super::criteria::Criteria {
+        self.criteria.clone().unwrap_or_default()
+    }
+
+    /// Classifies a row with this sweep's tolerance and criteria.
+    pub fn classify(&self, row: &CaseRow) -> super::criteria::Classified {
+        super::criteria::classify(row, self.tolerance, &self.criteria())
     }
 
     /// Whether `other` describes the same cases (the scenario, the grid or the draws, the

@@ -19,13 +19,18 @@
 //! - [`journal`]: the grid and the journal of finished cases on disk;
 //! - [`sample`]: the Monte-Carlo distributions and draws;
 //! - [`montecarlo`]: the Monte-Carlo summary (fractions, intervals, quantiles, worst cases);
+//! - [`watch`]: what a case watches beside the metrics (overshoot, torque use, joint speed)
+//!   and the cause of a divergence;
+//! - [`criteria`]: the classification of a case and the criteria it failed;
 //! - [`table`]: the table, the figure and the report.
 
+pub mod criteria;
 pub mod journal;
 pub mod montecarlo;
 pub mod params;
 pub mod sample;
 pub mod table;
+pub mod watch;
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -42,6 +47,7 @@ pub use self::params::{ArgumentError, PARAMETERS, Shard, UnknownParameter, Vary,
 pub use self::sample::{Dist, DistSpec, Domain, Sampling};
 pub use self::table::report_markdown;
 use self::table::write_table;
+use self::watch::Watch;
 use crate::cosim::{self, PlantKind};
 use crate::io::report;
 use crate::model::{PlanarChain, VecN};
@@ -81,6 +87,8 @@ pub struct SweepRequest {
     pub vary: Vec<Vary>,
     /// Random draws instead of a grid (then `vary` must be empty).
     pub sampling: Option<Sampling>,
+    /// Classification thresholds beside `tolerance` (none: the tolerance only).
+    pub criteria: Option<criteria::Criteria>,
     /// Worker threads (default: all cores).
     pub threads: Option<usize>,
     /// Run only this slice.
@@ -149,6 +157,7 @@ pub(crate) fn run_case(
     case: usize,
     params: &[(String, f64)],
     cache: &PlantCache,
+    speed_bound: f64,
 ) -> CaseRow {
     let mut row = CaseRow {
         case,
@@ -157,6 +166,7 @@ pub(crate) fn run_case(
         reason: None,
         diverged_at: None,
         metrics: CaseMetrics::default(),
+        cause: None,
     };
     let mut s = base.clone();
     for (name, v) in params {
@@ -175,24 +185,6 @@ pub(crate) fn run_case(
         }
     };
     // A case keeps no log: its numbers are accumulated as the rows pass.
-    let mut acc = MetricsSink::new(report::metrics_spec(&r));
-    let outcome = match cosim::run_into(&r, PlantKind::Mujoco, &mut acc) {
-        Ok(o) => o,
-        Err(e) => {
-            row.status = "error".into();
-            row.reason = Some(e.to_string());
-            return row;
-        }
-    };
-    let sum = report::summarize_metrics(&r, &acc, outcome.abort.as_ref(), PlantKind::Mujoco);
-    let m = &sum.metrics;
-    if let Some(a) = &outcome.abort {
-        row.status = "diverged".into();
-        row.reason = Some(a.reason.clone());
-        row.diverged_at = Some(a.time);
-        row.metrics.peak_torque = m.peak_tau.iter().copied().reduce(f64::max);
-        return row;
-    }
     let x0 = Vector2::from(r.scenario.controller.x0);
     let gd_inv = r.scenario.controller.target.gd.try_inverse();
     let f_final: Option<Vector2<f64>> = r
@@ -201,6 +193,36 @@ pub(crate) fn run_case(
         .filter(|f| f.at_tip)
         .map(|f| f.spec.profile.final_value())
         .try_fold(Vector2::zeros(), |acc, v| v.map(|v| acc + v));
+    let target = gd_inv.zip(f_final).map(|(gi, f)| (x0, gi * f));
+    let mut sinks = (
+        MetricsSink::new(report::metrics_spec(&r)),
+        Watch::new(target, speed_bound),
+    );
+    let outcome = match cosim::run_into(&r, PlantKind::Mujoco, &mut sinks) {
+        Ok(o) => o,
+        Err(e) => {
+            row.status = "error".into();
+            row.reason = Some(e.to_string());
+            return row;
+        }
+    };
+    let (acc, watch) = &sinks;
+    let sum = report::summarize_metrics(&r, acc, outcome.abort.as_ref(), PlantKind::Mujoco);
+    let m = &sum.metrics;
+    row.metrics.max_joint_speed = Some(watch.max_joint_speed());
+    row.metrics.torque_use = watch.torque_use(r.torque_limit.as_deref());
+    if let Some(a) = &outcome.abort {
+        row.status = "diverged".into();
+        row.reason = Some(a.reason.clone());
+        row.diverged_at = Some(a.time);
+        row.metrics.peak_torque = m.peak_tau.iter().copied().reduce(f64::max);
+        row.cause = Some(watch.cause(&a.reason));
+        return row;
+    }
+    row.metrics.overshoot = watch.overshoot();
+    if watch.exceeded().is_some() {
+        row.cause = Some(watch.cause(""));
+    }
     if let (Some(gi), Some(f), Some(xe)) = (gd_inv, f_final, acc.final_tip()) {
         row.metrics.steady_state_error = Some((xe - x0 - gi * f).norm());
     }
@@ -308,6 +330,7 @@ pub fn run_sweep_with(
         tolerance: req.tolerance,
         controller: req.controller,
         sampling: req.sampling.clone(),
+        criteria: req.criteria.clone(),
     };
     let meta_path = req.out.join("sweep-meta.json");
     if req.resume
@@ -365,6 +388,10 @@ pub fn run_sweep_with(
         .map_err(|e| io_err(&stream_path, e))?;
     let writer = Mutex::new(std::io::BufWriter::new(file));
     let cache = PlantCache::default();
+    let speed_bound = req
+        .criteria
+        .as_ref()
+        .map_or(criteria::DEFAULT_JOINT_SPEED, |c| c.joint_speed_bound());
     progress.start(todo.len());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(req.threads.unwrap_or(0))
@@ -374,7 +401,7 @@ pub fn run_sweep_with(
     pool.install(|| {
         todo.par_iter().for_each(|(i, params)| {
             let row = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                run_case(&base, &req.scenario, *i, params, &cache)
+                run_case(&base, &req.scenario, *i, params, &cache, speed_bound)
             })) {
                 Ok(r) => r,
                 Err(p) => CaseRow {
@@ -390,6 +417,7 @@ pub fn run_sweep_with(
                     )),
                     diverged_at: None,
                     metrics: CaseMetrics::default(),
+                    cause: None,
                 },
             };
             let line = serde_json::to_string(&row).unwrap_or_default();

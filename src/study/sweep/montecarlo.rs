@@ -114,6 +114,9 @@ pub struct Worst {
     pub max_e: Option<f64>,
     /// Why it diverged.
     pub reason: Option<String>,
+    /// The cause of the divergence.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cause: Option<super::watch::Cause>,
 }
 
 /// What a Monte-Carlo sweep found.
@@ -129,7 +132,7 @@ pub struct MonteCarloSummary {
     pub errors: usize,
     /// Completed with |steady-state error| ≤ tolerance.
     pub within_tolerance: Option<Fraction>,
-    /// Did not diverge.
+    /// Did not diverge (nor pass the joint-speed bound).
     pub stable: Option<Fraction>,
     /// Quantiles of every metric over the completed cases.
     pub spreads: Vec<Spread>,
@@ -156,7 +159,7 @@ pub fn summarize(
     let ok: Vec<&CaseRow> = ran.iter().copied().filter(|r| r.status == "ok").collect();
     let within = ok
         .iter()
-        .filter(|r| r.metrics.steady_state_error.is_some_and(|e| e <= tol))
+        .filter(|r| meta.classify(r).class == "within tolerance")
         .count();
     let spreads = columns
         .iter()
@@ -199,6 +202,7 @@ pub fn summarize(
             steady_state_error: r.metrics.steady_state_error,
             max_e: r.metrics.max_e,
             reason: r.reason.clone(),
+            cause: r.cause.clone(),
         })
         .collect();
     Some(MonteCarloSummary {
@@ -207,7 +211,12 @@ pub fn summarize(
         ran: ran.len(),
         errors: rows.len() - ran.len(),
         within_tolerance: Fraction::new(within, ran.len()),
-        stable: Fraction::new(ok.len(), ran.len()),
+        stable: Fraction::new(
+            ran.iter()
+                .filter(|r| meta.classify(r).class != "unstable")
+                .count(),
+            ran.len(),
+        ),
         spreads,
         worst,
     })
@@ -269,11 +278,15 @@ impl MonteCarloSummary {
                 "worst case {} ({}): {}",
                 w.case,
                 params_text(&w.params),
-                w.reason.clone().unwrap_or_else(|| format!(
-                    "steady-state error {}",
-                    w.steady_state_error
-                        .map_or_else(|| "—".into(), |e| format!("{e:.3e} m"))
-                ))
+                w.cause
+                    .as_ref()
+                    .map(|c| format!("{}: {}", c.kind, c.detail))
+                    .or_else(|| w.reason.clone())
+                    .unwrap_or_else(|| format!(
+                        "steady-state error {}",
+                        w.steady_state_error
+                            .map_or_else(|| "—".into(), |e| format!("{e:.3e} m"))
+                    ))
             ));
         }
         v
@@ -322,18 +335,21 @@ impl MonteCarloSummary {
         }
         let _ = writeln!(
             s,
-            "\nWorst cases (diverged first, then the largest steady-state errors):\n\n| case | parameters | status | steady-state error (m) | max e (m) | reason |\n|---|---|---|---|---|---|"
+            "\nWorst cases (diverged first, then the largest steady-state errors):\n\n| case | parameters | status | steady-state error (m) | max e (m) | cause | reason |\n|---|---|---|---|---|---|---|"
         );
         let g = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{x:.3e}"));
         for w in &self.worst {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 w.case,
                 params_text(&w.params),
                 w.status,
                 g(w.steady_state_error),
                 g(w.max_e),
+                w.cause
+                    .as_ref()
+                    .map_or_else(String::new, |c| format!("{}: {}", c.kind, c.detail)),
                 w.reason.clone().unwrap_or_default()
             );
         }

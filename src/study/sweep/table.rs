@@ -28,6 +28,9 @@ pub(super) fn metric_columns() -> Vec<MetricColumn> {
         ("posture_drift_rad", |m| m.posture_drift),
         ("null_tip_drift_m", |m| m.null_tip_drift),
         ("null_motion_rad", |m| m.null_motion),
+        ("overshoot", |m| m.overshoot),
+        ("torque_use", |m| m.torque_use),
+        ("max_joint_speed_rad_per_s", |m| m.max_joint_speed),
     ]
 }
 
@@ -46,7 +49,7 @@ pub(super) fn write_table(
     header.extend(meta.param_names());
     header.extend(["status".into(), "diverged_at_s".into()]);
     header.extend(metric_columns().iter().map(|(n, _)| n.to_string()));
-    header.push("reason".into());
+    header.extend(["class", "failed", "cause", "cause_detail", "reason"].map(String::from));
     w.write_record(&header).map_err(|e| io_err(&csv_path, e))?;
     for r in rows {
         let mut rec: Vec<String> = vec![r.case.to_string()];
@@ -59,6 +62,19 @@ pub(super) fn write_table(
         rec.push(r.status.clone());
         rec.push(fmt(r.diverged_at));
         rec.extend(metric_columns().iter().map(|(_, f)| fmt(f(&r.metrics))));
+        let k = meta.classify(r);
+        rec.push(k.class.to_string());
+        rec.push(k.failed.join(" "));
+        rec.push(
+            r.cause
+                .as_ref()
+                .map_or_else(String::new, |c| c.kind.clone()),
+        );
+        rec.push(
+            r.cause
+                .as_ref()
+                .map_or_else(String::new, |c| c.detail.clone()),
+        );
         rec.push(r.reason.clone().unwrap_or_default());
         w.write_record(&rec).map_err(|e| io_err(&csv_path, e))?;
     }
@@ -209,6 +225,47 @@ pub(super) fn write_table(
     Ok(files)
 }
 
+/// The class, with the criteria that failed or the cause of a divergence.
+fn class_cell(meta: &SweepMeta, r: &CaseRow) -> String {
+    let k = meta.classify(r);
+    match (&r.cause, k.class) {
+        (Some(c), "unstable") => format!("unstable ({})", c.kind),
+        (_, "degraded") => format!("degraded ({})", k.failed.join(", ")),
+        (_, c) => c.to_string(),
+    }
+}
+
+/// The thresholds beside the tolerance, as a sentence (empty when there are none).
+fn criteria_text(c: &super::criteria::Criteria) -> String {
+    use super::criteria::TorqueBound;
+    let mut parts = Vec::new();
+    if let Some(v) = c.transient {
+        parts.push(format!("max |x − x_imp| ≤ {v} m"));
+    }
+    if let Some(v) = c.overshoot {
+        parts.push(format!("overshoot ≤ {v} of |Gd⁻¹ f|"));
+    }
+    if let Some(v) = c.settle_time {
+        parts.push(format!("settle time ≤ {v} s"));
+    }
+    match c.peak_torque {
+        Some(TorqueBound::Value(v)) => parts.push(format!("peak |τ| ≤ {v} N m")),
+        Some(TorqueBound::Named(_)) => {
+            parts.push("commanded torque within the scenario's torque_limit".into())
+        }
+        None => {}
+    }
+    let speed = format!(
+        " A case whose joints pass {} rad/s is unstable.",
+        c.joint_speed_bound()
+    );
+    if parts.is_empty() {
+        speed
+    } else {
+        format!(" Also: {}.{speed}", parts.join("; "))
+    }
+}
+
 fn axis_label(name: &str) -> String {
     match PARAMETERS.iter().find(|p| p.0 == name) {
         Some((n, u, _)) if !u.is_empty() => format!("{n} ({u})"),
@@ -235,12 +292,7 @@ fn monte_carlo_report(meta: &SweepMeta, sum: &super::montecarlo::MonteCarloSumma
 /// the boundaries lie; prediction and measurement side by side.
 pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
     let tol = meta.tolerance;
-    let class = |r: &CaseRow| match (r.status.as_str(), r.metrics.steady_state_error) {
-        ("ok", Some(e)) if e <= tol => "within tolerance",
-        ("ok", _) => "degraded",
-        ("diverged", _) => "unstable",
-        _ => "error",
-    };
+    let class = |r: &CaseRow| meta.classify(r).class;
     let mut s = String::new();
     let _ = writeln!(s, "# Sweep report\n");
     let _ = writeln!(
@@ -256,7 +308,8 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
     );
     let _ = writeln!(
         s,
-        "Tolerance: steady-state error against the ideal impedance (|x(end) − x0 − Gd⁻¹ f|) ≤ {tol} m.\n"
+        "Tolerance: steady-state error against the ideal impedance (|x(end) − x0 − Gd⁻¹ f|) ≤ {tol} m.{}\n",
+        criteria_text(&meta.criteria())
     );
     for c in ["within tolerance", "degraded", "unstable", "error"] {
         let n = rows.iter().filter(|r| class(r) == c).count();
@@ -275,10 +328,14 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
                 .map(|((n, v), vary)| format!("{n} = {}", vary.label(*v)))
                 .collect::<Vec<_>>()
                 .join(", "),
-            first_bad.reason.clone().unwrap_or_else(|| format!(
-                "steady-state error {}",
-                fmt(first_bad.metrics.steady_state_error)
-            ))
+            match &first_bad.cause {
+                Some(c) => format!("{}: {}", c.kind, c.detail),
+                None => first_bad.reason.clone().unwrap_or_else(|| format!(
+                    "failed {}; steady-state error {}",
+                    meta.classify(first_bad).failed.join(", "),
+                    fmt(first_bad.metrics.steady_state_error)
+                )),
+            }
         );
     }
     let _ = writeln!(
@@ -307,7 +364,7 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
                 .map(|((_, v), vary)| vary.label(*v))
                 .collect::<Vec<_>>()
                 .join(" | "),
-            class(r),
+            class_cell(meta, r),
             g(r.metrics.steady_state_error),
             g(r.metrics.predicted_error),
             g(r.metrics.max_e),

@@ -1,0 +1,171 @@
+//! Classification (issue 13, part 3): every criterion named when it fails, thresholds from a
+//! criteria file, and divergence with the cause seen in the motion before the loop stopped.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector2;
+
+use cosim::cosim::{PlantKind, run};
+use cosim::mj::Integrator;
+use cosim::scenario::Scenario;
+use cosim::study::sweep::criteria::{Criteria, TorqueBound};
+use cosim::study::sweep::{self, SweepRequest, Vary};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// paper.json for `duration` s with Euler (3.3× faster than RK4 here), no analysis probes.
+fn scenario(dir: &Path, duration: f64) -> (PathBuf, Scenario) {
+    std::fs::create_dir_all(dir).unwrap();
+    let mut s = Scenario::from_file(&root().join("scenarios/paper.json")).unwrap();
+    s.duration = duration;
+    s.integrator = Some(Integrator::Euler);
+    s.analysis.realized_impedance = false;
+    s.analysis.null_space_audit = false;
+    s.plant.model = root().join("models/planar3.xml").display().to_string();
+    let p = dir.join("s.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    (p, s)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("cosim-criteria-{}-{name}", std::process::id()))
+}
+
+fn req(sc: PathBuf, vary: &[&str], out: PathBuf, criteria: Option<Criteria>) -> SweepRequest {
+    SweepRequest {
+        scenario: sc,
+        vary: vary.iter().map(|v| v.parse::<Vary>().unwrap()).collect(),
+        sampling: None,
+        criteria,
+        threads: Some(2),
+        shard: None,
+        out,
+        resume: false,
+        tolerance: 1e-3,
+        controller: None,
+    }
+}
+
+#[test]
+fn a_divergence_names_the_growth_that_caused_it_not_only_the_singularity_that_stopped_it() {
+    let dir = tmp("cause");
+    let (sc, _) = scenario(&dir, 4.0);
+    // Delay 20 ticks: the loop oscillates and grows until the null-space basis degenerates
+    // (`cosim margin --param delay --criterion stable`: 19 ticks hold, 20 do not).
+    // Gd = 0.1 N/m: the target leaves the workspace.
+    let o = sweep::run_sweep(&req(sc.clone(), &["delay=0,20"], dir.join("d"), None)).unwrap();
+    let g = sweep::run_sweep(&req(sc, &["gd=0.1:0.1:1"], dir.join("g"), None)).unwrap();
+    assert_eq!(o.rows[0].status, "ok");
+    assert!(o.rows[0].cause.is_none());
+    let d = &o.rows[1];
+    assert_eq!(d.status, "diverged");
+    assert!(
+        d.reason.as_deref().unwrap().contains("null-space basis"),
+        "{d:?}"
+    );
+    let c = d.cause.as_ref().unwrap();
+    assert_eq!(c.kind, "energy-growth", "{c:?}");
+    assert!(c.detail.contains("oscillating"), "{}", c.detail);
+    let w = g.rows[0].cause.as_ref().unwrap();
+    assert_eq!(w.kind, "workspace", "{w:?}");
+    let csv = std::fs::read_to_string(dir.join("d/sweep.csv")).unwrap();
+    let row = csv.lines().nth(2).unwrap();
+    assert!(row.contains(",unstable,stable,energy-growth,"), "{row}");
+    let report = std::fs::read_to_string(dir.join("d/report.md")).unwrap();
+    assert!(report.contains("unstable (energy-growth)"), "{report}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn each_threshold_of_a_criteria_file_is_checked_and_the_row_says_which_failed() {
+    let dir = tmp("thresholds");
+    let (sc, s) = scenario(&dir, 2.0);
+    // The nominal run: overshoot computed here from its own log, independently of the sweep's
+    // accumulator (the tip's travel along d = Gd⁻¹ f past |d|, over |d|).
+    let r = run(&s.clone().resolve(&sc, None).unwrap(), PlantKind::Mujoco).unwrap();
+    let (x, y) = (r.log.column("x").unwrap(), r.log.column("y").unwrap());
+    let x0 = Vector2::from(s.controller.x0);
+    let d = s.controller.target.gd.try_inverse().unwrap() * Vector2::new(20.0, 10.0);
+    let along = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| (Vector2::new(*a, b) - x0).dot(&d) / d.norm())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let overshoot = ((along - d.norm()) / d.norm()).max(0.0);
+    // Everything within loose thresholds; then each one tightened below the measured value.
+    let loose = Criteria {
+        transient: Some(1.0),
+        overshoot: Some(0.5),
+        settle_time: Some(1.9),
+        peak_torque: Some(TorqueBound::Value(1e5)),
+        joint_speed: None,
+    };
+    let a = sweep::run_sweep(&req(
+        sc.clone(),
+        &["payload=0:0:1"],
+        dir.join("a"),
+        Some(loose.clone()),
+    ))
+    .unwrap();
+    let m = &a.rows[0].metrics;
+    println!("overshoot {overshoot} (sweep {:?}), {m:?}", m.overshoot);
+    // The same rows in the same order: equal to round-off of the dot product.
+    assert!(
+        (m.overshoot.unwrap() - overshoot).abs() < 1e-12,
+        "{:?}",
+        m.overshoot
+    );
+    assert!(overshoot > 0.0);
+    let tight = Criteria {
+        transient: Some(0.5 * m.max_e.unwrap()),
+        overshoot: Some(0.5 * overshoot),
+        settle_time: Some(0.5 * m.settle_time.unwrap()),
+        peak_torque: Some(TorqueBound::Value(0.5 * m.peak_torque.unwrap())),
+        joint_speed: None,
+    };
+    let b = sweep::run_sweep(&req(sc, &["payload=0:0:1"], dir.join("b"), Some(tight))).unwrap();
+    assert_eq!(a.rows[0].metrics, b.rows[0].metrics);
+    let csv_a = std::fs::read_to_string(dir.join("a/sweep.csv")).unwrap();
+    let csv_b = std::fs::read_to_string(dir.join("b/sweep.csv")).unwrap();
+    assert!(
+        csv_a
+            .lines()
+            .nth(1)
+            .unwrap()
+            .contains(",within tolerance,,"),
+        "{csv_a}"
+    );
+    assert!(
+        csv_b
+            .lines()
+            .nth(1)
+            .unwrap()
+            .contains(",degraded,transient overshoot settle-time peak-torque,"),
+        "{csv_b}"
+    );
+    let report = std::fs::read_to_string(dir.join("b/report.md")).unwrap();
+    assert!(
+        report.contains("degraded (transient, overshoot, settle-time, peak-torque)"),
+        "{report}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_criteria_file_names_the_field() {
+    let dir = tmp("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("c.json");
+    std::fs::write(&p, r#"{"overshot": 0.1}"#).unwrap();
+    let e = Criteria::from_file(&p).unwrap_err().to_string();
+    assert!(e.contains("--criteria") && e.contains("overshot"), "{e}");
+    std::fs::write(&p, r#"{"settle_time": -1}"#).unwrap();
+    let e = Criteria::from_file(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("settle_time = -1: expected a finite threshold > 0"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
