@@ -1565,3 +1565,14 @@ fn margin_negative_tolerance() {
     )
     .rejects(&["--tolerance -1: expected a finite error > 0 m"]);
 }
+
+#[test]
+fn sweep_criteria_unknown_field() {
+    let c = Case::new("sw_criteria");
+    let f = c.write("criteria.json", r#"{"overshot": 0.1}"#);
+    sweep(&c, &["--vary", "payload=0:1:2", "--criteria", &f]).rejects(&[
+        "--criteria",
+        "unknown field `overshot`",
+        "expected an object with any of transient (m), overshoot",
+    ]);
+}

@@ -319,7 +319,10 @@ impl Search<'_> {
                     why: format!(
                         "diverged at t = {:.4} s: {}",
                         row.diverged_at.unwrap_or(f64::NAN),
-                        row.reason.clone().unwrap_or_default()
+                        row.cause.as_ref().map_or_else(
+                            || row.reason.clone().unwrap_or_default(),
+                            |c| format!("{}: {}", c.kind, c.detail)
+                        )
                     ),
                 });
             }
