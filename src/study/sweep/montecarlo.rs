@@ -130,8 +130,10 @@ pub struct MonteCarloSummary {
     pub ran: usize,
     /// Cases that could not run (an invalid scenario after the draw), left out of the fractions.
     pub errors: usize,
-    /// Completed with |steady-state error| ≤ tolerance.
+    /// Completed with |steady-state error| ≤ tolerance (and every `--criteria` threshold).
     pub within_tolerance: Option<Fraction>,
+    /// Whether `--criteria` thresholds count beside the tolerance.
+    pub more_criteria: bool,
     /// Did not diverge (nor pass the joint-speed bound).
     pub stable: Option<Fraction>,
     /// Quantiles of every metric over the completed cases.
@@ -211,6 +213,7 @@ pub fn summarize(
         ran: ran.len(),
         errors: rows.len() - ran.len(),
         within_tolerance: Fraction::new(within, ran.len()),
+        more_criteria: meta.criteria.is_some(),
         stable: Fraction::new(
             ran.iter()
                 .filter(|r| meta.classify(r).class != "unstable")
@@ -246,8 +249,13 @@ impl MonteCarloSummary {
         v.push(format!(
             "{:<46} {}",
             format!(
-                "within tolerance (steady-state error ≤ {} m)",
-                self.tolerance
+                "within tolerance (steady-state error ≤ {} m{})",
+                self.tolerance,
+                if self.more_criteria {
+                    ", --criteria"
+                } else {
+                    ""
+                }
             ),
             f(&self.within_tolerance)
         ));
@@ -307,8 +315,13 @@ impl MonteCarloSummary {
         let f = |x: &Option<Fraction>| x.map_or_else(|| "n/a".into(), |f| f.display());
         let _ = writeln!(
             s,
-            "\n| criterion | fraction [95 % Wilson interval] (cases) |\n|---|---|\n| steady-state error ≤ {} m | {} |\n| stable (did not diverge) | {} |\n",
+            "\n| criterion | fraction [95 % Wilson interval] (cases) |\n|---|---|\n| steady-state error ≤ {} m{} | {} |\n| stable (did not diverge) | {} |\n",
             self.tolerance,
+            if self.more_criteria {
+                " and the --criteria thresholds"
+            } else {
+                ""
+            },
             f(&self.within_tolerance),
             f(&self.stable)
         );
