@@ -1432,3 +1432,173 @@ fn merge_with_a_shard_missing() {
         "run the missing shards or --resume them",
     ]);
 }
+
+// =============================================================================================
+// `cosim sweep` Monte-Carlo arguments: `--samples N --seed S --dist NAME=KIND:A:B`.
+
+const DIST_SYNTAX: &str = "expected NAME=uniform:LO:HI, NAME=uniform-int:LO:HI";
+
+#[test]
+fn sweep_dist_unknown_distribution() {
+    let c = Case::new("mc_kind");
+    sweep(&c, &["--samples", "10", "--dist", "mass_scale=gamma:1:2"]).rejects(&[
+        "--dist 'mass_scale=gamma:1:2': unknown distribution 'gamma'",
+        DIST_SYNTAX,
+    ]);
+}
+
+#[test]
+fn sweep_dist_zero_sigma() {
+    let c = Case::new("mc_sigma");
+    sweep(&c, &["--samples", "10", "--dist", "com_shift_x=normal:0:0"])
+        .rejects(&["--dist 'com_shift_x=normal:0:0': SIGMA = 0: expected > 0"]);
+}
+
+#[test]
+fn sweep_dist_support_leaves_the_domain() {
+    let c = Case::new("mc_domain");
+    sweep(
+        &c,
+        &["--samples", "10", "--dist", "mass_scale=normal:1:0.1"],
+    )
+    .rejects(&[
+        "mass_scale must be > 0",
+        "never clamped",
+        "lognormal:MU:SIGMA",
+    ]);
+}
+
+#[test]
+fn sweep_dist_zero_samples() {
+    let c = Case::new("mc_n0");
+    sweep(&c, &["--samples", "0", "--dist", "payload=uniform:0:1"])
+        .rejects(&["--samples 0: expected a number of cases from 1 to 100000"]);
+}
+
+#[test]
+fn sweep_dist_absurd_samples() {
+    let c = Case::new("mc_nbig");
+    sweep(
+        &c,
+        &["--samples", "1000000000", "--dist", "payload=uniform:0:1"],
+    )
+    .rejects(&["--samples 1000000000: expected a number of cases from 1 to 100000"]);
+}
+
+#[test]
+fn sweep_dist_without_samples() {
+    let c = Case::new("mc_nosamples");
+    sweep(&c, &["--dist", "payload=uniform:0:1"]).rejects(&["--dist needs --samples N"]);
+}
+
+#[test]
+fn sweep_dist_with_vary() {
+    let c = Case::new("mc_vary");
+    sweep(
+        &c,
+        &[
+            "--samples",
+            "10",
+            "--dist",
+            "payload=uniform:0:1",
+            "--vary",
+            "kq=50:100:2",
+        ],
+    )
+    .rejects(&["--vary cannot be combined with --samples/--dist"]);
+}
+
+// =============================================================================================
+// `cosim margin` arguments: `--param NAME [--range LO:HI] --criterion C [--tolerance T]`.
+
+fn margin(c: &Case, extra: &[&str]) -> Run {
+    let s = format!("{ROOT}/scenarios/paper.json");
+    let mut args = vec!["margin", "--scenario", &s];
+    args.extend_from_slice(extra);
+    c.cosim(&args)
+}
+
+#[test]
+fn margin_unknown_parameter() {
+    let c = Case::new("mg_param");
+    margin(&c, &["--param", "stiffness", "--criterion", "stable"])
+        .rejects(&["--param stiffness: unknown parameter", "payload"]);
+}
+
+#[test]
+fn margin_range_without_colon() {
+    let c = Case::new("mg_range");
+    margin(
+        &c,
+        &[
+            "--param",
+            "payload",
+            "--range",
+            "0-2",
+            "--criterion",
+            "steady-state",
+        ],
+    )
+    .rejects(&["--range '0-2': no ':'; expected LO:HI, e.g. 0:2"]);
+}
+
+#[test]
+fn margin_range_outside_the_domain() {
+    let c = Case::new("mg_domain");
+    margin(
+        &c,
+        &[
+            "--param",
+            "mass_scale",
+            "--range",
+            "-1:2",
+            "--criterion",
+            "stable",
+        ],
+    )
+    .rejects(&["--range -1:2 for --param mass_scale: -1 is outside mass_scale's domain (> 0)"]);
+}
+
+#[test]
+fn margin_tolerance_for_stable() {
+    let c = Case::new("mg_tol");
+    margin(
+        &c,
+        &[
+            "--param",
+            "payload",
+            "--criterion",
+            "stable",
+            "--tolerance",
+            "1e-3",
+        ],
+    )
+    .rejects(&["--tolerance 0.001: the criterion 'stable' has no tolerance"]);
+}
+
+#[test]
+fn margin_negative_tolerance() {
+    let c = Case::new("mg_negtol");
+    margin(
+        &c,
+        &[
+            "--param",
+            "payload",
+            "--criterion",
+            "transient",
+            "--tolerance=-1",
+        ],
+    )
+    .rejects(&["--tolerance -1: expected a finite error > 0 m"]);
+}
+
+#[test]
+fn sweep_criteria_unknown_field() {
+    let c = Case::new("sw_criteria");
+    let f = c.write("criteria.json", r#"{"overshot": 0.1}"#);
+    sweep(&c, &["--vary", "payload=0:1:2", "--criteria", &f]).rejects(&[
+        "--criteria",
+        "unknown field `overshot`",
+        "expected an object with any of transient (m), overshoot",
+    ]);
+}

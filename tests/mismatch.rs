@@ -191,6 +191,8 @@ fn sweep_req(
     SweepRequest {
         scenario,
         vary: vary.iter().map(|v| v.parse::<Vary>().unwrap()).collect(),
+        sampling: None,
+        criteria: None,
         threads: Some(threads),
         shard,
         out,

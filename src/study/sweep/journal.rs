@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SweepError;
 use super::params::{Shard, Vary};
+use super::sample::Sampling;
 
 /// The metrics of one case (all SI).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -44,6 +45,15 @@ pub struct CaseMetrics {
     pub null_tip_drift: Option<f64>,
     /// Null-space audit: null-space motion under the push (rad).
     pub null_motion: Option<f64>,
+    /// How far the tip passed the target along Gd⁻¹ f, over |Gd⁻¹ f| (0: never).
+    #[serde(default)]
+    pub overshoot: Option<f64>,
+    /// max_i peak |τ_i| / torque_limit_i, for a scenario with a torque limit.
+    #[serde(default)]
+    pub torque_use: Option<f64>,
+    /// The largest joint speed |q̇_i| (rad/s).
+    #[serde(default)]
+    pub max_joint_speed: Option<f64>,
 }
 
 /// One row of the table.
@@ -61,6 +71,10 @@ pub struct CaseRow {
     pub diverged_at: Option<f64>,
     /// Metrics.
     pub metrics: CaseMetrics,
+    /// Why it diverged (or went faster than the joint-speed bound), from what the run did
+    /// before it stopped ([`super::watch::Watch::cause`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cause: Option<super::watch::Cause>,
 }
 
 /// The grid, written to `sweep-meta.json`.
@@ -79,6 +93,49 @@ pub struct SweepMeta {
     /// The control law that replaced the scenario's (`cosim sweep --controller`), if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller: Option<crate::control::ControllerKind>,
+    /// The Monte-Carlo draws (`--samples`, `--seed`, `--dist`), instead of a grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<Sampling>,
+    /// The classification thresholds beside the tolerance (`--criteria`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub criteria: Option<super::criteria::Criteria>,
+}
+
+impl SweepMeta {
+    /// The parameter columns of the table: the varied or the sampled parameters, in order.
+    pub fn param_names(&self) -> Vec<String> {
+        match &self.sampling {
+            Some(s) => s.dists.iter().map(|d| d.name.clone()).collect(),
+            None => self.vary.iter().map(|v| v.name.clone()).collect(),
+        }
+    }
+
+    /// How parameter `k`'s value `v` is shown in tables (a categorical one by its name).
+    pub fn label(&self, k: usize, v: f64) -> String {
+        match self.vary.get(k) {
+            Some(vary) if self.sampling.is_none() => vary.label(v),
+            _ => format!("{v}"),
+        }
+    }
+
+    /// The criteria in force (none given: only the tolerance and the default speed bound).
+    pub fn criteria(&self) -> super::criteria::Criteria {
+        self.criteria.clone().unwrap_or_default()
+    }
+
+    /// Classifies a row with this sweep's tolerance and criteria.
+    pub fn classify(&self, row: &CaseRow) -> super::criteria::Classified {
+        super::criteria::classify(row, self.tolerance, &self.criteria())
+    }
+
+    /// Whether `other` describes the same cases (the scenario, the grid or the draws, the
+    /// controller).
+    pub fn same_cases(&self, other: &SweepMeta) -> bool {
+        self.scenario == other.scenario
+            && self.vary == other.vary
+            && self.sampling == other.sampling
+            && self.controller == other.controller
+    }
 }
 
 pub(super) fn io_err(path: &Path, e: impl std::fmt::Display) -> SweepError {

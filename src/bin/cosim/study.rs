@@ -1,0 +1,417 @@
+//! The study commands of the CLI: `cosim sweep` (grids and Monte-Carlo), `cosim merge` and
+//! `cosim margin`: their arguments, progress bars on stderr and printed summaries. The work is
+//! in `cosim::study`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Result;
+
+use cosim::study::margin::{self, Criterion, MarginReport, MarginRequest, SideOutcome};
+use cosim::study::sweep::{self, DistSpec, Sampling, Shard, SweepOutcome, SweepRequest, Vary};
+
+use crate::ControllerArg;
+
+/// Examples under `cosim sweep --help`.
+pub const SWEEP_EXAMPLES: &str = "Examples:
+  cosim sweep --vary payload=0:2:9 --vary friction=0:2:5 --out out/sweep-payload-friction
+  cosim sweep --samples 200 --seed 1 --dist mass_scale=lognormal:0:0.1 \\
+      --dist com_shift_x=normal:0:0.02 --dist delay=uniform-int:0:3 --out out/mc
+
+Distributions (--dist NAME=KIND:A:B): uniform:LO:HI (LO <= x < HI), uniform-int:LO:HI (the
+whole numbers LO..=HI), normal:MU:SIGMA, lognormal:MU:SIGMA (MU and SIGMA of ln x: median
+exp(MU)). A distribution whose support leaves the parameter's domain is refused (e.g. normal for
+mass_scale, which must be > 0): draws are never clamped. Case i is drawn from its own ChaCha8
+stream (seed, i), so threads, --shard and --resume never change a draw.";
+
+/// `cosim sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Base scenario JSON file.
+    #[arg(long, default_value = "scenarios/paper.json")]
+    scenario: PathBuf,
+    /// A varied parameter: NAME=LO:HI:N (N evenly spaced values) or NAME=A,B,C (these;
+    /// controller=paper,jt-impedance compares laws); repeat for a grid; see `cosim sweep --list`.
+    #[arg(long = "vary", value_name = "NAME=LO:HI:N|NAME=A,B,C")]
+    vary: Vec<String>,
+    /// Monte-Carlo: draw this many cases (1 to 100000) instead of a grid; needs --dist.
+    #[arg(long, value_name = "N")]
+    samples: Option<usize>,
+    /// Seed of the Monte-Carlo draws.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
+    /// A sampled parameter, NAME=uniform:LO:HI | uniform-int:LO:HI | normal:MU:SIGMA |
+    /// lognormal:MU:SIGMA (of ln x); repeat for several; not with --vary.
+    #[arg(long = "dist", value_name = "NAME=KIND:A:B")]
+    dist: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only the K-th of N interleaved slices of the cases, K/N.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Output directory (default: out/sweep).
+    #[arg(long, default_value = "out/sweep")]
+    out: PathBuf,
+    /// Skip the cases already finished in --out and run the rest.
+    #[arg(long)]
+    resume: bool,
+    /// Steady-state error tolerance of the report (m).
+    #[arg(long, default_value_t = 1e-3)]
+    tolerance: f64,
+    /// More classification thresholds, a JSON file: {"transient": m, "overshoot": fraction,
+    /// "settle_time": s, "peak_torque": N m or "limit", "joint_speed": rad/s}, each optional.
+    #[arg(long, value_name = "FILE.json")]
+    criteria: Option<PathBuf>,
+    /// The control law of every case, replacing the scenario's (docs/controllers.md); to
+    /// compare laws, vary it instead: --vary controller=paper,jt-impedance.
+    #[arg(long, value_enum)]
+    controller: Option<ControllerArg>,
+    /// List the parameters that can be varied and exit.
+    #[arg(long)]
+    list: bool,
+}
+
+/// Runs `cosim sweep`.
+pub fn sweep(a: SweepArgs) -> Result<ExitCode> {
+    if a.list {
+        for (n, u, d) in sweep::PARAMETERS {
+            outln!("{n:<20} {u:<10} {d}");
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let vary = a
+        .vary
+        .iter()
+        .map(|v| v.parse::<Vary>())
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let dists = a
+        .dist
+        .iter()
+        .map(|d| d.parse::<DistSpec>())
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    if !vary.is_empty() && (!dists.is_empty() || a.samples.is_some()) {
+        anyhow::bail!(
+            "--vary cannot be combined with --samples/--dist: a grid sweep varies, a Monte-Carlo sweep draws; fix the other parameters in the scenario"
+        );
+    }
+    let sampling = match a.samples {
+        Some(n) => Some(Sampling::new(n, a.seed, dists)?),
+        None if !dists.is_empty() => {
+            anyhow::bail!("--dist needs --samples N (how many cases to draw)")
+        }
+        None => None,
+    };
+    let shard = a.shard.map(|s| s.parse::<Shard>()).transpose()?;
+    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
+        anyhow::bail!("--tolerance {}: expected a finite error > 0 m", a.tolerance);
+    }
+    let criteria = a
+        .criteria
+        .as_deref()
+        .map(sweep::criteria::Criteria::from_file)
+        .transpose()?;
+    let req = SweepRequest {
+        scenario: a.scenario,
+        vary,
+        sampling,
+        criteria,
+        threads: a.threads,
+        shard,
+        out: a.out,
+        resume: a.resume,
+        tolerance: a.tolerance,
+        controller: a.controller.map(Into::into),
+    };
+    let o = sweep::run_sweep_with(&req, &ProgressBar::new("cases"))?;
+    print_sweep(&o);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Examples under `cosim margin --help`.
+pub const MARGIN_EXAMPLES: &str = "Examples:
+  cosim margin --param payload --criterion steady-state --tolerance 1e-3
+  cosim margin --param payload --criterion steady-state --controller jt-impedance --duration 60
+  cosim margin --param mass_scale --param delay --criterion stable
+
+Default ranges (without --range): payload, ctrl_payload 0:100 kg; mass_scale, inertia_scale and
+their ctrl_ forms 0.01:100; com_shift_x/y -1:1 m; damping, friction 0:1e4; armature 0:1e3;
+gravity_scale -10:10; force_scale -100:100; kp_ctrl, kv, kq, gd, cd, md nominal/1000 to
+nominal*1000; delay 0:1000 ticks; noise_q 0:1, noise_qd 0:10, noise_f 0:1000.";
+
+/// `--criterion`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CriterionArg {
+    /// |x(end) − x0 − Gd⁻¹ f| ≤ tolerance.
+    SteadyState,
+    /// max |x − x_imp| over the run ≤ tolerance.
+    Transient,
+    /// The run does not diverge (stop early).
+    Stable,
+}
+
+/// `cosim margin`.
+#[derive(Debug, clap::Args)]
+pub struct MarginArgs {
+    /// Base scenario JSON file.
+    #[arg(long, default_value = "scenarios/paper.json")]
+    scenario: PathBuf,
+    /// A parameter to search along (see `cosim sweep --list`); repeat for one margin each.
+    #[arg(long = "param", value_name = "NAME", required = true)]
+    params: Vec<String>,
+    /// The search range LO:HI: once for every --param, or once per --param in order.
+    #[arg(long = "range", value_name = "LO:HI", allow_hyphen_values = true)]
+    ranges: Vec<String>,
+    /// What must hold.
+    #[arg(long, value_enum)]
+    criterion: CriterionArg,
+    /// The bound of steady-state and transient (m; default 1e-3); not for stable.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Relative width of the final bracket, (fails − holds) / |boundary|.
+    #[arg(long, default_value_t = margin::DEFAULT_PRECISION)]
+    precision: f64,
+    /// The control law, replacing the scenario's (docs/controllers.md).
+    #[arg(long, value_enum)]
+    controller: Option<ControllerArg>,
+    /// Simulated time of every run, replacing the scenario's (s); a slowly settling law
+    /// (jt-impedance) needs a longer one for its steady state.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the report as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_range(s: &str) -> Result<(f64, f64)> {
+    let bad = |why: &str| anyhow::anyhow!("--range '{s}': {why}; expected LO:HI, e.g. 0:2");
+    let (lo, hi) = s.split_once(':').ok_or_else(|| bad("no ':'"))?;
+    let num = |p: &str, what: &str| {
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(&format!("{what} '{p}' is not a finite number")))
+    };
+    let (lo, hi) = (num(lo, "LO")?, num(hi, "HI")?);
+    if lo >= hi {
+        return Err(bad(&format!("LO = {lo} is not below HI = {hi}")));
+    }
+    Ok((lo, hi))
+}
+
+/// Runs `cosim margin`.
+pub fn margin(a: MarginArgs) -> Result<ExitCode> {
+    let ranges = a
+        .ranges
+        .iter()
+        .map(|r| parse_range(r))
+        .collect::<Result<Vec<_>>>()?;
+    let params: Vec<(String, Option<(f64, f64)>)> = match ranges.len() {
+        0 => a.params.iter().map(|p| (p.clone(), None)).collect(),
+        1 => a
+            .params
+            .iter()
+            .map(|p| (p.clone(), Some(ranges[0])))
+            .collect(),
+        n if n == a.params.len() => a
+            .params
+            .iter()
+            .zip(&ranges)
+            .map(|(p, r)| (p.clone(), Some(*r)))
+            .collect(),
+        n => anyhow::bail!(
+            "--range is given {n} times for {} --param: give it once (for all) or once per --param",
+            a.params.len()
+        ),
+    };
+    let req = MarginRequest {
+        scenario: a.scenario,
+        params,
+        criterion: match a.criterion {
+            CriterionArg::SteadyState => Criterion::SteadyState,
+            CriterionArg::Transient => Criterion::Transient,
+            CriterionArg::Stable => Criterion::Stable,
+        },
+        tolerance: a.tolerance,
+        precision: a.precision,
+        controller: a.controller.map(Into::into),
+        duration: a.duration,
+        threads: a.threads,
+    };
+    let bar = Spinner::new();
+    let r = margin::find_margins(&req, &bar);
+    bar.0.finish_and_clear();
+    let r = r?;
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        print_margins(&r);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_margins(r: &MarginReport) {
+    outln!(
+        "{} — controller {}, criterion {}{}, {} s per run",
+        r.scenario,
+        r.controller,
+        r.criterion.name(),
+        r.tolerance
+            .map_or_else(String::new, |t| format!(" (tolerance {t} m)")),
+        r.duration
+    );
+    outln!(
+        "nominal: {} ({})",
+        if r.nominal.holds { "holds" } else { "FAILS" },
+        r.nominal.why
+    );
+    for n in &r.notes {
+        outln!("note: {n}");
+    }
+    if !r.nominal.holds {
+        outln!(
+            "the criterion already fails at the nominal value of {}: there is no margin to search",
+            r.margins
+                .iter()
+                .map(|m| format!("{} = {}", m.param, m.nominal))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let n = |v: f64| {
+        if v.fract() == 0.0 {
+            format!("{v}")
+        } else {
+            format!("{v:.6}")
+        }
+    };
+    for m in r.margins.iter().filter(|_| r.nominal.holds) {
+        let u = if m.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", m.unit)
+        };
+        outln!(
+            "{} (nominal {}{u}, range {}..{}{u}):",
+            m.param,
+            m.nominal,
+            m.range[0],
+            m.range[1]
+        );
+        for s in &m.sides {
+            match &s.outcome {
+                SideOutcome::Boundary {
+                    holds_at,
+                    fails_at,
+                    estimate,
+                    fails_because,
+                } => outln!(
+                    "  {:<4} margin {}{u}: holds at {}, fails at {} ({fails_because}); {} runs",
+                    s.direction,
+                    n(*estimate),
+                    n(*holds_at),
+                    n(*fails_at),
+                    s.runs
+                ),
+                SideOutcome::HoldsToRangeEnd { reached } => outln!(
+                    "  {:<4} holds up to the range end {reached}{u} (no boundary inside the range); {} runs",
+                    s.direction,
+                    s.runs
+                ),
+            }
+        }
+    }
+    outln!("{} runs in all", r.runs);
+}
+
+/// The margin search's spinner on stderr (indicatif).
+struct Spinner(indicatif::ProgressBar);
+
+impl Spinner {
+    fn new() -> Self {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} {spinner} {pos} runs; last: {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
+        Spinner(b)
+    }
+}
+
+impl margin::MarginProgress for Spinner {
+    fn run_done(&self, param: &str, value: f64, holds: bool) {
+        self.0.inc(1);
+        self.0.set_message(format!(
+            "{param} = {value:.6} {}",
+            if holds { "holds" } else { "fails" }
+        ));
+    }
+}
+
+/// Runs `cosim merge`.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
+    let o = sweep::merge(dirs, out)?;
+    print_sweep(&o);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_sweep(o: &SweepOutcome) {
+    let count = |st: &str| o.rows.iter().filter(|r| r.status == st).count();
+    outln!(
+        "{} cases: {} ok, {} diverged, {} could not run{}",
+        o.rows.len(),
+        count("ok"),
+        count("diverged"),
+        count("error"),
+        if o.resumed > 0 {
+            format!(" ({} resumed from an earlier run)", o.resumed)
+        } else {
+            String::new()
+        }
+    );
+    if let Some(s) = &o.summary {
+        for l in s.lines() {
+            outln!("  {l}");
+        }
+    }
+    for f in &o.files {
+        outln!("  wrote {}", f.display());
+    }
+}
+
+/// A progress bar on stderr (indicatif), counting `unit`.
+struct ProgressBar(indicatif::ProgressBar);
+
+impl ProgressBar {
+    fn new(unit: &str) -> Self {
+        let b = indicatif::ProgressBar::hidden();
+        b.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {unit}, ETA {{eta}}"
+            ))
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        ProgressBar(b)
+    }
+}
+
+impl sweep::Progress for ProgressBar {
+    fn start(&self, cases: usize) {
+        self.0.set_length(cases as u64);
+        self.0
+            .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+    }
+    fn case_done(&self) {
+        self.0.inc(1);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
