@@ -81,7 +81,12 @@ fn a_divergence_names_the_growth_that_caused_it_not_only_the_singularity_that_st
 #[test]
 fn each_threshold_of_a_criteria_file_is_checked_and_the_row_says_which_failed() {
     let dir = tmp("thresholds");
-    let (sc, s) = scenario(&dir, 2.0);
+    let (sc, mut s) = scenario(&dir, 2.0);
+    // The paper's target is overdamped (ζ = 1.12) and the default (consistent) discretisation
+    // tracks it without overshoot; the paper's sampled law kicks z when the force ramps in
+    // (docs/equations.md §6.3) and overshoots, so every threshold below has something to measure.
+    s.controller.discretisation = cosim::control::paper::config::Discretisation::Sampled;
+    std::fs::write(&sc, serde_json::to_string_pretty(&s).unwrap()).unwrap();
     // The nominal run: overshoot computed here from its own log, independently of the sweep's
     // accumulator (the tip's travel along d = Gd⁻¹ f past |d|, over |d|).
     let r = run(&s.clone().resolve(&sc, None).unwrap(), PlantKind::Mujoco).unwrap();
