@@ -2,16 +2,23 @@
 # Installs the Debian 12 packages the harness builds against, only when they are missing:
 #   libmujoco-dev  MuJoCo 2.2.2 headers and libmujoco.so (the physics engine)
 #   libclang-dev   libclang, which bindgen uses to read those headers at build time
+# With --browser also Debian's chromium, which tests/report_browser.rs renders report.html in
+# (the test is skipped where it is absent; .ci/run installs it).
 # Runs apt-get directly as root, through sudo otherwise.
 set -euo pipefail
 
+packages=(libmujoco-dev libclang-dev)
+if [ "${1:-}" = "--browser" ]; then
+  packages+=(chromium)
+fi
+
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
 missing=()
-for pkg in libmujoco-dev libclang-dev; do
+for pkg in "${packages[@]}"; do
   installed "$pkg" || missing+=("$pkg")
 done
 if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: libmujoco-dev and libclang-dev already installed"
+  echo "install-deps: ${packages[*]} already installed"
   exit 0
 fi
 

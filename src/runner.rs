@@ -193,7 +193,16 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
             None => req.out.clone(),
         };
         output::ensure_writable_dir(&dir)?;
-        let (out, summary, written) = stream_run(r, req, &dir)?;
+        let command = command_line(
+            req,
+            r,
+            if label.is_some() && !comparing_controllers {
+                &req.out
+            } else {
+                &dir
+            },
+        );
+        let (out, summary, written) = stream_run(r, req, &dir, &command)?;
         if let Some(l) = label {
             logs.push((l.clone(), out));
         }
@@ -223,6 +232,42 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
     Ok(RunSet { runs, comparison })
 }
 
+/// The command line that reproduces a run of `req` (with `r`'s law) into `out`.
+fn command_line(req: &RunRequest, r: &crate::scenario::Resolved, out: &Path) -> String {
+    fn quote(s: &str) -> String {
+        let plain = !s.is_empty()
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_./-:=,+".contains(c));
+        if plain {
+            s.to_string()
+        } else {
+            format!("'{}'", s.replace('\'', "'\\''"))
+        }
+    }
+    let mut c = format!(
+        "cosim run --scenario {}",
+        quote(&req.scenario.to_string_lossy())
+    );
+    if let Some(m) = &req.model {
+        c += &format!(" --model {}", quote(&m.to_string_lossy()));
+    }
+    if let Some(cm) = &req.controller_model {
+        c += &format!(" --controller-model {}", quote(cm));
+    }
+    if req.plant == PlantKind::Analytic {
+        c += " --plant analytic";
+    }
+    if !req.controllers.is_empty() {
+        c += &format!(" --controller {}", r.scenario.controller.kind.name());
+    }
+    if !req.figures {
+        c += " --no-figures";
+    } else if !req.animation {
+        c += " --no-animation";
+    }
+    c + &format!(" --out {}", quote(&out.to_string_lossy()))
+}
+
 /// Rows kept in memory per run for its figures: beyond this a run's figure copy is a min/max
 /// envelope (a figure is about 1000 px wide, so 20 000 rows still give 20 per pixel column).
 pub const FIGURE_ROWS: usize = 20_000;
@@ -235,6 +280,7 @@ fn stream_run(
     r: &crate::scenario::Resolved,
     req: &RunRequest,
     dir: &Path,
+    command: &str,
 ) -> Result<(RunOutput, Summary, Written), RunError> {
     let summary_path = dir.join("summary.json");
     match std::fs::remove_file(&summary_path) {
@@ -276,6 +322,9 @@ fn stream_run(
     if req.animation {
         output::write_animation(dir, &out, &summary, &mut written)?;
     }
+    written
+        .files
+        .push(crate::io::html::write_run_report(dir, &summary, command)?);
     Ok((out, summary, written))
 }
 

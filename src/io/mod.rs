@@ -4,8 +4,11 @@
 //!   [`crate::record::metrics::MetricsSink`] and everything needed to reproduce the run.
 //! - [`output`]: writing a run's directory (summary, figures, and the CSV of a run held in
 //!   memory; a streamed run's CSV is written during the loop by [`crate::record::CsvSink`]).
-//! - [`figures`]: the PNG figures: a small plotting toolkit, run figures and sweep figures.
+//! - [`figures`]: the PNG figures and the GIF animation: a small plotting toolkit, run figures,
+//!   sweep figures, the arm animation.
+//! - [`html`]: `report.html`, one self-contained page per run.
 
 pub mod figures;
+pub mod html;
 pub mod output;
 pub mod report;

@@ -37,6 +37,11 @@ pub struct Reproduce {
     pub qd0: Vec<f64>,
     /// Controller model parameters used.
     pub controller_params: crate::model::ChainParams,
+    /// The plant's own parameters read out of its MJCF (after any plant perturbation): what
+    /// the controller would need to know to be exact.
+    pub plant_params: crate::model::ChainParams,
+    /// Joint properties MuJoCo simulates that no analytic model here has.
+    pub unmodelled: Vec<crate::mjcf::Unmodelled>,
     /// Plant: MuJoCo or the analytic model.
     pub plant: PlantKind,
 }
@@ -167,6 +172,8 @@ pub fn summarize_metrics(
             q0: resolved.q0.clone(),
             qd0: resolved.qd0.clone(),
             controller_params: resolved.controller_params.clone(),
+            plant_params: resolved.plant_chain.params.clone(),
+            unmodelled: resolved.plant_chain.unmodelled.clone(),
             plant,
         },
         metric_units: crate::record::metrics::METRIC_UNITS
