@@ -67,6 +67,16 @@ fn assert_same_tree(a: &Path, b: &Path, journals: &[&str]) {
             assert_eq!(lines(x), lines(y), "{} holds different lines", p.display());
             continue;
         }
+        // report.html prints the command that reproduces the run, which names its own --out.
+        let renamed;
+        let y = if p.file_name().is_some_and(|f| f == "report.html") {
+            renamed = String::from_utf8_lossy(y)
+                .replace(&b.display().to_string(), &a.display().to_string())
+                .into_bytes();
+            &renamed
+        } else {
+            y
+        };
         if x != y {
             let line = String::from_utf8_lossy(x)
                 .lines()

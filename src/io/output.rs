@@ -171,6 +171,21 @@ fn scenario_name(summary: &Summary) -> String {
         )
 }
 
+/// Where the figures zoom: the half second after the run's first force edge (a force switching
+/// on, a ramp starting), where the transient and the peak torques are; none for a run without
+/// forces.
+fn transient_window(summary: &Summary) -> Option<(f64, f64)> {
+    let first = summary
+        .reproduce
+        .scenario
+        .forces
+        .iter()
+        .flat_map(|f| f.profile.edges())
+        .filter(|t| t.is_finite())
+        .reduce(f64::min)?;
+    Some((first, first + crate::sim::snapshots::DENSE_SPAN))
+}
+
 /// Every force window `(on, off)` of the run (s), sorted.
 fn force_windows(summary: &Summary) -> Vec<(f64, f64)> {
     let mut w: Vec<(f64, f64)> = summary
@@ -235,17 +250,20 @@ pub fn write_report(
         };
         let plot = |e: crate::io::figures::PlotError| OutputError::Plot(e.to_string());
         let p = dir.join("errors.png");
-        crate::io::figures::errors_figure(
+        let zoom = transient_window(summary);
+        crate::io::figures::errors_figure_zoomed(
             &out.log,
             &format!("{title}: tracking error e and impedance error w{status}"),
+            zoom,
             &p,
         )
         .map_err(plot)?;
         written.files.push(p);
         let p = dir.join("torques.png");
-        crate::io::figures::torques_figure(
+        crate::io::figures::torques_figure_zoomed(
             &out.log,
             &format!("{title}: task force τx, null-space torque τn, joint torque τ{status}"),
+            zoom,
             &p,
         )
         .map_err(plot)?;

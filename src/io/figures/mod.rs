@@ -16,13 +16,17 @@
 //! curve instead of poisoning its axis range); a figure with nothing finite to show is an error.
 
 mod animation;
+mod panels;
+mod poses;
 mod run;
 mod sweep;
 
 pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
+use panels::{Curve, Panel, draw_time_panels, draw_time_panels_zoomed};
+pub use poses::{pose_moments, poses_figure};
 pub use run::{
-    controllers_figure, errors_figure, force_levels_figure, pose_moments, poses_figure,
-    torques_figure,
+    controllers_figure, errors_figure, errors_figure_zoomed, force_levels_figure, torques_figure,
+    torques_figure_zoomed,
 };
 pub use sweep::{heatmap_figure, sweep_line_figure};
 
@@ -577,164 +581,6 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     } else {
         in_range(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0], 1)
     }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Stacked time-series panels.
-
-struct Curve {
-    label: String,
-    color: RGBColor,
-    dashed: bool,
-    points: Vec<(f64, f64)>,
-}
-
-struct Panel {
-    caption: String,
-    quantity: String,
-    unit: &'static str,
-    curves: Vec<Curve>,
-    /// Overrides the legend built from the curves (used when colour and line style encode
-    /// different things).
-    legend: Option<Vec<Entry>>,
-}
-
-impl Panel {
-    fn new(caption: &str, quantity: &str, unit: &'static str, curves: Vec<Curve>) -> Panel {
-        Panel {
-            caption: caption.into(),
-            quantity: quantity.into(),
-            unit,
-            curves,
-            legend: None,
-        }
-    }
-
-    fn legend_entries(&self) -> Vec<Entry> {
-        match &self.legend {
-            Some(custom) => custom.clone(),
-            None => self
-                .curves
-                .iter()
-                .map(|c| {
-                    let swatch = if c.dashed {
-                        Swatch::Dashed(c.color)
-                    } else {
-                        Swatch::Line(c.color)
-                    };
-                    Entry::new(c.label.clone(), swatch)
-                })
-                .collect(),
-        }
-    }
-}
-
-/// Draws `panels` stacked top to bottom, sharing one time axis and one legend-band width so
-/// their plotting areas line up.
-fn draw_time_panels(area: &Area<'_>, panels: &[Panel], xlabel: &str) -> Result<(), Fail> {
-    let all_points = || {
-        panels
-            .iter()
-            .flat_map(|p| &p.curves)
-            .flat_map(|c| &c.points)
-    };
-    let xs = all_points()
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
-        .map(|p| p.0);
-    let Some(xr) = finite_range(xs) else {
-        return Err(Fail::NoData);
-    };
-    let xr = padded(xr, 0.0);
-    let legends: Vec<Vec<Entry>> = panels.iter().map(Panel::legend_entries).collect();
-    let mut band = 0;
-    for l in &legends {
-        band = band.max(legend_width(area, l)?);
-    }
-    let rows = area.split_evenly((panels.len(), 1));
-    for ((row, panel), legend) in rows.iter().zip(panels).zip(&legends) {
-        let (w, _) = row.dim_in_pixel();
-        let (plot, side) = row.split_horizontally(w.saturating_sub(band));
-        let top = draw_time_panel(&plot, panel, xr, xlabel)?;
-        draw_legend(&side, legend, top - side.get_base_pixel().1)?;
-    }
-    Ok(())
-}
-
-/// Draws one panel and returns the backend y of its plotting area's top edge (for the legend).
-fn draw_time_panel(
-    area: &Area<'_>,
-    panel: &Panel,
-    xr: (f64, f64),
-    xlabel: &str,
-) -> Result<i32, Fail> {
-    let ys = panel
-        .curves
-        .iter()
-        .flat_map(|c| &c.points)
-        .filter(|(x, _)| x.is_finite())
-        .map(|p| p.1);
-    let yr = finite_range(ys);
-    let (scale, prefix) = yr.map_or((1.0, ""), |(lo, hi)| si_scale(lo.abs().max(hi.abs())));
-    let (y0, y1) = yr.map_or((0.0, 1.0), |(lo, hi)| {
-        padded((lo * scale, hi * scale), 0.06)
-    });
-    let ylabel = format!("{} ({}{})", panel.quantity, prefix, panel.unit);
-
-    let mut chart =
-        chart_builder(area, Some(&panel.caption)).build_cartesian_2d(xr.0..xr.1, y0..y1)?;
-    let (xspan, yspan) = (xr.1 - xr.0, y1 - y0);
-    let xfmt = move |v: &f64| tick_label(*v, xspan);
-    // An empty panel's placeholder 0..1 axis would look like real values.
-    let has_data = yr.is_some();
-    let yfmt = move |v: &f64| {
-        if has_data {
-            tick_label(*v, yspan)
-        } else {
-            String::new()
-        }
-    };
-    let axes = Axes {
-        xlabel,
-        ylabel: &ylabel,
-        xfmt: &xfmt,
-        yfmt: &yfmt,
-        grid: true,
-    };
-    draw_mesh(&mut chart, &axes)?;
-    let (px, _) = plot_pixels(&chart);
-
-    if yr.is_none() {
-        let style = text(DESC_PX)
-            .color(&KEY_GREY)
-            .pos(Pos::new(HPos::Center, VPos::Center));
-        chart
-            .plotting_area()
-            .draw(&Text::new("no data", ((xr.0 + xr.1) / 2.0, 0.5), style))?;
-    } else {
-        if y0 < 0.0 && y1 > 0.0 {
-            let zero = PathElement::new(
-                vec![(xr.0, 0.0), (xr.1, 0.0)],
-                BLACK.mix(0.45).stroke_width(1),
-            );
-            chart.draw_series(std::iter::once(zero))?;
-        }
-        let columns = (px.end - px.start).max(1) as usize;
-        for c in &panel.curves {
-            let style = c.color.stroke_width(2);
-            for seg in finite_runs(&c.points) {
-                let seg: Vec<(f64, f64)> = decimate(seg, xr, columns)
-                    .into_iter()
-                    .map(|(x, y)| (x, y * scale))
-                    .collect();
-                if c.dashed {
-                    chart.draw_series(std::iter::once(DashedPathElement::new(seg, 9, 5, style)))?;
-                } else {
-                    chart.draw_series(std::iter::once(PathElement::new(seg, style)))?;
-                }
-            }
-        }
-    }
-    Ok(plot_pixels(&chart).1.start)
 }
 
 /// Piecewise-linear colour ramp through `stops` (fraction, RGB), `f` clamped to [0, 1].
