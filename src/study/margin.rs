@@ -2,7 +2,9 @@
 //! stops holding. For each parameter the search checks the nominal scenario, then walks outward
 //! from the nominal value toward each end of the range in doubling steps (the first step is
 //! 1/1024 of the distance to the end, the last lands on the end) until the criterion fails,
-//! and bisects between the last value that holds and the first that fails.
+//! and bisects between the last value that holds and the first that fails. Whole-number
+//! parameters (`delay`) and `control_period` (whole multiples of the physics step, by default
+//! from one step to 0.1 s) are searched on their lattice; their bracket ends one step wide.
 //!
 //! Criteria: `steady-state` |x(end) − x0 − Gd⁻¹ f| ≤ T; `transient` max |x − x_imp| ≤ T over
 //! the run; `stable` the run does not stop early (divergence, singularity, engine warning).
@@ -283,7 +285,7 @@ pub fn nominal(s: &Scenario, name: &str) -> Result<f64, MarginError> {
             let names: Vec<&str> = PARAMETERS
                 .iter()
                 .map(|p| p.0)
-                .filter(|n| default_range(n).is_some())
+                .filter(|n| default_range(n).is_some() || *n == "control_period")
                 .collect();
             return Err(MarginError::Argument(format!(
                 "--param {name}: {}; a margin can be searched for: {}",
@@ -308,61 +310,70 @@ struct Search<'a> {
     progress: &'a dyn MarginProgress,
 }
 
-impl Search<'_> {
-    fn verdict(&self, row: &CaseRow) -> Result<Verdict, String> {
-        match row.status.as_str() {
-            "ok" => {}
-            "diverged" => {
-                return Ok(Verdict {
-                    holds: false,
-                    value: None,
-                    why: format!(
-                        "diverged at t = {:.4} s: {}",
-                        row.diverged_at.unwrap_or(f64::NAN),
-                        row.cause.as_ref().map_or_else(
-                            || row.reason.clone().unwrap_or_default(),
-                            |c| format!("{}: {}", c.kind, c.detail)
-                        )
-                    ),
-                });
-            }
-            _ => return Err(row.reason.clone().unwrap_or_default()),
-        }
-        if let Some(v) = row.metrics.max_joint_speed
-            && v > DEFAULT_JOINT_SPEED
-        {
+/// Whether `criterion` (with `tolerance`, m; ignored for `stable`) holds on one finished case:
+/// a diverged case, or one past the joint-speed bound, fails every criterion.
+///
+/// # Errors
+/// The case could not run, or the criterion cannot be measured on it (the message says why).
+pub fn verdict(criterion: Criterion, tolerance: f64, row: &CaseRow) -> Result<Verdict, String> {
+    match row.status.as_str() {
+        "ok" => {}
+        "diverged" => {
             return Ok(Verdict {
                 holds: false,
                 value: None,
                 why: format!(
-                    "unstable: a joint reached {v:.3e} rad/s, above the bound {DEFAULT_JOINT_SPEED} rad/s"
+                    "diverged at t = {:.4} s: {}",
+                    row.diverged_at.unwrap_or(f64::NAN),
+                    row.cause.as_ref().map_or_else(
+                        || row.reason.clone().unwrap_or_default(),
+                        |c| format!("{}: {}", c.kind, c.detail)
+                    )
                 ),
             });
         }
-        let (value, what) = match self.criterion {
-            Criterion::Stable => {
-                return Ok(Verdict {
-                    holds: true,
-                    value: None,
-                    why: "completed".to_string(),
-                });
-            }
-            Criterion::SteadyState => (row.metrics.steady_state_error, "steady-state error"),
-            Criterion::Transient => (row.metrics.max_e, "max |x − x_imp|"),
-        };
-        let v = value.ok_or_else(|| {
-            format!("no {what}: the criterion needs a tip force that settles to a constant")
-        })?;
-        let holds = v <= self.tolerance;
-        Ok(Verdict {
-            holds,
-            value: Some(v),
+        _ => return Err(row.reason.clone().unwrap_or_default()),
+    }
+    if let Some(v) = row.metrics.max_joint_speed
+        && v > DEFAULT_JOINT_SPEED
+    {
+        return Ok(Verdict {
+            holds: false,
+            value: None,
             why: format!(
-                "{what} {v:.4e} m {} {} m",
-                if holds { "≤" } else { ">" },
-                self.tolerance
+                "unstable: a joint reached {v:.3e} rad/s, above the bound {DEFAULT_JOINT_SPEED} rad/s"
             ),
-        })
+        });
+    }
+    let (value, what) = match criterion {
+        Criterion::Stable => {
+            return Ok(Verdict {
+                holds: true,
+                value: None,
+                why: "completed".to_string(),
+            });
+        }
+        Criterion::SteadyState => (row.metrics.steady_state_error, "steady-state error"),
+        Criterion::Transient => (row.metrics.max_e, "max |x − x_imp|"),
+    };
+    let v = value.ok_or_else(|| {
+        format!("no {what}: the criterion needs a tip force that settles to a constant")
+    })?;
+    let holds = v <= tolerance;
+    Ok(Verdict {
+        holds,
+        value: Some(v),
+        why: format!(
+            "{what} {v:.4e} m {} {} m",
+            if holds { "≤" } else { ">" },
+            tolerance
+        ),
+    })
+}
+
+impl Search<'_> {
+    fn verdict(&self, row: &CaseRow) -> Result<Verdict, String> {
+        verdict(self.criterion, self.tolerance, row)
     }
 
     fn run(&self, param: &str, value: f64) -> Result<(Verdict, CaseRow), MarginError> {
@@ -383,10 +394,20 @@ impl Search<'_> {
         Ok((v, row))
     }
 
-    /// Walks from `v0` (where the criterion holds) toward `end`, then bisects.
-    fn side(&self, param: &str, v0: f64, end: f64, whole: bool) -> Result<Side, MarginError> {
+    /// Walks from `v0` (where the criterion holds) toward `end`, then bisects. With a
+    /// `quantum` (1 for a whole number, the physics step for `control_period`) every value
+    /// tried is a whole multiple of it and the bracket ends one quantum wide.
+    fn side(
+        &self,
+        param: &str,
+        v0: f64,
+        end: f64,
+        quantum: Option<f64>,
+    ) -> Result<Side, MarginError> {
         let mut runs = 0;
-        let round = |v: f64| if whole { v.round() } else { v };
+        let whole = quantum.is_some();
+        let q = quantum.unwrap_or(1.0);
+        let round = |v: f64| if whole { (v / q).round() * q } else { v };
         let mut holds_at = v0;
         let mut fail: Option<(f64, String)> = None;
         let mut k = 0.0_f64;
@@ -426,7 +447,7 @@ impl Search<'_> {
         for _ in 0..MAX_BISECTIONS {
             let width = (fails_at - holds_at).abs();
             let done = if whole {
-                width <= 1.0
+                width <= q * (1.0 + 1e-9)
             } else {
                 width <= self.precision * holds_at.abs().max(fails_at.abs()) || width <= floor
             };
@@ -434,7 +455,7 @@ impl Search<'_> {
                 break;
             }
             let mid = if whole {
-                ((holds_at + fails_at) / 2.0).floor()
+                (((holds_at / q).round() + (fails_at / q).round()) / 2.0).floor() * q
             } else {
                 0.5 * (holds_at + fails_at)
             };
@@ -538,6 +559,31 @@ fn range_of(name: &str, v0: f64, given: Option<(f64, f64)>) -> Result<(f64, f64)
     Ok((lo, hi))
 }
 
+/// The upper end of `control_period`'s default range (s).
+pub const CONTROL_PERIOD_MAX: f64 = 0.1;
+
+/// `control_period`: its nominal value (the resolved scenario's) and its range, whole
+/// multiples of the physics step from one step to [`CONTROL_PERIOD_MAX`] unless given.
+fn control_period_range(
+    v0: f64,
+    dt: f64,
+    given: Option<(f64, f64)>,
+) -> Result<(f64, (f64, f64)), MarginError> {
+    let (lo, hi) = given.unwrap_or((dt, CONTROL_PERIOD_MAX.max(v0)));
+    let multiple = |v: f64| v >= dt * (1.0 - 1e-9) && ((v / dt) - (v / dt).round()).abs() < 1e-9 * (v / dt);
+    if !(lo.is_finite() && hi.is_finite() && lo < hi && multiple(lo) && multiple(hi)) {
+        return Err(MarginError::Argument(format!(
+            "--range {lo}:{hi} for --param control_period: expected LO < HI, both whole multiples of the physics step {dt} s"
+        )));
+    }
+    if !(lo <= v0 && v0 <= hi) {
+        return Err(MarginError::Argument(format!(
+            "--range {lo}:{hi} for --param control_period: the nominal value {v0} s is outside it (the search starts there)"
+        )));
+    }
+    Ok((v0, (lo, hi)))
+}
+
 /// Searches the margin of every parameter of `req`.
 ///
 /// # Errors
@@ -557,11 +603,16 @@ pub fn find_margins(
     }
     base.analysis.realized_impedance = false;
     base.analysis.null_space_audit = false;
-    base.clone().resolve(&req.scenario, None)?;
+    let resolved = base.clone().resolve(&req.scenario, None)?;
+    let physics_dt = resolved.physics_dt;
     let mut plan = Vec::new();
     for (name, given) in &req.params {
-        let v0 = nominal(&base, name)?;
-        let (lo, hi) = range_of(name, v0, *given)?;
+        let (v0, (lo, hi)) = if name == "control_period" {
+            control_period_range(resolved.control_dt(), physics_dt, *given)?
+        } else {
+            let v0 = nominal(&base, name)?;
+            (v0, range_of(name, v0, *given)?)
+        };
         let unit = PARAMETERS
             .iter()
             .find(|p| p.0 == name.as_str())
@@ -621,8 +672,12 @@ pub fn find_margins(
             jobs.par_iter()
                 .map(|(i, end)| {
                     let (name, _, v0, _, _) = &plan[*i];
-                    let whole = Domain::of(name) == Some(Domain::Whole);
-                    search.side(name, *v0, *end, whole).map(|s| (*i, s))
+                    let quantum = if name == "control_period" {
+                        Some(physics_dt)
+                    } else {
+                        (Domain::of(name) == Some(Domain::Whole)).then_some(1.0)
+                    };
+                    search.side(name, *v0, *end, quantum).map(|s| (*i, s))
                 })
                 .collect()
         });

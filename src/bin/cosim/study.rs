@@ -137,7 +137,7 @@ pub const MARGIN_EXAMPLES: &str = "Examples:
 Default ranges (without --range): payload, ctrl_payload 0:100 kg; mass_scale, inertia_scale and
 their ctrl_ forms 0.01:100; com_shift_x/y -1:1 m; damping, friction 0:1e4; armature 0:1e3;
 gravity_scale -10:10; force_scale -100:100; kp_ctrl, kv, kq, gd, cd, md nominal/1000 to
-nominal*1000; delay 0:1000 ticks; noise_q 0:1, noise_qd 0:10, noise_f 0:1000.";
+nominal*1000; delay 0:1000 ticks; control_period one physics step to 0.1 s (whole multiples of the step); noise_q 0:1, noise_qd 0:10, noise_f 0:1000.";
 
 /// `--criterion`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
