@@ -93,6 +93,10 @@ enum Command {
     /// within a tolerance, or stability. Prints each margin with its bracket and run count.
     #[command(after_help = study::MARGIN_EXAMPLES)]
     Margin(study::MarginArgs),
+    /// The leaderboard of control laws: each law's margin on each parameter (on the criterion
+    /// and on stability) and its Monte-Carlo success rate, in one table, a report and a figure.
+    #[command(after_help = study::COMPARE_EXAMPLES)]
+    Compare(study::CompareArgs),
     /// Join the output directories of a sharded sweep into the table the unsharded sweep writes.
     Merge {
         /// Shard output directories.
@@ -265,6 +269,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         ),
         Some(Command::Sweep(args)) => study::sweep(args),
         Some(Command::Margin(args)) => study::margin(args),
+        Some(Command::Compare(args)) => study::compare(args),
         Some(Command::Merge { dirs, out }) => study::merge(&dirs, &out),
         Some(Command::Verify {
             model,

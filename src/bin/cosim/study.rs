@@ -1,5 +1,5 @@
-//! The study commands of the CLI: `cosim sweep` (grids and Monte-Carlo), `cosim merge` and
-//! `cosim margin`: their arguments, progress bars on stderr and printed summaries. The work is
+//! The study commands of the CLI: `cosim sweep` (grids and Monte-Carlo), `cosim merge`,
+//! `cosim margin` and `cosim compare`: their arguments, progress bars on stderr and printed summaries. The work is
 //! in `cosim::study`.
 
 use std::path::{Path, PathBuf};
@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 
+use cosim::study::compare::{self, CompareRequest};
 use cosim::study::margin::{self, Criterion, MarginReport, MarginRequest, SideOutcome};
 use cosim::study::sweep::{self, DistSpec, Sampling, Shard, SweepOutcome, SweepRequest, Vary};
 
@@ -413,5 +414,154 @@ impl sweep::Progress for ProgressBar {
     }
     fn finish(&self) {
         self.0.finish_and_clear();
+    }
+}
+
+/// Examples under `cosim compare --help`.
+pub const COMPARE_EXAMPLES: &str = "Examples:
+  cosim compare                                   # the four laws on scenarios/paper.json
+  cosim compare --controllers paper,osc-impedance --params payload,delay --samples 50
+  cosim compare --criterion transient --tolerance 2e-3 --out out/compare-transient
+
+Default parameters: payload, mass_scale, com_shift_x, delay, noise_q, control_period, friction
+(also: com_shift_y, inertia_scale, damping, armature, noise_qd, noise_f). The Monte-Carlo draws
+each parameter uniformly on nominal ± its reference mismatch (payload 0.5 kg, mass_scale 0.1,
+com_shift 0.02 m, delay 2 ticks, noise_q 1e-4 rad, friction 1 N m, ...), cut to its domain;
+--dist NAME=KIND:A:B replaces one. Without --duration, each law's runs are lengthened (doubled,
+at most 3 times) until its nominal steady-state error is at most a tenth of the tolerance.
+pd-gravity does not implement the target impedance: the steady-state and transient criteria do
+not apply to it; it is compared on stability and ranks last.";
+
+/// `cosim compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Base scenario JSON file.
+    #[arg(long, default_value = "scenarios/paper.json")]
+    scenario: PathBuf,
+    /// The laws to compare, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "paper,osc-impedance,jt-impedance,pd-gravity"
+    )]
+    controllers: Vec<String>,
+    /// The parameters, comma-separated (see --help for the list).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "payload,mass_scale,com_shift_x,delay,noise_q,control_period,friction"
+    )]
+    params: Vec<String>,
+    /// The performance criterion of the margins and of the Monte-Carlo success.
+    #[arg(long, value_enum, default_value = "steady-state")]
+    criterion: CriterionArg,
+    /// Its bound (m; default 1e-3); not for stable.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Relative width of each margin's final bracket.
+    #[arg(long, default_value_t = compare::DEFAULT_PRECISION)]
+    precision: f64,
+    /// Monte-Carlo cases per law (the same draws for every law).
+    #[arg(long, default_value_t = compare::DEFAULT_SAMPLES)]
+    samples: usize,
+    /// Seed of the Monte-Carlo draws.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Replace the envelope of one compared parameter, NAME=KIND:A:B (as `cosim sweep`).
+    #[arg(long = "dist", value_name = "NAME=KIND:A:B")]
+    dist: Vec<String>,
+    /// Simulated time of every run of every law (s), instead of the per-law rule.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output directory.
+    #[arg(long, default_value = "out/compare")]
+    out: PathBuf,
+}
+
+fn controller_kind(s: &str) -> Result<cosim::control::ControllerKind> {
+    cosim::control::ControllerKind::ALL
+        .into_iter()
+        .find(|k| k.name() == s.trim())
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "--controllers: unknown controller '{s}'; expected one or more of paper, osc-impedance, jt-impedance, pd-gravity"
+            )
+        })
+}
+
+/// Runs `cosim compare`.
+pub fn compare(a: CompareArgs) -> Result<ExitCode> {
+    let controllers = a
+        .controllers
+        .iter()
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| controller_kind(s))
+        .collect::<Result<Vec<_>>>()?;
+    let params: Vec<String> = a
+        .params
+        .iter()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect();
+    let dists = a
+        .dist
+        .iter()
+        .map(|d| d.parse::<DistSpec>())
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let req = CompareRequest {
+        scenario: a.scenario,
+        controllers,
+        params,
+        criterion: match a.criterion {
+            CriterionArg::SteadyState => Criterion::SteadyState,
+            CriterionArg::Transient => Criterion::Transient,
+            CriterionArg::Stable => Criterion::Stable,
+        },
+        tolerance: a.tolerance,
+        precision: a.precision,
+        samples: a.samples,
+        seed: a.seed,
+        dists,
+        duration: a.duration,
+        threads: a.threads,
+    };
+    let bar = Stages::new();
+    let l = compare::compare(&req, &bar);
+    bar.0.finish_and_clear();
+    let l = l?;
+    let files = compare::report::write(&l, &a.out)?;
+    for line in compare::report::lines(&l) {
+        outln!("{line}");
+    }
+    for f in files {
+        outln!("  wrote {}", f.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The comparison's spinner on stderr: the stage and the runs made.
+struct Stages(indicatif::ProgressBar);
+
+impl Stages {
+    fn new() -> Self {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{elapsed_precise} {spinner} {pos} runs; {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+        );
+        Stages(b)
+    }
+}
+
+impl compare::CompareProgress for Stages {
+    fn stage(&self, controller: &str, what: &str) {
+        self.0.set_message(format!("{controller}: {what}"));
+    }
+    fn run_done(&self) {
+        self.0.inc(1);
     }
 }

@@ -16,10 +16,12 @@
 //! curve instead of poisoning its axis range); a figure with nothing finite to show is an error.
 
 mod animation;
+mod leaderboard;
 mod run;
 mod sweep;
 
 pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
+pub use leaderboard::leaderboard_figure;
 pub use run::{
     controllers_figure, errors_figure, force_levels_figure, pose_moments, poses_figure,
     torques_figure,

@@ -43,7 +43,8 @@ pub fn wilson(k: usize, n: usize, z: f64) -> Option<(f64, f64)> {
 }
 
 impl Fraction {
-    fn new(k: usize, n: usize) -> Option<Fraction> {
+    /// k of n with its 95 % Wilson interval; `None` for n = 0 or k > n.
+    pub fn new(k: usize, n: usize) -> Option<Fraction> {
         let (low, high) = wilson(k, n, Z95)?;
         Some(Fraction {
             k,

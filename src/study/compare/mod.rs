@@ -1,0 +1,795 @@
+//! `cosim compare`: the leaderboard of control laws on one scenario. For every law it finds
+//! the margin of each parameter ([`super::margin`]) on the chosen criterion and on stability,
+//! and the Monte-Carlo success rate over an envelope of mismatches (the sweep's draws and case
+//! runner), then ranks the laws; [`report`] writes the table (CSV, JSON), the Markdown report
+//! and the figure.
+//!
+//! How the leaderboard treats laws for which a run must be longer or a criterion is meaningless
+//! (stated in every output, never hidden):
+//! - **Duration.** Without `--duration`, for the `steady-state` criterion, each law's runs are
+//!   lengthened (the scenario's duration doubled, at most [`MAX_DOUBLINGS`] times) until its
+//!   nominal run's steady-state error is at most a tenth of the tolerance. What a run has not
+//!   yet settled adds at most that much to every case's error (the triangle inequality), so a
+//!   margin is off by at most ~10 % of the tolerance's worth of error. The duration used, and
+//!   the trail that chose it, are in the table.
+//! - **Criteria a law does not aim at.** `steady-state` and `transient` measure the tip against
+//!   the target impedance (Gd⁻¹ f, x_imp). `pd-gravity` is a joint-space PD that does not
+//!   implement it, so these criteria are reported as *not applicable* for it (with its nominal
+//!   error for reference), its stability margins and stable fraction are still measured, and it
+//!   ranks after every law the criterion applies to.
+
+pub mod report;
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::margin::{self, Criterion, MarginError, MarginRequest, Side, SideOutcome, Verdict};
+use super::sweep::criteria::DEFAULT_JOINT_SPEED;
+use super::sweep::montecarlo::Fraction;
+use super::sweep::{Dist, DistSpec, Domain, PARAMETERS, Sampling, run_case};
+use crate::control::ControllerKind;
+use crate::scenario::{PlantCache, Scenario, ScenarioError};
+
+/// Why a comparison cannot run or finish.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CompareError {
+    /// An argument is wrong; the message names the flag and value.
+    #[error("{0}")]
+    Argument(String),
+    /// The base scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A margin search failed.
+    #[error("{controller}: {source}")]
+    Margin {
+        /// The law whose search failed.
+        controller: &'static str,
+        /// Why.
+        source: MarginError,
+    },
+    /// Writing the outputs failed.
+    #[error("{}: {message}", .path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// The figure could not be drawn.
+    #[error(transparent)]
+    Figure(#[from] crate::io::figures::PlotError),
+}
+
+/// A parameter the leaderboard can compare on: its name and its *reference mismatch*, the
+/// unit in which margins are ranked ("margin / reference") and the half-width of its default
+/// Monte-Carlo envelope (uniform on nominal ± reference, cut to the parameter's domain).
+/// `control_period` is searched but not drawn (the sampler refuses it: a period must be a
+/// whole multiple of the physics step).
+pub const COMPARE_PARAMS: &[(&str, f64)] = &[
+    ("payload", 0.5),
+    ("mass_scale", 0.1),
+    ("com_shift_x", 0.02),
+    ("delay", 2.0),
+    ("noise_q", 1e-4),
+    ("control_period", 0.002),
+    ("friction", 1.0),
+    ("com_shift_y", 0.02),
+    ("inertia_scale", 0.1),
+    ("damping", 1.0),
+    ("armature", 0.1),
+    ("noise_qd", 1e-3),
+    ("noise_f", 0.5),
+];
+
+/// The parameters compared when `--params` is not given.
+pub const DEFAULT_PARAMS: &[&str] = &[
+    "payload",
+    "mass_scale",
+    "com_shift_x",
+    "delay",
+    "noise_q",
+    "control_period",
+    "friction",
+];
+
+/// The default number of Monte-Carlo cases per law.
+pub const DEFAULT_SAMPLES: usize = 100;
+/// The default relative width of a margin's bracket (coarser than `cosim margin`'s 1e-3: the
+/// leaderboard ranks, it does not pin a boundary down).
+pub const DEFAULT_PRECISION: f64 = 1e-2;
+/// At most this many doublings of the duration (8× the scenario's).
+pub const MAX_DOUBLINGS: usize = 3;
+
+/// What to compare.
+#[derive(Debug, Clone)]
+pub struct CompareRequest {
+    /// Base scenario.
+    pub scenario: PathBuf,
+    /// The laws, in the order given.
+    pub controllers: Vec<ControllerKind>,
+    /// The parameters (see [`COMPARE_PARAMS`]).
+    pub params: Vec<String>,
+    /// The performance criterion (its margins and the Monte-Carlo success).
+    pub criterion: Criterion,
+    /// Its tolerance (m; default [`margin::DEFAULT_TOLERANCE`]); none for `stable`.
+    pub tolerance: Option<f64>,
+    /// Relative bracket width of every margin.
+    pub precision: f64,
+    /// Monte-Carlo cases per law.
+    pub samples: usize,
+    /// Seed of the draws (the same draws for every law).
+    pub seed: u64,
+    /// Distributions replacing the default envelope of some parameters.
+    pub dists: Vec<DistSpec>,
+    /// Simulated time of every run of every law (s), instead of the per-law rule.
+    pub duration: Option<f64>,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+}
+
+/// One margin of one law on one parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParamMargin {
+    /// Parameter.
+    pub param: String,
+    /// Its unit.
+    pub unit: &'static str,
+    /// Its nominal value.
+    pub nominal: f64,
+    /// The search range.
+    pub range: [f64; 2],
+    /// Its reference mismatch ([`COMPARE_PARAMS`]).
+    pub reference: f64,
+    /// `measured`, `fails-at-nominal` or `not-applicable`.
+    pub status: &'static str,
+    /// Why it fails at nominal or does not apply.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub why: Option<String>,
+    /// Toward the lower range end (none when the nominal value is that end).
+    pub down: Option<Side>,
+    /// Toward the upper range end.
+    pub up: Option<Side>,
+}
+
+impl ParamMargin {
+    /// The smallest distance from nominal to a boundary in reference mismatches, with the
+    /// side; `None` when no side has a boundary.
+    pub fn nearest(&self) -> Option<(f64, &Side)> {
+        [&self.down, &self.up]
+            .into_iter()
+            .flatten()
+            .filter_map(|s| match &s.outcome {
+                SideOutcome::Boundary { estimate, .. } => {
+                    Some(((estimate - self.nominal).abs() / self.reference, s))
+                }
+                SideOutcome::HoldsToRangeEnd { .. } => None,
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    }
+}
+
+/// One law's row of the leaderboard.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Entry {
+    /// The law.
+    pub controller: &'static str,
+    /// 1 = best.
+    pub rank: usize,
+    /// Simulated time of each of its runs (s).
+    pub duration: f64,
+    /// How the duration was chosen (each duration tried and the nominal error it gave).
+    pub duration_rule: String,
+    /// Whether the criterion applies to this law.
+    pub criterion_applies: bool,
+    /// The criterion at the nominal scenario (for a law it does not apply to: its value for
+    /// reference).
+    pub nominal: Verdict,
+    /// Monte-Carlo cases meeting the criterion (none when it does not apply).
+    pub success: Option<Fraction>,
+    /// Monte-Carlo cases that did not diverge.
+    pub stable: Option<Fraction>,
+    /// Monte-Carlo cases that could not run (left out of the fractions).
+    pub mc_errors: usize,
+    /// The first Monte-Carlo failure (lowest case index): its draw and why.
+    pub first_mc_failure: Option<String>,
+    /// The criterion's margins, one per parameter.
+    pub margins: Vec<ParamMargin>,
+    /// The stability margins, one per parameter (empty when the criterion is `stable`).
+    pub stable_margins: Vec<ParamMargin>,
+    /// Where it fails the criterion first.
+    pub fails_first: String,
+    /// Where it goes unstable first.
+    pub unstable_first: String,
+    /// Runs made for this law.
+    pub runs: usize,
+    /// What the numbers mean beyond the columns.
+    pub notes: Vec<String>,
+}
+
+/// The leaderboard.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Leaderboard {
+    /// Scenario file.
+    pub scenario: String,
+    /// The criterion.
+    pub criterion: Criterion,
+    /// Its tolerance (m).
+    pub tolerance: Option<f64>,
+    /// Relative bracket width of the margins.
+    pub precision: f64,
+    /// The Monte-Carlo draws (the same for every law).
+    pub sampling: Sampling,
+    /// The parameters in the order given.
+    pub params: Vec<String>,
+    /// The laws, best first.
+    pub entries: Vec<Entry>,
+    /// How the ranking was made and whether the Monte-Carlo separates neighbours.
+    pub ranking: Vec<String>,
+    /// Runs made in all.
+    pub runs: usize,
+}
+
+impl Leaderboard {
+    /// The criterion in words, e.g. "steady-state ≤ 0.001 m".
+    pub fn criterion_text(&self) -> String {
+        criterion_text(self.criterion, self.tolerance)
+    }
+}
+
+fn criterion_text(c: Criterion, tol: Option<f64>) -> String {
+    match tol {
+        Some(t) => format!("{} ≤ {t} m", c.name()),
+        None => c.name().to_string(),
+    }
+}
+
+/// Told how the comparison advances (from worker threads).
+pub trait CompareProgress: Sync {
+    /// A new stage begins (`controller`: what it does).
+    fn stage(&self, _controller: &str, _what: &str) {}
+    /// One run finished.
+    fn run_done(&self) {}
+}
+
+/// No progress report.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Quiet;
+
+impl CompareProgress for Quiet {}
+
+struct Forward<'a>(&'a dyn CompareProgress);
+
+impl margin::MarginProgress for Forward<'_> {
+    fn run_done(&self, _param: &str, _value: f64, _holds: bool) {
+        self.0.run_done();
+    }
+}
+
+/// Whether `criterion` means anything for `kind` (see the module docs).
+pub fn criterion_applies(kind: ControllerKind, criterion: Criterion) -> bool {
+    criterion == Criterion::Stable || kind != ControllerKind::PdGravity
+}
+
+fn reference_of(name: &str) -> Option<f64> {
+    COMPARE_PARAMS.iter().find(|p| p.0 == name).map(|p| p.1)
+}
+
+fn check(req: &CompareRequest) -> Result<f64, CompareError> {
+    let arg = |m: String| Err(CompareError::Argument(m));
+    if req.controllers.is_empty() {
+        return arg("--controllers: the list is empty; expected one or more of paper, osc-impedance, jt-impedance, pd-gravity".into());
+    }
+    if req.params.is_empty() {
+        return arg(format!(
+            "--params: the list is empty; expected one or more of {}",
+            names()
+        ));
+    }
+    for (i, k) in req.controllers.iter().enumerate() {
+        if req.controllers[..i].contains(k) {
+            return arg(format!("--controllers: {} is given twice", k.name()));
+        }
+    }
+    for (i, p) in req.params.iter().enumerate() {
+        if reference_of(p).is_none() {
+            return arg(format!(
+                "--params: unknown or not comparable parameter '{p}'; expected one or more of {}",
+                names()
+            ));
+        }
+        if req.params[..i].contains(p) {
+            return arg(format!("--params: {p} is given twice"));
+        }
+    }
+    for d in &req.dists {
+        if !req.params.contains(&d.name) {
+            return arg(format!(
+                "--dist {}: not among --params ({}); a distribution replaces the envelope of a compared parameter",
+                d.name,
+                req.params.join(",")
+            ));
+        }
+    }
+    if req.samples == 0 || req.samples > super::sweep::sample::MAX_SAMPLES {
+        return arg(format!(
+            "--samples {}: expected 1 to {} Monte-Carlo cases per law",
+            req.samples,
+            super::sweep::sample::MAX_SAMPLES
+        ));
+    }
+    if !(req.precision.is_finite() && req.precision > 0.0 && req.precision < 1.0) {
+        return arg(format!(
+            "--precision {}: expected a relative bracket width between 0 and 1 (e.g. 1e-2)",
+            req.precision
+        ));
+    }
+    if let Some(d) = req.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return arg(format!("--duration {d}: expected a finite time > 0 s"));
+    }
+    if req.threads == Some(0) {
+        return arg("--threads 0: expected at least 1 worker thread".into());
+    }
+    match (req.criterion, req.tolerance) {
+        (Criterion::Stable, Some(t)) => arg(format!(
+            "--tolerance {t}: the criterion 'stable' has no tolerance"
+        )),
+        (Criterion::Stable, None) => Ok(f64::INFINITY),
+        (_, t) => {
+            let t = t.unwrap_or(margin::DEFAULT_TOLERANCE);
+            if t.is_finite() && t > 0.0 {
+                Ok(t)
+            } else {
+                arg(format!("--tolerance {t}: expected a finite error > 0 m"))
+            }
+        }
+    }
+}
+
+fn names() -> String {
+    COMPARE_PARAMS
+        .iter()
+        .map(|p| p.0)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The Monte-Carlo draws: the given distributions, the default envelope for the others.
+fn sampling(
+    req: &CompareRequest,
+    base: &Scenario,
+    control_dt: f64,
+) -> Result<Sampling, CompareError> {
+    let mut dists = Vec::new();
+    for p in &req.params {
+        if let Some(d) = req.dists.iter().find(|d| &d.name == p) {
+            dists.push(d.clone());
+            continue;
+        }
+        if p == "control_period" {
+            continue;
+        }
+        let v0 = if p == "control_period" {
+            control_dt
+        } else {
+            margin::nominal(base, p).map_err(|e| CompareError::Argument(e.to_string()))?
+        };
+        let r = reference_of(p).unwrap_or(1.0);
+        let dist = match Domain::of(p) {
+            Some(Domain::Whole) => Dist::UniformInt {
+                lo: (v0 - r).max(0.0).round() as i64,
+                hi: (v0 + r).round() as i64,
+            },
+            Some(Domain::NonNegative) => Dist::Uniform {
+                lo: (v0 - r).max(0.0),
+                hi: v0 + r,
+            },
+            Some(Domain::Positive) => Dist::Uniform {
+                lo: (v0 - r).max(v0 / 2.0),
+                hi: v0 + r,
+            },
+            _ => Dist::Uniform {
+                lo: v0 - r,
+                hi: v0 + r,
+            },
+        };
+        dists.push(DistSpec {
+            name: p.clone(),
+            dist,
+        });
+    }
+    Sampling::new(req.samples, req.seed, dists).map_err(|e| CompareError::Argument(e.0))
+}
+
+/// Compares the laws of `req`.
+///
+/// # Errors
+/// A bad argument or scenario (before anything runs), or a margin search that cannot finish.
+pub fn compare(
+    req: &CompareRequest,
+    progress: &dyn CompareProgress,
+) -> Result<Leaderboard, CompareError> {
+    let tolerance = check(req)?;
+    let mut base = Scenario::from_file(&req.scenario)?;
+    base.analysis.realized_impedance = false;
+    base.analysis.null_space_audit = false;
+    let resolved = base.clone().resolve(&req.scenario, None)?;
+    let sampling = sampling(req, &base, resolved.control_dt())?;
+    let cases = sampling
+        .cases()
+        .map_err(|e| CompareError::Argument(e.0))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(req.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CompareError::Argument(format!("cannot start the worker threads: {e}")))?;
+    let cache = PlantCache::default();
+    let mut entries = Vec::new();
+    for &kind in &req.controllers {
+        entries.push(one_law(
+            req, &base, kind, tolerance, &cases, &pool, &cache, progress,
+        )?);
+    }
+    let ranking = rank(&mut entries);
+    let runs = entries.iter().map(|e| e.runs).sum();
+    Ok(Leaderboard {
+        scenario: req.scenario.display().to_string(),
+        criterion: req.criterion,
+        tolerance: (req.criterion != Criterion::Stable).then_some(tolerance),
+        precision: req.precision,
+        sampling,
+        params: req.params.clone(),
+        entries,
+        ranking,
+        runs,
+    })
+}
+
+fn run_verdict(
+    base: &Scenario,
+    req: &CompareRequest,
+    cache: &PlantCache,
+    criterion: Criterion,
+    tolerance: f64,
+    progress: &dyn CompareProgress,
+) -> Result<Verdict, CompareError> {
+    let row = run_case(base, &req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
+    progress.run_done();
+    margin::verdict(criterion, tolerance, &row).map_err(|m| CompareError::Margin {
+        controller: base.controller.kind.name(),
+        source: MarginError::NotMeasurable(m),
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn one_law(
+    req: &CompareRequest,
+    base: &Scenario,
+    kind: ControllerKind,
+    tolerance: f64,
+    cases: &[Vec<(String, f64)>],
+    pool: &rayon::ThreadPool,
+    cache: &PlantCache,
+    progress: &dyn CompareProgress,
+) -> Result<Entry, CompareError> {
+    let name = kind.name();
+    let mut law = base.clone();
+    law.controller.kind = kind;
+    let applies = criterion_applies(kind, req.criterion);
+    let mut runs = 0;
+    let mut notes = Vec::new();
+    // The duration (module docs).
+    progress.stage(name, "choosing the duration");
+    let mut trail = Vec::new();
+    let mut nominal = run_verdict(&law, req, cache, req.criterion, tolerance, progress)?;
+    runs += 1;
+    let duration_rule = if let Some(d) = req.duration {
+        law.duration = d;
+        nominal = run_verdict(&law, req, cache, req.criterion, tolerance, progress)?;
+        runs += 1;
+        format!("--duration {d} s")
+    } else if req.criterion == Criterion::SteadyState && applies {
+        let settled = |v: &Verdict| v.holds && v.value.is_some_and(|e| e <= tolerance / 10.0);
+        let mut doublings = 0;
+        trail.push(format!("{} s: {}", law.duration, nominal.why));
+        while !settled(&nominal) && doublings < MAX_DOUBLINGS {
+            law.duration *= 2.0;
+            doublings += 1;
+            nominal = run_verdict(&law, req, cache, req.criterion, tolerance, progress)?;
+            runs += 1;
+            trail.push(format!("{} s: {}", law.duration, nominal.why));
+        }
+        if !settled(&nominal) {
+            notes.push(format!(
+                "the nominal steady-state error is still above a tenth of the tolerance after {MAX_DOUBLINGS} doublings of the duration ({}): its margins may hold an unsettled transient",
+                nominal.why
+            ));
+        }
+        format!(
+            "doubled until the nominal steady-state error ≤ tolerance/10 ({})",
+            trail.join("; ")
+        )
+    } else {
+        format!("the scenario's {} s", law.duration)
+    };
+    if !applies {
+        notes.push(format!(
+            "{name} is a joint-space PD with gravity compensation: it does not implement the target impedance Gd, Cd, Md, so '{}' is not applicable (for reference its nominal {}); it is compared on stability only and ranks after the laws the criterion applies to",
+            req.criterion.name(),
+            nominal.why
+        ));
+    }
+    let forward = Forward(progress);
+    let search = |criterion: Criterion| -> Result<margin::MarginReport, CompareError> {
+        let mreq = MarginRequest {
+            scenario: req.scenario.clone(),
+            params: req.params.iter().map(|p| (p.clone(), None)).collect(),
+            criterion,
+            tolerance: (criterion != Criterion::Stable).then_some(tolerance),
+            precision: req.precision,
+            controller: Some(kind),
+            duration: Some(law.duration),
+            threads: req.threads,
+        };
+        margin::find_margins(&mreq, &forward).map_err(|source| CompareError::Margin {
+            controller: name,
+            source,
+        })
+    };
+    let to_margins = |r: &margin::MarginReport| -> Vec<ParamMargin> {
+        r.margins
+            .iter()
+            .map(|m| {
+                let side = |dir: &str| m.sides.iter().find(|s| s.direction == dir).cloned();
+                ParamMargin {
+                    param: m.param.clone(),
+                    unit: m.unit,
+                    nominal: m.nominal,
+                    range: m.range,
+                    reference: reference_of(&m.param).unwrap_or(1.0),
+                    status: if r.nominal.holds {
+                        "measured"
+                    } else {
+                        "fails-at-nominal"
+                    },
+                    why: (!r.nominal.holds).then(|| r.nominal.why.clone()),
+                    down: side("down"),
+                    up: side("up"),
+                }
+            })
+            .collect()
+    };
+    let mut margins = Vec::new();
+    let mut stable_margins = Vec::new();
+    if applies {
+        progress.stage(name, &format!("margins on {}", req.criterion.name()));
+        let r = search(req.criterion)?;
+        runs += r.runs;
+        notes.extend(r.notes.iter().cloned());
+        margins = to_margins(&r);
+    }
+    if req.criterion != Criterion::Stable {
+        progress.stage(name, "margins on stable");
+        let r = search(Criterion::Stable)?;
+        runs += r.runs;
+        stable_margins = to_margins(&r);
+        if !applies {
+            margins = stable_margins
+                .iter()
+                .map(|m| ParamMargin {
+                    status: "not-applicable",
+                    why: Some(format!(
+                        "{name} does not implement the target impedance the criterion measures against"
+                    )),
+                    down: None,
+                    up: None,
+                    ..m.clone()
+                })
+                .collect();
+        }
+    }
+    // Monte-Carlo.
+    progress.stage(name, &format!("Monte-Carlo, {} cases", cases.len()));
+    let done = AtomicUsize::new(0);
+    let verdicts: Vec<(Option<bool>, Option<bool>, String)> = pool.install(|| {
+        cases
+            .par_iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let row = run_case(&law, &req.scenario, i, c, cache, DEFAULT_JOINT_SPEED);
+                done.fetch_add(1, Ordering::Relaxed);
+                progress.run_done();
+                let crit = margin::verdict(req.criterion, tolerance, &row).ok();
+                let stab = margin::verdict(Criterion::Stable, tolerance, &row).ok();
+                let why = crit
+                    .as_ref()
+                    .filter(|v| !v.holds)
+                    .or(stab.as_ref().filter(|v| !v.holds))
+                    .map_or_else(
+                        || row.reason.clone().unwrap_or_default(),
+                        |v| v.why.clone(),
+                    );
+                (crit.map(|v| v.holds), stab.map(|v| v.holds), why)
+            })
+            .collect()
+    });
+    runs += done.into_inner();
+    let ran: Vec<&(Option<bool>, Option<bool>, String)> =
+        verdicts.iter().filter(|v| v.1.is_some()).collect();
+    let mc_errors = verdicts.len() - ran.len();
+    let count = |f: &dyn Fn(&(Option<bool>, Option<bool>, String)) -> bool| {
+        ran.iter().filter(|v| f(v)).count()
+    };
+    let success = applies
+        .then(|| Fraction::new(count(&|v| v.0 == Some(true)), ran.len()))
+        .flatten();
+    let stable = Fraction::new(count(&|v| v.1 == Some(true)), ran.len());
+    let first_mc_failure = verdicts
+        .iter()
+        .enumerate()
+        .find(|(_, v)| (applies && v.0 == Some(false)) || v.1 == Some(false))
+        .map(|(i, v)| format!("case {i} ({}): {}", draw_text(&cases[i]), v.2));
+    let fails_first = first_failure(&margins, applies, &nominal, req.criterion, tolerance);
+    let unstable_first = if req.criterion == Criterion::Stable {
+        fails_first.clone()
+    } else {
+        first_failure(
+            &stable_margins,
+            true,
+            &Verdict {
+                holds: true,
+                value: None,
+                why: String::new(),
+            },
+            Criterion::Stable,
+            tolerance,
+        )
+    };
+    Ok(Entry {
+        controller: name,
+        rank: 0,
+        duration: law.duration,
+        duration_rule,
+        criterion_applies: applies,
+        nominal,
+        success,
+        stable,
+        mc_errors,
+        first_mc_failure,
+        margins,
+        stable_margins,
+        fails_first,
+        unstable_first,
+        runs,
+        notes,
+    })
+}
+
+fn draw_text(c: &[(String, f64)]) -> String {
+    c.iter()
+        .map(|(n, v)| format!("{n} = {}", report::num(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// "where it fails first": the boundary nearest the nominal value in reference mismatches.
+fn first_failure(
+    margins: &[ParamMargin],
+    applies: bool,
+    nominal: &Verdict,
+    criterion: Criterion,
+    tolerance: f64,
+) -> String {
+    let what = criterion_text(
+        criterion,
+        (criterion != Criterion::Stable).then_some(tolerance),
+    );
+    if !applies {
+        return format!("{what}: not applicable");
+    }
+    if margins.iter().any(|m| m.status == "fails-at-nominal") {
+        return format!("{what}: fails at nominal ({})", nominal.why);
+    }
+    let nearest = margins
+        .iter()
+        .filter_map(|m| m.nearest().map(|(r, s)| (r, s, m)))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match nearest {
+        None => format!("{what}: holds to every range end searched"),
+        Some((ratio, side, m)) => {
+            let SideOutcome::Boundary {
+                estimate,
+                fails_because,
+                ..
+            } = &side.outcome
+            else {
+                return String::new();
+            };
+            let u = if m.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", m.unit)
+            };
+            format!(
+                "{what}: {} {} at {}{u} ({:.3} × its reference mismatch {} from nominal {}): {}",
+                m.param,
+                side.direction,
+                report::num(*estimate),
+                ratio,
+                report::num(m.reference),
+                report::num(m.nominal),
+                fails_because
+            )
+        }
+    }
+}
+
+/// Ranks the entries in place (module docs of [`report`] state the rule) and returns the
+/// ranking's explanation.
+fn rank(entries: &mut [Entry]) -> Vec<String> {
+    let key = |e: &Entry| {
+        let nearest = e
+            .margins
+            .iter()
+            .filter_map(|m| m.nearest().map(|n| n.0))
+            .fold(f64::INFINITY, f64::min);
+        (
+            e.criterion_applies,
+            e.success.map_or(-1.0, |f| f.value),
+            e.stable.map_or(-1.0, |f| f.value),
+            nearest,
+        )
+    };
+    entries.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        kb.0.cmp(&ka.0)
+            .then(kb.1.total_cmp(&ka.1))
+            .then(kb.2.total_cmp(&ka.2))
+            .then(kb.3.total_cmp(&ka.3))
+    });
+    for (i, e) in entries.iter_mut().enumerate() {
+        e.rank = i + 1;
+    }
+    let mut v = vec![
+        "Rank by: (1) whether the criterion applies to the law; (2) the Monte-Carlo success fraction; (3) the Monte-Carlo stable fraction; (4) the distance from nominal to the nearest criterion boundary in reference mismatches (larger first).".to_string(),
+    ];
+    for w in entries.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let (ka, kb) = (key(a), key(b));
+        let by = if ka.0 != kb.0 {
+            "the criterion does not apply to the second".to_string()
+        } else if ka.1 != kb.1 {
+            match (a.success, b.success) {
+                (Some(fa), Some(fb)) if fa.low <= fb.high => format!(
+                    "success {:.3} vs {:.3}, but their 95 % intervals overlap ([{:.3}, {:.3}] and [{:.3}, {:.3}]): more --samples would be needed to separate them",
+                    fa.value, fb.value, fa.low, fa.high, fb.low, fb.high
+                ),
+                _ => "the success fraction, with disjoint 95 % intervals".to_string(),
+            }
+        } else if ka.2 != kb.2 {
+            "the stable fraction (equal success)".to_string()
+        } else if ka.3 != kb.3 {
+            format!(
+                "equal fractions; the nearest boundary, {} vs {} reference mismatches",
+                report::num(ka.3),
+                report::num(kb.3)
+            )
+        } else {
+            "a tie (kept in the order given)".to_string()
+        };
+        v.push(format!("{} before {}: {by}.", a.controller, b.controller));
+    }
+    v
+}
+
+/// The unit of a parameter.
+pub fn unit(name: &str) -> &'static str {
+    PARAMETERS
+        .iter()
+        .find(|p| p.0 == name)
+        .map_or("", |p| p.1)
+}
