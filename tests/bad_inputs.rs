@@ -1602,3 +1602,74 @@ fn sweep_criteria_unknown_field() {
         "expected an object with any of transient (m), overshoot",
     ]);
 }
+
+// =============================================================================================
+// `cosim compare` arguments: `--controllers a,b --params p,q [--samples N] [--dist ...]`.
+
+fn compare(c: &Case, extra: &[&str]) -> Run {
+    let s = format!("{ROOT}/scenarios/paper.json");
+    let out = c.path("out");
+    let mut args = vec!["compare", "--scenario", &s, "--out", &out];
+    args.extend_from_slice(extra);
+    c.cosim(&args)
+}
+
+#[test]
+fn compare_unknown_controller() {
+    let c = Case::new("cmp_ctrl");
+    compare(&c, &["--controllers", "paper,lqr"]).rejects(&[
+        "--controllers: unknown controller 'lqr'",
+        "paper, osc-impedance, jt-impedance, pd-gravity",
+    ]);
+}
+
+#[test]
+fn compare_empty_controller_list() {
+    let c = Case::new("cmp_noctrl");
+    compare(&c, &["--controllers", ""]).rejects(&["--controllers: the list is empty"]);
+}
+
+#[test]
+fn compare_unknown_parameter() {
+    let c = Case::new("cmp_param");
+    compare(&c, &["--params", "payload,stiffness"]).rejects(&[
+        "--params: unknown or not comparable parameter 'stiffness'",
+        "payload, mass_scale",
+    ]);
+}
+
+#[test]
+fn compare_empty_parameter_list() {
+    let c = Case::new("cmp_noparam");
+    compare(&c, &["--params", ","]).rejects(&["--params: the list is empty"]);
+}
+
+#[test]
+fn compare_parameter_given_twice() {
+    let c = Case::new("cmp_twice");
+    compare(&c, &["--params", "delay,delay"]).rejects(&["--params: delay is given twice"]);
+}
+
+#[test]
+fn compare_zero_samples() {
+    let c = Case::new("cmp_samples");
+    compare(&c, &["--samples", "0"])
+        .rejects(&["--samples 0: expected 1 to 100000 Monte-Carlo cases per law"]);
+}
+
+#[test]
+fn compare_dist_of_a_parameter_not_compared() {
+    let c = Case::new("cmp_dist");
+    compare(
+        &c,
+        &["--params", "payload", "--dist", "delay=uniform-int:0:3"],
+    )
+    .rejects(&["--dist delay: not among --params (payload)"]);
+}
+
+#[test]
+fn compare_tolerance_for_stable() {
+    let c = Case::new("cmp_tol");
+    compare(&c, &["--criterion", "stable", "--tolerance", "1e-3"])
+        .rejects(&["--tolerance 0.001: the criterion 'stable' has no tolerance"]);
+}

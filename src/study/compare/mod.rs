@@ -485,12 +485,12 @@ fn one_law(
     // The duration (module docs).
     progress.stage(name, "choosing the duration");
     let mut trail = Vec::new();
+    if let Some(d) = req.duration {
+        law.duration = d;
+    }
     let mut nominal = run_verdict(&law, req, cache, req.criterion, tolerance, progress)?;
     runs += 1;
     let duration_rule = if let Some(d) = req.duration {
-        law.duration = d;
-        nominal = run_verdict(&law, req, cache, req.criterion, tolerance, progress)?;
-        runs += 1;
         format!("--duration {d} s")
     } else if req.criterion == Criterion::SteadyState && applies {
         let settled = |v: &Verdict| v.holds && v.value.is_some_and(|e| e <= tolerance / 10.0);

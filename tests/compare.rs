@@ -1,0 +1,153 @@
+//! The leaderboard (issue 13, part 4): the paper law's payload margin in `cosim compare` is
+//! `cosim margin`'s and the static theory's, the Monte-Carlo success count agrees with that
+//! margin draw by draw, and the ranking and the table agree with each other.
+
+use std::path::{Path, PathBuf};
+
+use cosim::control::ControllerKind;
+use cosim::mj::Integrator;
+use cosim::scenario::Scenario;
+use cosim::study::compare::{self, CompareRequest, Quiet};
+use cosim::study::margin::{self, Criterion, MarginRequest, SideOutcome};
+use cosim::study::sweep::DistSpec;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// paper.json with MuJoCo's Euler integrator (tests/margin.rs: the static margin is the same
+/// to 1e-4 as with RK4, and Euler runs 3.3× faster).
+fn euler_paper() -> (PathBuf, Scenario, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("cosim-compare-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut s = Scenario::from_file(&root().join("scenarios/paper.json")).unwrap();
+    s.integrator = Some(Integrator::Euler);
+    s.plant.model = root().join("models/planar3.xml").display().to_string();
+    let p = dir.join("paper-euler.json");
+    std::fs::write(&p, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    (p, s, dir)
+}
+
+#[test]
+fn paper_payload_margin_matches_cosim_margin_the_theory_and_the_monte_carlo() {
+    let (p, s, dir) = euler_paper();
+    // 4 s: the sag has settled (tests/margin.rs: within 2e-5 of the theory from 4 s on).
+    let duration = 4.0;
+    let precision = 1e-2;
+    let req = CompareRequest {
+        scenario: p.clone(),
+        controllers: vec![ControllerKind::PdGravity, ControllerKind::Paper],
+        params: vec!["payload".into()],
+        criterion: Criterion::SteadyState,
+        tolerance: Some(1e-3),
+        precision,
+        samples: 12,
+        seed: 7,
+        // Wide enough that about half the draws pass the 0.738 kg margin.
+        dists: vec!["payload=uniform:0:1.5".parse::<DistSpec>().unwrap()],
+        duration: Some(duration),
+        threads: Some(2),
+    };
+    let l = compare::compare(&req, &Quiet).unwrap();
+
+    // The same search through `cosim margin`'s library gives the same bracket, bit for bit.
+    let m = margin::find_margins(
+        &MarginRequest {
+            scenario: p,
+            params: vec![("payload".into(), None)],
+            criterion: Criterion::SteadyState,
+            tolerance: Some(1e-3),
+            precision,
+            controller: Some(ControllerKind::Paper),
+            duration: Some(duration),
+            threads: Some(1),
+        },
+        &margin::Quiet,
+    )
+    .unwrap();
+    let paper = l.entries.iter().find(|e| e.controller == "paper").unwrap();
+    let lb_up = paper.margins[0].up.as_ref().unwrap();
+    assert_eq!(lb_up, &m.margins[0].sides[0]);
+    let SideOutcome::Boundary {
+        holds_at,
+        fails_at,
+        estimate,
+        ..
+    } = lb_up.outcome
+    else {
+        panic!("{lb_up:?}")
+    };
+    // Theory: m = 1e-3 Kp_ctrl Υ / g (docs/equations.md §3.4). The bracket is 1 % wide
+    // (precision 1e-2), so its midpoint is within 0.5 % of the boundary; the measured
+    // boundary was within 2e-5 of the theory at 4 s, so 1 % holds with room.
+    let kp = match s.controller.kp_ctrl {
+        cosim::control::Gain::Scalar(k) => k,
+        ref g => panic!("{g:?}"),
+    };
+    let upsilon = s.controller.target.factorise().unwrap().upsilon()[(1, 1)];
+    let r = s.clone().resolve(&req.scenario, None).unwrap();
+    let theory = 1e-3 * kp * upsilon / -r.model.gravity()[1];
+    assert!(
+        (estimate - theory).abs() < 0.01 * theory,
+        "leaderboard {estimate} vs theory {theory}"
+    );
+    assert!((0.73..0.75).contains(&theory), "{theory}");
+
+    // The Monte-Carlo success count: every draw below the bracket passes, every draw above
+    // fails (the steady-state error grows monotonically with the payload), none lands inside
+    // the 1 % bracket with this seed.
+    let draws: Vec<f64> = l
+        .sampling
+        .cases()
+        .unwrap()
+        .iter()
+        .map(|c| c[0].1)
+        .collect();
+    assert!(draws.iter().all(|d| *d <= holds_at || *d >= fails_at));
+    let below = draws.iter().filter(|d| **d <= holds_at).count();
+    assert!((3..=9).contains(&below), "the draws do not straddle the margin: {draws:?}");
+    let success = paper.success.unwrap();
+    assert_eq!((success.k, success.n), (below, 12));
+
+    // pd-gravity: the criterion does not apply, it is stable everywhere drawn, it ranks last.
+    let pd = l.entries.iter().find(|e| e.controller == "pd-gravity").unwrap();
+    assert!(!pd.criterion_applies && pd.success.is_none());
+    assert_eq!(pd.margins[0].status, "not-applicable");
+    assert_eq!(pd.stable.unwrap().k, 12);
+    // The ranking agrees with the table: ranks 1..n in order, applicable laws first, success
+    // fractions non-increasing.
+    assert_eq!(
+        l.entries.iter().map(|e| e.rank).collect::<Vec<_>>(),
+        vec![1, 2]
+    );
+    assert_eq!(l.entries[0].controller, "paper");
+    assert_eq!(l.entries[1].controller, "pd-gravity");
+
+    // The table: one row per law, parameter and margin kind, and the paper's row carries the
+    // same bracket.
+    let out = dir.join("out");
+    let files = compare::report::write(&l, &out).unwrap();
+    assert_eq!(files.len(), 4);
+    let mut rdr = csv::Reader::from_path(out.join("leaderboard.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 2 * 2);
+    let row = rows
+        .iter()
+        .find(|r| &r[col("controller")] == "paper" && r[col("margin_of")].starts_with("steady"))
+        .unwrap();
+    assert_eq!(&row[col("rank")], "1");
+    assert_eq!(&row[col("up")], "boundary");
+    assert_eq!(row[col("up_holds_at")].parse::<f64>().unwrap(), holds_at);
+    assert_eq!(row[col("up_fails_at")].parse::<f64>().unwrap(), fails_at);
+    assert_eq!(row[col("success_cases")].parse::<usize>().unwrap(), below);
+    let pd_row = rows
+        .iter()
+        .find(|r| &r[col("controller")] == "pd-gravity" && r[col("margin_of")].starts_with("steady"))
+        .unwrap();
+    assert_eq!(&pd_row[col("status")], "not-applicable");
+    assert_eq!(&pd_row[col("success")], "");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
