@@ -96,21 +96,22 @@ fn paper_payload_margin_matches_cosim_margin_the_theory_and_the_monte_carlo() {
     // The Monte-Carlo success count: every draw below the bracket passes, every draw above
     // fails (the steady-state error grows monotonically with the payload), none lands inside
     // the 1 % bracket with this seed.
-    let draws: Vec<f64> = l
-        .sampling
-        .cases()
-        .unwrap()
-        .iter()
-        .map(|c| c[0].1)
-        .collect();
+    let draws: Vec<f64> = l.sampling.cases().unwrap().iter().map(|c| c[0].1).collect();
     assert!(draws.iter().all(|d| *d <= holds_at || *d >= fails_at));
     let below = draws.iter().filter(|d| **d <= holds_at).count();
-    assert!((3..=9).contains(&below), "the draws do not straddle the margin: {draws:?}");
+    assert!(
+        (3..=9).contains(&below),
+        "the draws do not straddle the margin: {draws:?}"
+    );
     let success = paper.success.unwrap();
     assert_eq!((success.k, success.n), (below, 12));
 
     // pd-gravity: the criterion does not apply, it is stable everywhere drawn, it ranks last.
-    let pd = l.entries.iter().find(|e| e.controller == "pd-gravity").unwrap();
+    let pd = l
+        .entries
+        .iter()
+        .find(|e| e.controller == "pd-gravity")
+        .unwrap();
     assert!(!pd.criterion_applies && pd.success.is_none());
     assert_eq!(pd.margins[0].status, "not-applicable");
     assert_eq!(pd.stable.unwrap().k, 12);
@@ -144,10 +145,11 @@ fn paper_payload_margin_matches_cosim_margin_the_theory_and_the_monte_carlo() {
     assert_eq!(row[col("success_cases")].parse::<usize>().unwrap(), below);
     let pd_row = rows
         .iter()
-        .find(|r| &r[col("controller")] == "pd-gravity" && r[col("margin_of")].starts_with("steady"))
+        .find(|r| {
+            &r[col("controller")] == "pd-gravity" && r[col("margin_of")].starts_with("steady")
+        })
         .unwrap();
     assert_eq!(&pd_row[col("status")], "not-applicable");
     assert_eq!(&pd_row[col("success")], "");
     let _ = std::fs::remove_dir_all(&dir);
 }
-

@@ -570,7 +570,8 @@ fn control_period_range(
     given: Option<(f64, f64)>,
 ) -> Result<(f64, (f64, f64)), MarginError> {
     let (lo, hi) = given.unwrap_or((dt, CONTROL_PERIOD_MAX.max(v0)));
-    let multiple = |v: f64| v >= dt * (1.0 - 1e-9) && ((v / dt) - (v / dt).round()).abs() < 1e-9 * (v / dt);
+    let multiple =
+        |v: f64| v >= dt * (1.0 - 1e-9) && ((v / dt) - (v / dt).round()).abs() < 1e-9 * (v / dt);
     if !(lo.is_finite() && hi.is_finite() && lo < hi && multiple(lo) && multiple(hi)) {
         return Err(MarginError::Argument(format!(
             "--range {lo}:{hi} for --param control_period: expected LO < HI, both whole multiples of the physics step {dt} s"

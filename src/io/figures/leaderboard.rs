@@ -162,9 +162,7 @@ pub fn leaderboard_figure(l: &Leaderboard, path: &Path) -> Result<(), PlotError>
                 for line in cell_lines(m) {
                     area.draw_text(
                         &line,
-                        &text(13.0)
-                            .color(&fg)
-                            .pos(Pos::new(HPos::Center, VPos::Top)),
+                        &text(13.0).color(&fg).pos(Pos::new(HPos::Center, VPos::Top)),
                         (x0 + col_w / 2, y),
                     )?;
                     y += 16;
@@ -179,7 +177,10 @@ pub fn leaderboard_figure(l: &Leaderboard, path: &Path) -> Result<(), PlotError>
                 }
             }
             // Monte-Carlo bars: success and stable, each with its interval.
-            let bars = [("success", e.success, PALETTE[0]), ("stable", e.stable, PALETTE[2])];
+            let bars = [
+                ("success", e.success, PALETTE[0]),
+                ("stable", e.stable, PALETTE[2]),
+            ];
             for (k, (label, f, colour)) in bars.iter().enumerate() {
                 let by = y0 + 14 + k as i32 * 46;
                 let (bx0, bx1) = (mc_x + 10, mc_x + MC_W - 20);
@@ -224,7 +225,13 @@ pub fn leaderboard_figure(l: &Leaderboard, path: &Path) -> Result<(), PlotError>
                 [(x, ly), (x + sw, ly + 18)],
                 ratio_colour(*r).filled(),
             ))?;
-            put(&area, &format!("{}", num(*r)), (x + sw / 2, ly + 20), 11.0, HPos::Center)?;
+            put(
+                &area,
+                &format!("{}", num(*r)),
+                (x + sw / 2, ly + 20),
+                11.0,
+                HPos::Center,
+            )?;
         }
         let keys = [
             (HOLDS_EVERYWHERE, "holds to every range end"),

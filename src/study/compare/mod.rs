@@ -420,9 +420,7 @@ pub fn compare(
     base.analysis.null_space_audit = false;
     let resolved = base.clone().resolve(&req.scenario, None)?;
     let sampling = sampling(req, &base, resolved.control_dt())?;
-    let cases = sampling
-        .cases()
-        .map_err(|e| CompareError::Argument(e.0))?;
+    let cases = sampling.cases().map_err(|e| CompareError::Argument(e.0))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(req.threads.unwrap_or(0))
         .build()
@@ -509,10 +507,17 @@ fn one_law(
                 nominal.why
             ));
         }
-        format!(
-            "doubled until the nominal steady-state error ≤ tolerance/10 ({})",
-            trail.join("; ")
-        )
+        if doublings == 0 {
+            format!(
+                "the scenario's duration: the nominal steady-state error is already ≤ tolerance/10 ({})",
+                trail.join("; ")
+            )
+        } else {
+            format!(
+                "the scenario's duration doubled {doublings}× until the nominal steady-state error ≤ tolerance/10 ({})",
+                trail.join("; ")
+            )
+        }
     } else {
         format!("the scenario's {} s", law.duration)
     };
@@ -609,10 +614,7 @@ fn one_law(
                     .as_ref()
                     .filter(|v| !v.holds)
                     .or(stab.as_ref().filter(|v| !v.holds))
-                    .map_or_else(
-                        || row.reason.clone().unwrap_or_default(),
-                        |v| v.why.clone(),
-                    );
+                    .map_or_else(|| row.reason.clone().unwrap_or_default(), |v| v.why.clone());
                 (crit.map(|v| v.holds), stab.map(|v| v.holds), why)
             })
             .collect()
@@ -788,8 +790,5 @@ fn rank(entries: &mut [Entry]) -> Vec<String> {
 
 /// The unit of a parameter.
 pub fn unit(name: &str) -> &'static str {
-    PARAMETERS
-        .iter()
-        .find(|p| p.0 == name)
-        .map_or("", |p| p.1)
+    PARAMETERS.iter().find(|p| p.0 == name).map_or("", |p| p.1)
 }

@@ -59,7 +59,11 @@ pub fn side_text(s: &Side, unit: &str) -> String {
             num(*fails_at)
         ),
         SideOutcome::HoldsToRangeEnd { reached } => {
-            format!("{} holds to the range end {}{u}", s.direction, num(*reached))
+            format!(
+                "{} holds to the range end {}{u}",
+                s.direction,
+                num(*reached)
+            )
         }
     }
 }
@@ -115,6 +119,11 @@ pub fn lines(l: &Leaderboard) -> Vec<String> {
     v.push("(fractions: value [95 % Wilson interval] (cases))".into());
     for e in &l.entries {
         v.push(format!("{} (rank {}):", e.controller, e.rank));
+        v.push(format!(
+            "  runs of {} s: {}",
+            num(e.duration),
+            e.duration_rule
+        ));
         for (i, m) in e.margins.iter().enumerate() {
             let stable = e
                 .stable_margins
