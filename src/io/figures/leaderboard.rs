@@ -225,13 +225,7 @@ pub fn leaderboard_figure(l: &Leaderboard, path: &Path) -> Result<(), PlotError>
                 [(x, ly), (x + sw, ly + 18)],
                 ratio_colour(*r).filled(),
             ))?;
-            put(
-                &area,
-                &format!("{}", num(*r)),
-                (x + sw / 2, ly + 20),
-                11.0,
-                HPos::Center,
-            )?;
+            put(&area, &num(*r), (x + sw / 2, ly + 20), 11.0, HPos::Center)?;
         }
         let keys = [
             (HOLDS_EVERYWHERE, "holds to every range end"),

@@ -18,18 +18,16 @@
 //!   error for reference), its stability margins and stable fraction are still measured, and it
 //!   ranks after every law the criterion applies to.
 
+mod draws;
 pub mod report;
 
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-use rayon::prelude::*;
 use serde::Serialize;
+use std::path::PathBuf;
 
 use super::margin::{self, Criterion, MarginError, MarginRequest, Side, SideOutcome, Verdict};
 use super::sweep::criteria::DEFAULT_JOINT_SPEED;
 use super::sweep::montecarlo::Fraction;
-use super::sweep::{Dist, DistSpec, Domain, PARAMETERS, Sampling, run_case};
+use super::sweep::{DistSpec, PARAMETERS, Sampling, run_case};
 use crate::control::ControllerKind;
 use crate::scenario::{PlantCache, Scenario, ScenarioError};
 
@@ -359,53 +357,6 @@ fn names() -> String {
         .join(", ")
 }
 
-/// The Monte-Carlo draws: the given distributions, the default envelope for the others.
-fn sampling(
-    req: &CompareRequest,
-    base: &Scenario,
-    control_dt: f64,
-) -> Result<Sampling, CompareError> {
-    let mut dists = Vec::new();
-    for p in &req.params {
-        if let Some(d) = req.dists.iter().find(|d| &d.name == p) {
-            dists.push(d.clone());
-            continue;
-        }
-        if p == "control_period" {
-            continue;
-        }
-        let v0 = if p == "control_period" {
-            control_dt
-        } else {
-            margin::nominal(base, p).map_err(|e| CompareError::Argument(e.to_string()))?
-        };
-        let r = reference_of(p).unwrap_or(1.0);
-        let dist = match Domain::of(p) {
-            Some(Domain::Whole) => Dist::UniformInt {
-                lo: (v0 - r).max(0.0).round() as i64,
-                hi: (v0 + r).round() as i64,
-            },
-            Some(Domain::NonNegative) => Dist::Uniform {
-                lo: (v0 - r).max(0.0),
-                hi: v0 + r,
-            },
-            Some(Domain::Positive) => Dist::Uniform {
-                lo: (v0 - r).max(v0 / 2.0),
-                hi: v0 + r,
-            },
-            _ => Dist::Uniform {
-                lo: v0 - r,
-                hi: v0 + r,
-            },
-        };
-        dists.push(DistSpec {
-            name: p.clone(),
-            dist,
-        });
-    }
-    Sampling::new(req.samples, req.seed, dists).map_err(|e| CompareError::Argument(e.0))
-}
-
 /// Compares the laws of `req`.
 ///
 /// # Errors
@@ -418,8 +369,9 @@ pub fn compare(
     let mut base = Scenario::from_file(&req.scenario)?;
     base.analysis.realized_impedance = false;
     base.analysis.null_space_audit = false;
-    let resolved = base.clone().resolve(&req.scenario, None)?;
-    let sampling = sampling(req, &base, resolved.control_dt())?;
+    // The scenario must resolve before anything runs (a bad one is an error, not a case).
+    base.clone().resolve(&req.scenario, None)?;
+    let sampling = draws::sampling(req, &base)?;
     let cases = sampling.cases().map_err(|e| CompareError::Argument(e.0))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(req.threads.unwrap_or(0))
@@ -597,44 +549,11 @@ fn one_law(
                 .collect();
         }
     }
-    // Monte-Carlo.
     progress.stage(name, &format!("Monte-Carlo, {} cases", cases.len()));
-    let done = AtomicUsize::new(0);
-    let verdicts: Vec<(Option<bool>, Option<bool>, String)> = pool.install(|| {
-        cases
-            .par_iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let row = run_case(&law, &req.scenario, i, c, cache, DEFAULT_JOINT_SPEED);
-                done.fetch_add(1, Ordering::Relaxed);
-                progress.run_done();
-                let crit = margin::verdict(req.criterion, tolerance, &row).ok();
-                let stab = margin::verdict(Criterion::Stable, tolerance, &row).ok();
-                let why = crit
-                    .as_ref()
-                    .filter(|v| !v.holds)
-                    .or(stab.as_ref().filter(|v| !v.holds))
-                    .map_or_else(|| row.reason.clone().unwrap_or_default(), |v| v.why.clone());
-                (crit.map(|v| v.holds), stab.map(|v| v.holds), why)
-            })
-            .collect()
-    });
-    runs += done.into_inner();
-    let ran: Vec<&(Option<bool>, Option<bool>, String)> =
-        verdicts.iter().filter(|v| v.1.is_some()).collect();
-    let mc_errors = verdicts.len() - ran.len();
-    let count = |f: &dyn Fn(&(Option<bool>, Option<bool>, String)) -> bool| {
-        ran.iter().filter(|v| f(v)).count()
-    };
-    let success = applies
-        .then(|| Fraction::new(count(&|v| v.0 == Some(true)), ran.len()))
-        .flatten();
-    let stable = Fraction::new(count(&|v| v.1 == Some(true)), ran.len());
-    let first_mc_failure = verdicts
-        .iter()
-        .enumerate()
-        .find(|(_, v)| (applies && v.0 == Some(false)) || v.1 == Some(false))
-        .map(|(i, v)| format!("case {i} ({}): {}", draw_text(&cases[i]), v.2));
+    let mc = draws::run(&law, req, applies, tolerance, cases, pool, cache, progress);
+    runs += mc.runs;
+    let (success, stable, mc_errors, first_mc_failure) =
+        (mc.success, mc.stable, mc.errors, mc.first_failure);
     let fails_first = first_failure(&margins, applies, &nominal, req.criterion, tolerance);
     let unstable_first = if req.criterion == Criterion::Stable {
         fails_first.clone()
