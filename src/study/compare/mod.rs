@@ -649,7 +649,7 @@ fn first_failure(
     }
 }
 
-/// Ranks the entries in place (module docs of [`report`] state the rule) and returns the
+/// Ranks the entries in place (the rule is the first line returned) and returns the
 /// ranking's explanation.
 fn rank(entries: &mut [Entry]) -> Vec<String> {
     let key = |e: &Entry| {
