@@ -16,12 +16,14 @@
 //! curve instead of poisoning its axis range); a figure with nothing finite to show is an error.
 
 mod animation;
+mod leaderboard;
 mod panels;
 mod poses;
 mod run;
 mod sweep;
 
 pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
+pub use leaderboard::leaderboard_figure;
 use panels::{Curve, Panel, draw_time_panels, draw_time_panels_zoomed};
 pub use poses::{pose_moments, poses_figure};
 pub use run::{
