@@ -83,31 +83,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run a grid of variations of a scenario in parallel (plant perturbations, force level,
-    /// gains, control period, noise, delay), or a Monte-Carlo sample of random mismatches, and
-    /// write the table, a figure and a report.
-    #[command(after_help = study::SWEEP_EXAMPLES)]
-    Sweep(study::SweepArgs),
-    /// Search along one parameter (bracketing outward from its nominal value, then bisection)
-    /// for where a criterion stops holding: the steady-state error or the max transient error
-    /// within a tolerance, or stability. Prints each margin with its bracket and run count.
-    #[command(after_help = study::MARGIN_EXAMPLES)]
-    Margin(study::MarginArgs),
-    /// The leaderboard of control laws: each law's margin on each parameter (on the criterion
-    /// and on stability) and its Monte-Carlo success rate, in one table, a report and a figure.
-    #[command(after_help = study::COMPARE_EXAMPLES)]
-    Compare(study::CompareArgs),
-    /// Join the output directories of a sharded sweep into the table the unsharded sweep writes.
-    Merge {
-        /// Shard output directories.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// Output directory of the merged table.
-        #[arg(long, default_value = "out/sweep")]
-        out: PathBuf,
-    },
-    /// Run a scenario: the paper's controller against MuJoCo (or the analytic plant), writing
-    /// the time series, summary.json and figures. Plain `cosim` runs scenarios/paper.json.
+    /// Run a scenario: a controller (the paper's by default) against MuJoCo or the analytic
+    /// plant, writing report.html, the time series, summary.json, the figures and the
+    /// animation. Plain `cosim` runs scenarios/paper.json.
     Run {
         /// Scenario JSON file.
         #[arg(long, default_value = "scenarios/paper.json")]
@@ -139,6 +117,29 @@ enum Command {
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
+    },
+    /// Run a grid of variations of a scenario in parallel (plant perturbations, force level,
+    /// gains, control period, noise, delay), or a Monte-Carlo sample of random mismatches, and
+    /// write the table, a figure and a report.
+    #[command(after_help = study::SWEEP_EXAMPLES)]
+    Sweep(study::SweepArgs),
+    /// Search along one parameter (bracketing outward from its nominal value, then bisection)
+    /// for where a criterion stops holding: the steady-state error or the max transient error
+    /// within a tolerance, or stability. Prints each margin with its bracket and run count.
+    #[command(after_help = study::MARGIN_EXAMPLES)]
+    Margin(study::MarginArgs),
+    /// The leaderboard of control laws: each law's margin on each parameter (on the criterion
+    /// and on stability) and its Monte-Carlo success rate, in one table, a report and a figure.
+    #[command(after_help = study::COMPARE_EXAMPLES)]
+    Compare(study::CompareArgs),
+    /// Join the output directories of a sharded sweep into the table the unsharded sweep writes.
+    Merge {
+        /// Shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory of the merged table.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
     },
     /// Compare the analytic model read from an MJCF chain with MuJoCo on random states and an
     /// open-loop trajectory; exits non-zero if anything disagrees.

@@ -146,20 +146,7 @@ pub fn arm_animation(
     scene: &AnimationScene<'_>,
     path: &Path,
 ) -> Result<(), PlotError> {
-    let fail = |f: Fail| match f {
-        Fail::NoData => PlotError::NoData {
-            path: path.to_path_buf(),
-        },
-        Fail::Invalid(reason) => PlotError::InvalidInput {
-            path: path.to_path_buf(),
-            reason,
-        },
-        Fail::Draw(reason) => PlotError::Draw {
-            path: path.to_path_buf(),
-            reason,
-        },
-    };
-    let bytes = encode(snapshots, scene).map_err(fail)?;
+    let bytes = encode(snapshots, scene).map_err(|f| f.at(path))?;
     crate::io::output::write_atomically(path, &bytes).map_err(|e| PlotError::Write {
         path: path.to_path_buf(),
         reason: e.to_string(),

@@ -139,6 +139,18 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for Fail 
     }
 }
 
+impl Fail {
+    /// The [`PlotError`] for the figure at `path`.
+    fn at(self, path: &Path) -> PlotError {
+        let path = path.to_path_buf();
+        match self {
+            Fail::NoData => PlotError::NoData { path },
+            Fail::Invalid(reason) => PlotError::InvalidInput { path, reason },
+            Fail::Draw(reason) => PlotError::Draw { path, reason },
+        }
+    }
+}
+
 /// Registers the embedded font exactly once per process; later calls only report the outcome.
 fn font_ready() -> bool {
     static READY: OnceLock<bool> = OnceLock::new();
@@ -155,19 +167,7 @@ fn render(
     (w, h): (u32, u32),
     draw: impl FnOnce(&Area<'_>) -> Result<(), Fail>,
 ) -> Result<(), PlotError> {
-    let with_path = |f: Fail| match f {
-        Fail::NoData => PlotError::NoData {
-            path: path.to_path_buf(),
-        },
-        Fail::Invalid(reason) => PlotError::InvalidInput {
-            path: path.to_path_buf(),
-            reason,
-        },
-        Fail::Draw(reason) => PlotError::Draw {
-            path: path.to_path_buf(),
-            reason,
-        },
-    };
+    let with_path = |f: Fail| f.at(path);
     let is_png = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"));
