@@ -114,6 +114,34 @@ fn payload_margin_of_jt_impedance_is_gd_times_the_tolerance() {
 }
 
 #[test]
+fn without_a_duration_a_steady_state_margin_waits_for_the_law_to_settle() {
+    // The command of the issue, `cosim margin --param payload --criterion steady-state
+    // --tolerance 1e-3 --controller jt-impedance`, on the scenario's own 12 s: the nominal run
+    // is 1.6 mm off (still ringing), so the runs are doubled until the nominal error is at
+    // most a tenth of the tolerance: 24 s leave 2.6 mm (the ringing is not monotonic), 48 s
+    // 6.4e-5 m (6 % of the tolerance).
+    let (p, s) = euler_paper("auto");
+    let m = theory(&s, &p, s.controller.target.gd[(1, 1)]);
+    let mut req = request(p, (0.0, 1.0), 12.0, 2e-3);
+    req.duration = None;
+    req.controller = Some(ControllerKind::JtImpedance);
+    let r = margin::find_margins(&req, &Quiet).unwrap();
+    println!("{:?}", r.notes);
+    assert_eq!(r.duration, 48.0);
+    assert!(
+        r.notes[0].starts_with("runs lengthened to 48 s"),
+        "{:?}",
+        r.notes
+    );
+    assert!(r.nominal.holds, "{:?}", r.nominal);
+    let (_, _, est) = boundary(&r);
+    // 2 % (the issue's bound): the bracket (≤ 2e-3) plus the 6 % of the tolerance the ringing
+    // still leaves at 48 s, which moves the boundary by at most ~0.6 % of it (measured
+    // 0.020307 kg against 0.020387, −0.4 %).
+    assert!((est - m).abs() / m < 2e-2, "{est} vs {m}");
+}
+
+#[test]
 fn a_criterion_failing_at_nominal_or_holding_to_the_range_end_says_so() {
     let (p, _) = euler_paper("ends");
     // jt-impedance on the scenario's own 12 s: still ringing, 1.6 mm off at zero payload.

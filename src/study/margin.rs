@@ -585,7 +585,13 @@ fn control_period_range(
     Ok((v0, (lo, hi)))
 }
 
-/// Searches the margin of every parameter of `req`.
+/// At most this many doublings of the run length for a steady-state margin without
+/// `--duration` (8× the scenario's).
+pub const AUTO_DOUBLINGS: usize = 3;
+
+/// Searches the margin of every parameter of `req`. For the steady-state criterion without
+/// `req.duration`, the runs are lengthened first while the nominal run has not settled (see
+/// [`AUTO_DOUBLINGS`]); the report's `duration` and `notes` say so.
 ///
 /// # Errors
 /// A bad argument or scenario (before anything runs), a run that cannot be made, or a
@@ -621,6 +627,40 @@ pub fn find_margins(
         plan.push((name.clone(), unit, v0, lo, hi));
     }
     let cache = PlantCache::default();
+    let mut nominal_row = run_case(&base, &req.scenario, 0, &[], &cache, DEFAULT_JOINT_SPEED);
+    let mut notes = Vec::new();
+    let mut extra_runs = 0;
+    // A steady-state margin needs a settled run: without --duration, a law that is still moving
+    // at the end of the scenario (jt-impedance rings for ~12 s at the paper's gains) gets its
+    // run length doubled until the nominal error is at most a tenth of the tolerance, so the
+    // transient left changes a margin by little; the lengths tried are noted.
+    if req.criterion == Criterion::SteadyState && req.duration.is_none() {
+        let error = |row: &CaseRow| {
+            (row.status == "ok")
+                .then_some(row.metrics.steady_state_error)
+                .flatten()
+        };
+        let mut trail = Vec::new();
+        while let Some(e) = error(&nominal_row)
+            && e > 0.1 * tolerance
+            && extra_runs < AUTO_DOUBLINGS
+        {
+            trail.push(format!("{} s: {e:.3e} m", base.duration));
+            base.duration *= 2.0;
+            extra_runs += 1;
+            nominal_row = run_case(&base, &req.scenario, 0, &[], &cache, DEFAULT_JOINT_SPEED);
+        }
+        if extra_runs > 0 {
+            let last = error(&nominal_row)
+                .map_or("did not complete".to_string(), |e| format!("{e:.3e} m"));
+            trail.push(format!("{} s: {last}", base.duration));
+            notes.push(format!(
+                "runs lengthened to {} s (nominal steady-state error by run length: {}) so that it is at most a tenth of the tolerance, or {AUTO_DOUBLINGS} doublings; --duration sets the length",
+                base.duration,
+                trail.join(", ")
+            ));
+        }
+    }
     let search = Search {
         base: &base,
         path: &req.scenario,
@@ -630,11 +670,9 @@ pub fn find_margins(
         precision: req.precision,
         progress,
     };
-    let nominal_row = run_case(&base, &req.scenario, 0, &[], &cache, DEFAULT_JOINT_SPEED);
     let nominal = search
         .verdict(&nominal_row)
         .map_err(MarginError::NotMeasurable)?;
-    let mut notes = Vec::new();
     if req.criterion == Criterion::SteadyState
         && let Some(t) = nominal_row.metrics.settle_time
         && t > 0.5 * base.duration
@@ -654,7 +692,7 @@ pub fn find_margins(
             sides: Vec::new(),
         })
         .collect();
-    let mut runs = 1;
+    let mut runs = 1 + extra_runs;
     if nominal.holds {
         let jobs: Vec<(usize, f64)> = plan
             .iter()

@@ -175,8 +175,9 @@ pub struct MarginArgs {
     /// The control law, replacing the scenario's (docs/controllers.md).
     #[arg(long, value_enum)]
     controller: Option<ControllerArg>,
-    /// Simulated time of every run, replacing the scenario's (s); a slowly settling law
-    /// (jt-impedance) needs a longer one for its steady state.
+    /// Simulated time of every run, replacing the scenario's (s). Without it, a steady-state
+    /// margin doubles the scenario's duration (at most 3 times) until the nominal error is at
+    /// most a tenth of the tolerance, so a slowly settling law (jt-impedance) is judged settled.
     #[arg(long)]
     duration: Option<f64>,
     /// Worker threads (default: all cores).
