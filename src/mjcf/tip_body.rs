@@ -146,7 +146,7 @@ pub fn add_tip_body(model: Model, path: &Path, tip_site: &str) -> Result<PlantMo
     let edited = Model::from_xml_str_as(&xml, path)?;
     check_faithful(&model, &edited, &name, site).map_err(|what| TipBodyError::NotFaithful {
         path: shown,
-        what,
+        what: what.0,
         hint: hint(tip_site, pos),
     })?;
     Ok(PlantModel {
@@ -206,7 +206,12 @@ fn insert_after_site(
 }
 
 /// Every difference between `orig` and `edited` other than the added body `name`, or `Ok`.
-fn check_faithful(orig: &Model, edited: &Model, name: &str, site: usize) -> Result<(), String> {
+fn check_faithful(
+    orig: &Model,
+    edited: &Model,
+    name: &str,
+    site: usize,
+) -> Result<(), crate::invalid::Invalid> {
     let counts = |m: &Model| {
         [
             ("nq", m.nq()),
@@ -221,20 +226,22 @@ fn check_faithful(orig: &Model, edited: &Model, name: &str, site: usize) -> Resu
     };
     for ((what, a), (_, b)) in counts(orig).into_iter().zip(counts(edited)) {
         if a != b {
-            return Err(format!("{what} went from {a} to {b}"));
+            return Err(crate::invalid::Invalid(format!(
+                "{what} went from {a} to {b}"
+            )));
         }
     }
     let Ok(added) = edited.id(ObjKind::Body, name) else {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "the compiled model has no body '{name}' (a <compiler fusestatic=\"true\"> merges welded bodies into their parent)"
-        ));
+        )));
     };
     if edited.nbody() != orig.nbody() + 1 {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "nbody went from {} to {}, expected one more",
             orig.nbody(),
             edited.nbody()
-        ));
+        )));
     }
     // Original body b is edited body map(b): the new body is inserted at `added`.
     let map = |b: usize| if b < added { b } else { b + 1 };
@@ -249,36 +256,38 @@ fn check_faithful(orig: &Model, edited: &Model, name: &str, site: usize) -> Resu
             && map(orig.body_parentid()[b] as usize) == edited.body_parentid()[e] as usize
             && orig.name(ObjKind::Body, b) == edited.name(ObjKind::Body, e);
         if !same {
-            return Err(format!(
+            return Err(crate::invalid::Invalid(format!(
                 "body '{}' (id {b}) compiled differently",
                 orig.name(ObjKind::Body, b)
                     .unwrap_or_else(|| format!("#{b}"))
-            ));
+            )));
         }
     }
     if edited.body_mass()[added] != 0.0 || edited.body_inertia()[added] != [0.0; 3] {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "the added body got mass {} and inertia {:?} instead of zero (a <compiler boundmass/boundinertia> raises every body to the bound, and the harness adds no mass to an arm on its own: if a body of that mass at the tip is acceptable)",
             edited.body_mass()[added],
             edited.body_inertia()[added]
-        ));
+        )));
     }
     let site_body = map(orig.site_bodyid()[site] as usize);
     if edited.site_bodyid()[site] as usize != site_body
         || edited.body_parentid()[added] as usize != site_body
     {
-        return Err("the added body does not hang from the site's body".to_string());
+        return Err(crate::invalid::Invalid(
+            "the added body does not hang from the site's body".to_string(),
+        ));
     }
     if edited.body_pos()[added] != orig.site_pos()[site]
         || edited.body_quat()[added] != [1.0, 0.0, 0.0, 0.0]
         || edited.body_ipos()[added] != [0.0; 3]
     {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "the added body compiled at {:?} in its parent's frame (centre of mass offset {:?}), not at the site's {:?} (a <compiler coordinate=\"global\">?)",
             edited.body_pos()[added],
             edited.body_ipos()[added],
             orig.site_pos()[site]
-        ));
+        )));
     }
     Ok(())
 }

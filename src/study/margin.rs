@@ -315,7 +315,11 @@ struct Search<'a> {
 ///
 /// # Errors
 /// The case could not run, or the criterion cannot be measured on it (the message says why).
-pub fn verdict(criterion: Criterion, tolerance: f64, row: &CaseRow) -> Result<Verdict, String> {
+pub fn verdict(
+    criterion: Criterion,
+    tolerance: f64,
+    row: &CaseRow,
+) -> Result<Verdict, crate::invalid::Invalid> {
     match row.status.as_str() {
         "ok" => {}
         "diverged" => {
@@ -332,7 +336,11 @@ pub fn verdict(criterion: Criterion, tolerance: f64, row: &CaseRow) -> Result<Ve
                 ),
             });
         }
-        _ => return Err(row.reason.clone().unwrap_or_default()),
+        _ => {
+            return Err(crate::invalid::Invalid(
+                row.reason.clone().unwrap_or_default(),
+            ));
+        }
     }
     if let Some(v) = row.metrics.max_joint_speed
         && v > DEFAULT_JOINT_SPEED
@@ -357,7 +365,9 @@ pub fn verdict(criterion: Criterion, tolerance: f64, row: &CaseRow) -> Result<Ve
         Criterion::Transient => (row.metrics.max_e, "max |x − x_imp|"),
     };
     let v = value.ok_or_else(|| {
-        format!("no {what}: the criterion needs a tip force that settles to a constant")
+        crate::invalid::Invalid(format!(
+            "no {what}: the criterion needs a tip force that settles to a constant"
+        ))
     })?;
     let holds = v <= tolerance;
     Ok(Verdict {
@@ -372,7 +382,7 @@ pub fn verdict(criterion: Criterion, tolerance: f64, row: &CaseRow) -> Result<Ve
 }
 
 impl Search<'_> {
-    fn verdict(&self, row: &CaseRow) -> Result<Verdict, String> {
+    fn verdict(&self, row: &CaseRow) -> Result<Verdict, crate::invalid::Invalid> {
         verdict(self.criterion, self.tolerance, row)
     }
 
@@ -388,7 +398,7 @@ impl Search<'_> {
         let v = self.verdict(&row).map_err(|reason| MarginError::Case {
             param: param.to_string(),
             value,
-            reason,
+            reason: reason.0,
         })?;
         self.progress.run_done(param, value, v.holds);
         Ok((v, row))
@@ -672,7 +682,7 @@ pub fn find_margins(
     };
     let nominal = search
         .verdict(&nominal_row)
-        .map_err(MarginError::NotMeasurable)?;
+        .map_err(|e| MarginError::NotMeasurable(e.0))?;
     if req.criterion == Criterion::SteadyState
         && let Some(t) = nominal_row.metrics.settle_time
         && t > 0.5 * base.duration

@@ -411,7 +411,7 @@ fn run_verdict(
     progress.run_done();
     margin::verdict(criterion, tolerance, &row).map_err(|m| CompareError::Margin {
         controller: base.controller.kind.name(),
-        source: MarginError::NotMeasurable(m),
+        source: MarginError::NotMeasurable(m.0),
     })
 }
 

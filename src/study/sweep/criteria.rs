@@ -95,7 +95,7 @@ impl Criteria {
                 e.path()
             ))
         })?;
-        c.check().map_err(err)?;
+        c.check().map_err(|e| err(e.0))?;
         Ok(c)
     }
 
@@ -103,7 +103,7 @@ impl Criteria {
     ///
     /// # Errors
     /// The first bad field.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), crate::invalid::Invalid> {
         let peak = match self.peak_torque {
             Some(TorqueBound::Value(v)) => Some(v),
             _ => None,
@@ -118,7 +118,9 @@ impl Criteria {
             if let Some(v) = v
                 && !(v.is_finite() && v > 0.0)
             {
-                return Err(format!("{name} = {v}: expected a finite threshold > 0"));
+                return Err(crate::invalid::Invalid(format!(
+                    "{name} = {v}: expected a finite threshold > 0"
+                )));
             }
         }
         Ok(())
@@ -262,7 +264,7 @@ mod tests {
             overshoot: Some(-1.0),
             ..Criteria::default()
         };
-        assert!(bad.check().unwrap_err().contains("overshoot = -1"));
+        assert!(bad.check().unwrap_err().0.contains("overshoot = -1"));
         let parsed: Criteria =
             serde_json::from_str(r#"{"peak_torque": "limit", "transient": 0.005}"#).unwrap();
         assert_eq!(
