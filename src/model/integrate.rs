@@ -119,21 +119,8 @@ fn rk4<const N: usize>(
     ext: &dyn Fn(&VecN<N>) -> VecN<N>,
 ) -> Option<State<N>> {
     let zero = Vector2::zeros();
-    let acc = |q: &VecN<N>, qd: &VecN<N>| chain.forward_dynamics(q, qd, &(tau + ext(q)), &zero);
-    let half = 0.5 * dt;
-
-    let a1 = acc(&s.q, &s.qd)?;
-    let v2 = s.qd + a1 * half;
-    let a2 = acc(&(s.q + s.qd * half), &v2)?;
-    let v3 = s.qd + a2 * half;
-    let a3 = acc(&(s.q + v2 * half), &v3)?;
-    let v4 = s.qd + a3 * dt;
-    let a4 = acc(&(s.q + v3 * dt), &v4)?;
-
-    let sixth = dt / 6.0;
-    Some(State {
-        q: s.q + (s.qd + (v2 + v3) * 2.0 + v4) * sixth,
-        qd: s.qd + (a1 + (a2 + a3) * 2.0 + a4) * sixth,
+    rk4_stages(s, dt, |q, qd| {
+        chain.forward_dynamics(q, qd, &(tau + ext(q)), &zero)
     })
 }
 
@@ -148,7 +135,15 @@ pub fn rk4_step<const N: usize>(
     tau: &VecN<N>,
     f_tip: &Vector2<f64>,
 ) -> Option<State<N>> {
-    let acc = |q: &VecN<N>, qd: &VecN<N>| chain.forward_dynamics(q, qd, tau, f_tip);
+    rk4_stages(s, dt, |q, qd| chain.forward_dynamics(q, qd, tau, f_tip))
+}
+
+/// The classical RK4 stages for q̈ = `acc(q, q̇)`; `None` as soon as a stage's `acc` is.
+fn rk4_stages<const N: usize>(
+    s: &State<N>,
+    dt: f64,
+    acc: impl Fn(&VecN<N>, &VecN<N>) -> Option<VecN<N>>,
+) -> Option<State<N>> {
     let half = 0.5 * dt;
 
     let a1 = acc(&s.q, &s.qd)?;

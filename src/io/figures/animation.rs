@@ -171,7 +171,7 @@ fn encode(snapshots: &[Snapshot], scene: &AnimationScene<'_>) -> Result<Vec<u8>,
     }
     let (w, h) = ANIMATION_SIZE;
     let view = fit(snapshots, scene, (w, h))?;
-    let force_scale = force_scale(snapshots, &view);
+    let force_scale = force_scale(snapshots);
     let zoom = inset(snapshots, scene, &view, (w, h));
 
     let mut out = Vec::new();
@@ -275,7 +275,7 @@ fn fit(
 }
 
 /// Pixels per newton: the largest force is drawn 70 px long.
-fn force_scale(snapshots: &[Snapshot], _view: &View) -> f64 {
+fn force_scale(snapshots: &[Snapshot]) -> f64 {
     let max = snapshots
         .iter()
         .flat_map(|s| s.forces.iter())
