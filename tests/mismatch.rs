@@ -247,6 +247,44 @@ fn a_diverging_case_is_a_row_marked_diverged_and_the_rest_completes() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Width and height of a PNG, from its IHDR chunk.
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        path.display()
+    );
+    let be = |i: usize| u32::from_be_bytes(b[i..i + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+#[test]
+fn a_third_parameter_is_drawn_as_facets_not_a_silent_slice() {
+    let dir = tmp("facets");
+    let (s, _) = paper(1.0);
+    let sc = write_scenario(&dir, "short.json", s);
+    let vary = ["payload=0:1:2", "kq=50:100:2", "delay=0,5,10"];
+    sweep::run_sweep(&sweep_req(sc, &vary, dir.join("o"), 2, None)).unwrap();
+    // Three delays: three 560 × 440 px panels in 2 columns × 2 rows, beside a 270 px colour
+    // bar (io::figures::heatmap's layout). A single slice would be the 1200 px one-panel map.
+    let (w, h) = png_size(&dir.join("o/sweep.png"));
+    assert_eq!(w, 2 * 560 + 270, "{w} × {h}");
+    assert!(h > 2 * 440, "{w} × {h}");
+    // Two numeric parameters alone: one panel.
+    sweep::run_sweep(&sweep_req(
+        dir.join("short.json"),
+        &vary[..2],
+        dir.join("two"),
+        2,
+        None,
+    ))
+    .unwrap();
+    assert_eq!(png_size(&dir.join("two/sweep.png")).0, 1200);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn resume_skips_finished_cases_and_gives_the_same_table() {
     let dir = tmp("resume");

@@ -4,8 +4,9 @@
 //! rendering into memory and writing the PNG, the title band, number formatting for ticks and
 //! annotations, range and NaN handling, the min/max decimation of long curves, legends, axes
 //! and the stacked time-series panels. The figures themselves live beside it: `run.rs` draws a
-//! single run's log (errors, torques, poses, the force-level comparison), `sweep.rs` a parameter
-//! sweep (line plot, heat map); both are re-exported here.
+//! single run's log (errors, torques, poses, the force-level comparison), `sweep.rs` and
+//! `heatmap.rs` a parameter sweep (line plot; heat map with facets, scales from
+//! `colour_scale.rs`); all are re-exported here.
 //!
 //! Everything is drawn with `plotters` on its bitmap backend, with DejaVu Sans embedded in the
 //! binary: the `ab_glyph` font path never consults system fonts, so a figure looks the same on
@@ -16,6 +17,8 @@
 //! curve instead of poisoning its axis range); a figure with nothing finite to show is an error.
 
 mod animation;
+mod colour_scale;
+mod heatmap;
 mod leaderboard;
 mod panels;
 mod poses;
@@ -23,6 +26,8 @@ mod run;
 mod sweep;
 
 pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
+pub use colour_scale::Resolution;
+pub use heatmap::{HeatCell, HeatFacet, HeatMap, MAX_FACETS, heatmap_figure};
 pub use leaderboard::leaderboard_figure;
 use panels::{Curve, Panel, draw_time_panels, draw_time_panels_zoomed};
 pub use poses::{pose_moments, poses_figure};
@@ -30,7 +35,7 @@ pub use run::{
     controllers_figure, errors_figure, errors_figure_zoomed, force_levels_figure, torques_figure,
     torques_figure_zoomed,
 };
-pub use sweep::{heatmap_figure, sweep_line_figure};
+pub use sweep::{SweepMarks, sweep_line_figure};
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};

@@ -25,6 +25,7 @@
 //! - [`table`]: the table, the figure and the report.
 
 pub mod criteria;
+mod figure;
 pub mod journal;
 pub mod montecarlo;
 pub mod params;

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use super::SweepError;
 use super::journal::{CaseMetrics, CaseRow, SweepMeta, io_err};
-use super::params::PARAMETERS;
 
 /// A metric column: header (name and unit) and how to read it from a row.
 pub(super) type MetricColumn = (&'static str, fn(&CaseMetrics) -> Option<f64>);
@@ -99,122 +98,7 @@ pub(super) fn write_table(
         return Ok(files);
     }
     let png = out.join("sweep.png");
-    let ok = |r: &CaseRow, f: fn(&CaseMetrics) -> Option<f64>| {
-        if r.status == "ok" {
-            f(&r.metrics)
-        } else {
-            None
-        }
-    };
-    let drew = match meta.vary.as_slice() {
-        [v] => {
-            let x: Vec<f64> = rows.iter().map(|r| r.params[0].1).collect();
-            let mut series = vec![
-                (
-                    "steady-state error |x − x_ss|".to_string(),
-                    rows.iter()
-                        .map(|r| ok(r, |m| m.steady_state_error))
-                        .collect(),
-                ),
-                (
-                    "max |x − x_imp|".to_string(),
-                    rows.iter().map(|r| ok(r, |m| m.max_e)).collect::<Vec<_>>(),
-                ),
-            ];
-            if rows
-                .iter()
-                .any(|r| r.metrics.predicted_error.is_some_and(|p| p > 0.0))
-            {
-                series.push((
-                    "predicted (the law's static compliance to f_u)".to_string(),
-                    rows.iter().map(|r| ok(r, |m| m.predicted_error)).collect(),
-                ));
-            }
-            let xlabel = match &v.labels {
-                // A categorical axis is drawn at the kinds' indices: say which is which.
-                Some(names) => format!(
-                    "{} ({})",
-                    v.name,
-                    v.values()
-                        .iter()
-                        .zip(names)
-                        .map(|(i, n)| format!("{i} = {n}"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-                None => axis_label(&v.name),
-            };
-            crate::io::figures::sweep_line_figure(
-                &x,
-                &series,
-                &xlabel,
-                "error (m)",
-                &format!("sweep of {}", v.name),
-                &png,
-                true,
-            )
-        }
-        [a, b] if a.is_categorical() || b.is_categorical() => {
-            // One curve per category over the other parameter: a heat map cannot order names.
-            let (cat, num, ci) = if a.is_categorical() {
-                (a, b, 0)
-            } else {
-                (b, a, 1)
-            };
-            let x = num.values();
-            let series: Vec<(String, Vec<Option<f64>>)> = cat
-                .values()
-                .iter()
-                .map(|c| {
-                    let ys = x
-                        .iter()
-                        .map(|xv| {
-                            rows.iter()
-                                .find(|r| r.params[ci].1 == *c && r.params[1 - ci].1 == *xv)
-                                .and_then(|r| ok(r, |m| m.steady_state_error))
-                        })
-                        .collect();
-                    (format!("{} = {}", cat.name, cat.label(*c)), ys)
-                })
-                .collect();
-            crate::io::figures::sweep_line_figure(
-                &x,
-                &series,
-                &axis_label(&num.name),
-                "steady-state error (m)",
-                &format!("sweep of {} × {}", cat.name, num.name),
-                &png,
-                true,
-            )
-        }
-        [a, b, ..] => {
-            let xs = b.values();
-            let ys = a.values();
-            let values: Vec<Vec<Option<f64>>> = (0..ys.len())
-                .map(|iy| {
-                    (0..xs.len())
-                        .map(|ix| {
-                            rows.iter()
-                                .find(|r| r.params[0].1 == ys[iy] && r.params[1].1 == xs[ix])
-                                .and_then(|r| ok(r, |m| m.steady_state_error))
-                                .map(|v| v * 1e3)
-                        })
-                        .collect()
-                })
-                .collect();
-            crate::io::figures::heatmap_figure(
-                &xs,
-                &ys,
-                &values,
-                &axis_label(&b.name),
-                &axis_label(&a.name),
-                "steady-state error (mm)",
-                &format!("sweep of {} × {}", a.name, b.name),
-                &png,
-            )
-        }
-        [] => Ok(()),
-    };
+    let drew = super::figure::draw(meta, rows, &png);
     if let Err(e) = drew {
         return Err(io_err(&png, e));
     }
@@ -263,13 +147,6 @@ fn criteria_text(c: &super::criteria::Criteria) -> String {
         speed
     } else {
         format!(" Also: {}.{speed}", parts.join("; "))
-    }
-}
-
-fn axis_label(name: &str) -> String {
-    match PARAMETERS.iter().find(|p| p.0 == name) {
-        Some((n, u, _)) if !u.is_empty() => format!("{n} ({u})"),
-        _ => name.to_string(),
     }
 }
 
