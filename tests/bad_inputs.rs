@@ -1599,7 +1599,7 @@ fn sweep_criteria_unknown_field() {
     sweep(&c, &["--vary", "payload=0:1:2", "--criteria", &f]).rejects(&[
         "--criteria",
         "unknown field `overshot`",
-        "expected an object with any of transient (m), overshoot",
+        "expected an object with any of steady_state (m), transient (m), overshoot",
     ]);
 }
 

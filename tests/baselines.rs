@@ -222,7 +222,7 @@ fn a_sweep_compares_controllers_as_a_categorical_parameter() {
         shard: None,
         out: dir.join("out"),
         resume: false,
-        tolerance: 1e-3,
+        tolerance: Some(1e-3),
         controller: None,
     };
     let o = sweep::run_sweep(&req).unwrap();

@@ -43,7 +43,7 @@ fn req(sc: PathBuf, vary: &[&str], out: PathBuf, criteria: Option<Criteria>) -> 
         shard: None,
         out,
         resume: false,
-        tolerance: 1e-3,
+        tolerance: Some(1e-3),
         controller: None,
     }
 }
@@ -105,7 +105,7 @@ fn each_threshold_of_a_criteria_file_is_checked_and_the_row_says_which_failed() 
         overshoot: Some(0.5),
         settle_time: Some(1.9),
         peak_torque: Some(TorqueBound::Value(1e5)),
-        joint_speed: None,
+        ..Criteria::default()
     };
     let a = sweep::run_sweep(&req(
         sc.clone(),
@@ -128,9 +128,15 @@ fn each_threshold_of_a_criteria_file_is_checked_and_the_row_says_which_failed() 
         overshoot: Some(0.5 * overshoot),
         settle_time: Some(0.5 * m.settle_time.unwrap()),
         peak_torque: Some(TorqueBound::Value(0.5 * m.peak_torque.unwrap())),
-        joint_speed: None,
+        ..Criteria::default()
     };
-    let b = sweep::run_sweep(&req(sc, &["payload=0:0:1"], dir.join("b"), Some(tight))).unwrap();
+    let b = sweep::run_sweep(&req(
+        sc.clone(),
+        &["payload=0:0:1"],
+        dir.join("b"),
+        Some(tight.clone()),
+    ))
+    .unwrap();
     assert_eq!(a.rows[0].metrics, b.rows[0].metrics);
     let csv_a = std::fs::read_to_string(dir.join("a/sweep.csv")).unwrap();
     let csv_b = std::fs::read_to_string(dir.join("b/sweep.csv")).unwrap();
@@ -155,6 +161,60 @@ fn each_threshold_of_a_criteria_file_is_checked_and_the_row_says_which_failed() 
         report.contains("degraded (transient, overshoot, settle-time, peak-torque)"),
         "{report}"
     );
+
+    // The same thresholds carried by the scenario: the same classification without a file; a
+    // file overrides them field by field; the scenario's steady_state is the tolerance when
+    // --tolerance is not given.
+    let row1 = |d: &str| {
+        std::fs::read_to_string(dir.join(d).join("sweep.csv"))
+            .unwrap()
+            .lines()
+            .nth(1)
+            .unwrap()
+            .to_string()
+    };
+    s.criteria = tight;
+    std::fs::write(&sc, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    sweep::run_sweep(&req(sc.clone(), &["payload=0:0:1"], dir.join("c"), None)).unwrap();
+    assert!(
+        row1("c").contains(",degraded,transient overshoot settle-time peak-torque,"),
+        "{}",
+        row1("c")
+    );
+    let only_transient = Criteria {
+        overshoot: Some(0.5),
+        settle_time: Some(1.9),
+        peak_torque: Some(TorqueBound::Value(1e5)),
+        ..Criteria::default()
+    };
+    sweep::run_sweep(&req(
+        sc.clone(),
+        &["payload=0:0:1"],
+        dir.join("d"),
+        Some(only_transient),
+    ))
+    .unwrap();
+    assert!(row1("d").contains(",degraded,transient,"), "{}", row1("d"));
+    // 1e-6 m is below this 2 s run's nominal steady-state error, 1e-3 m above it (rows e, f).
+    s.criteria = Criteria {
+        steady_state: Some(1e-6),
+        ..Criteria::default()
+    };
+    std::fs::write(&sc, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    let mut r = req(sc.clone(), &["payload=0:0:1"], dir.join("e"), None);
+    r.tolerance = None;
+    sweep::run_sweep(&r).unwrap();
+    let meta = std::fs::read_to_string(dir.join("e/sweep-meta.json")).unwrap();
+    assert!(meta.contains("\"tolerance\": 1e-6"), "{meta}");
+    assert!(
+        row1("e").contains(",degraded,steady-state,"),
+        "{}",
+        row1("e")
+    );
+    r.tolerance = Some(1e-3);
+    r.out = dir.join("f");
+    sweep::run_sweep(&r).unwrap();
+    assert!(row1("f").contains(",within tolerance,,"), "{}", row1("f"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -170,6 +230,19 @@ fn a_bad_criteria_file_names_the_field() {
     let e = Criteria::from_file(&p).unwrap_err().to_string();
     assert!(
         e.contains("settle_time = -1: expected a finite threshold > 0"),
+        "{e}"
+    );
+    // In a scenario: resolving names the scenario file and the criteria field.
+    let (sc, mut s) = scenario(&dir, 1.0);
+    s.criteria.transient = Some(0.0);
+    std::fs::write(&sc, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    let e = Scenario::from_file(&sc)
+        .unwrap()
+        .resolve(&sc, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("s.json") && e.contains("criteria") && e.contains("transient = 0"),
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -197,7 +197,7 @@ fn sweep_req(
         shard,
         out,
         resume: false,
-        tolerance: 1e-3,
+        tolerance: Some(1e-3),
         controller: None,
     }
 }

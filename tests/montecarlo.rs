@@ -51,7 +51,7 @@ fn req(scenario: &Path, out: PathBuf, threads: usize, shard: Option<Shard>) -> S
         shard,
         out,
         resume: false,
-        tolerance: 1e-3,
+        tolerance: Some(1e-3),
         controller: None,
     }
 }

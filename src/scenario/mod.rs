@@ -10,6 +10,7 @@
 //! scenario file's own directory, so a scenario runs the same from any working directory.
 
 pub mod cache;
+pub mod criteria;
 pub mod error;
 pub mod resolve;
 pub mod schema;

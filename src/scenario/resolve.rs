@@ -184,6 +184,9 @@ impl Scenario {
 
         let controller_params = self.controller_params(path, base_dir, &nominal, n, &model_path)?;
         let torque_limit = self.torque_limit(path, n)?;
+        self.criteria
+            .check()
+            .map_err(|e| invalid(path, "criteria", e.0))?;
         self.check_noise_and_probe(path)?;
         let sensor = self.force_sensor(path, &model)?;
         let (q0, qd0) = self.initial_state(path, &plant_chain)?;

@@ -72,6 +72,10 @@ pub struct Scenario {
         deserialize_with = "number_or_list"
     )]
     pub torque_limit: Option<Vec<f64>>,
+    /// Classification thresholds for sweeps, margins and comparisons of this scenario
+    /// ([`super::criteria`]); a `--criteria` file overrides them field by field.
+    #[serde(default, skip_serializing_if = "super::criteria::Criteria::is_empty")]
+    pub criteria: super::criteria::Criteria,
     /// Seeded Gaussian measurement noise on what the controller sees.
     #[serde(default, skip_serializing_if = "Noise::is_none")]
     pub noise: Noise,

@@ -536,6 +536,26 @@ fn check_request(req: &MarginRequest) -> Result<f64, MarginError> {
     }
 }
 
+/// The tolerance in force: `--tolerance` when given (already checked, `checked`), else the
+/// scenario's own bound for the criterion (`criteria.steady_state` or `criteria.transient`,
+/// checked when the scenario resolved), else the default.
+pub(crate) fn tolerance_for(
+    criterion: Criterion,
+    given: Option<f64>,
+    checked: f64,
+    criteria: &crate::scenario::criteria::Criteria,
+) -> f64 {
+    let own = match criterion {
+        Criterion::SteadyState => criteria.steady_state,
+        Criterion::Transient => criteria.transient,
+        Criterion::Stable => None,
+    };
+    match (given, own) {
+        (None, Some(t)) => t,
+        _ => checked,
+    }
+}
+
 /// The range of a parameter: checked against its domain and the nominal value.
 fn range_of(name: &str, v0: f64, given: Option<(f64, f64)>) -> Result<(f64, f64), MarginError> {
     let domain = Domain::of(name).unwrap_or(Domain::Real);
@@ -612,6 +632,10 @@ pub fn find_margins(
 ) -> Result<MarginReport, MarginError> {
     let tolerance = check_request(req)?;
     let mut base = Scenario::from_file(&req.scenario)?;
+    base.criteria.check().map_err(|e| {
+        MarginError::Argument(format!("{}: criteria: {}", req.scenario.display(), e.0))
+    })?;
+    let tolerance = tolerance_for(req.criterion, req.tolerance, tolerance, &base.criteria);
     if let Some(k) = req.controller {
         base.controller.kind = k;
     }

@@ -57,11 +57,13 @@ pub struct SweepArgs {
     /// Skip the cases already finished in --out and run the rest.
     #[arg(long)]
     resume: bool,
-    /// Steady-state error tolerance of the report (m).
-    #[arg(long, default_value_t = 1e-3)]
-    tolerance: f64,
-    /// More classification thresholds, a JSON file: {"transient": m, "overshoot": fraction,
-    /// "settle_time": s, "peak_torque": N m or "limit", "joint_speed": rad/s}, each optional.
+    /// Steady-state error tolerance of the report (m) [default: the scenario's
+    /// criteria.steady_state, else 1e-3].
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Classification thresholds over the scenario's `criteria`, field by field, a JSON file:
+    /// {"steady_state": m, "transient": m, "overshoot": fraction, "settle_time": s,
+    /// "peak_torque": N m or "limit", "joint_speed": rad/s}, each optional.
     #[arg(long, value_name = "FILE.json")]
     criteria: Option<PathBuf>,
     /// The control law of every case, replacing the scenario's (docs/controllers.md); to
@@ -104,8 +106,10 @@ pub fn sweep(a: SweepArgs) -> Result<ExitCode> {
         None => None,
     };
     let shard = a.shard.map(|s| s.parse::<Shard>()).transpose()?;
-    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
-        anyhow::bail!("--tolerance {}: expected a finite error > 0 m", a.tolerance);
+    if let Some(t) = a.tolerance
+        && !(t.is_finite() && t > 0.0)
+    {
+        anyhow::bail!("--tolerance {t}: expected a finite error > 0 m");
     }
     let criteria = a
         .criteria
@@ -166,7 +170,8 @@ pub struct MarginArgs {
     /// What must hold.
     #[arg(long, value_enum)]
     criterion: CriterionArg,
-    /// The bound of steady-state and transient (m; default 1e-3); not for stable.
+    /// The bound of steady-state and transient (m; default: the scenario's
+    /// criteria.steady_state or criteria.transient, else 1e-3); not for stable.
     #[arg(long)]
     tolerance: Option<f64>,
     /// Relative width of the final bracket, (fails − holds) / |boundary|.
@@ -456,7 +461,8 @@ pub struct CompareArgs {
     /// The performance criterion of the margins and of the Monte-Carlo success.
     #[arg(long, value_enum, default_value = "steady-state")]
     criterion: CriterionArg,
-    /// Its bound (m; default 1e-3); not for stable.
+    /// Its bound (m; default: the scenario's criteria.steady_state or criteria.transient,
+    /// else 1e-3); not for stable.
     #[arg(long)]
     tolerance: Option<f64>,
     /// Relative width of each margin's final bracket.

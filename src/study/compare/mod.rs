@@ -367,6 +367,10 @@ pub fn compare(
 ) -> Result<Leaderboard, CompareError> {
     let tolerance = check(req)?;
     let mut base = Scenario::from_file(&req.scenario)?;
+    base.criteria.check().map_err(|e| {
+        CompareError::Argument(format!("{}: criteria: {}", req.scenario.display(), e.0))
+    })?;
+    let tolerance = margin::tolerance_for(req.criterion, req.tolerance, tolerance, &base.criteria);
     base.analysis.realized_impedance = false;
     base.analysis.null_space_audit = false;
     // The scenario must resolve before anything runs (a bad one is an error, not a case).

@@ -1,70 +1,14 @@
 //! How a sweep case is classified: `within tolerance` when every criterion holds, `degraded`
 //! (with the criteria that failed), `unstable` (diverged, or faster than the joint-speed bound)
-//! or `error`. The steady-state tolerance is `--tolerance`; the other thresholds come from a
-//! criteria file (`cosim sweep --criteria FILE.json`), each optional:
-//!
-//! ```json
-//! { "transient": 5e-3, "overshoot": 0.1, "settle_time": 1.0, "peak_torque": "limit", "joint_speed": 50 }
-//! ```
-//!
-//! - `transient`: max |x − x_imp| over the run ≤ this (m);
-//! - `overshoot`: how far the tip passes the target along Gd⁻¹ f, over |Gd⁻¹ f|, ≤ this;
-//! - `settle_time`: the 2 % settle time ≤ this (s);
-//! - `peak_torque`: a number (max |τ_i| ≤ this, N m), or `"limit"` (the commanded torque stays
-//!   within the scenario's `torque_limit` on every joint);
-//! - `joint_speed`: a run whose |q̇_i| exceeds this (rad/s) is unstable even if it completes
-//!   (default [`DEFAULT_JOINT_SPEED`]).
+//! or `error`. The thresholds ([`Criteria`], documented in [`crate::scenario::criteria`]) come
+//! from the scenario's `criteria` object, overridden field by field by a criteria file
+//! (`cosim sweep --criteria FILE.json`); the steady-state tolerance by `--tolerance`.
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
-
 use super::journal::CaseRow;
 
-/// The default joint-speed bound (rad/s). Measured on paper.json: the fastest joint reaches
-/// 1.08 rad/s nominally, 1.94 rad/s with a 19-tick delay (the last stable one) and 7.9 rad/s
-/// with mass_scale 60; the runs that diverge pass 40 rad/s 0.2-0.6 s before the loop stops
-/// them (delay 20: at 3.23 s, stopped at 3.44 s).
-pub const DEFAULT_JOINT_SPEED: f64 = 40.0;
-
-/// A bound on the peak torque.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum TorqueBound {
-    /// max |τ_i| ≤ this (N m).
-    Value(f64),
-    /// `"limit"`: within the scenario's torque limit.
-    Named(TorqueLimit),
-}
-
-/// The only name a torque bound takes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TorqueLimit {
-    /// The scenario's `torque_limit`.
-    Limit,
-}
-
-/// The thresholds beside the steady-state tolerance (see the module documentation).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct Criteria {
-    /// max |x − x_imp| (m).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub transient: Option<f64>,
-    /// Overshoot over |Gd⁻¹ f|.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub overshoot: Option<f64>,
-    /// 2 % settle time (s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub settle_time: Option<f64>,
-    /// Peak torque bound.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub peak_torque: Option<TorqueBound>,
-    /// Joint-speed bound (rad/s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub joint_speed: Option<f64>,
-}
+pub use crate::scenario::criteria::{Criteria, DEFAULT_JOINT_SPEED, TorqueBound, TorqueLimit};
 
 /// A criteria file that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -90,45 +34,13 @@ impl Criteria {
         let de = &mut serde_json::Deserializer::from_str(&text);
         let c: Criteria = serde_path_to_error::deserialize(de).map_err(|e| {
             err(format!(
-                "{} at {}; expected an object with any of transient (m), overshoot, settle_time (s), peak_torque (N m or \"limit\"), joint_speed (rad/s)",
+                "{} at {}; expected an object with any of steady_state (m), transient (m), overshoot, settle_time (s), peak_torque (N m or \"limit\"), joint_speed (rad/s)",
                 e.inner(),
                 e.path()
             ))
         })?;
         c.check().map_err(|e| err(e.0))?;
         Ok(c)
-    }
-
-    /// Checks every threshold is a finite number > 0; the message names the field.
-    ///
-    /// # Errors
-    /// The first bad field.
-    pub fn check(&self) -> Result<(), crate::invalid::Invalid> {
-        let peak = match self.peak_torque {
-            Some(TorqueBound::Value(v)) => Some(v),
-            _ => None,
-        };
-        for (name, v) in [
-            ("transient", self.transient),
-            ("overshoot", self.overshoot),
-            ("settle_time", self.settle_time),
-            ("peak_torque", peak),
-            ("joint_speed", self.joint_speed),
-        ] {
-            if let Some(v) = v
-                && !(v.is_finite() && v > 0.0)
-            {
-                return Err(crate::invalid::Invalid(format!(
-                    "{name} = {v}: expected a finite threshold > 0"
-                )));
-            }
-        }
-        Ok(())
-    }
-
-    /// The joint-speed bound in force (rad/s).
-    pub fn joint_speed_bound(&self) -> f64 {
-        self.joint_speed.unwrap_or(DEFAULT_JOINT_SPEED)
     }
 }
 
@@ -236,7 +148,7 @@ mod tests {
             overshoot: Some(0.01),
             settle_time: Some(0.1),
             peak_torque: Some(TorqueBound::Named(TorqueLimit::Limit)),
-            joint_speed: None,
+            ..Criteria::default()
         };
         let k = classify(&row("ok", good.clone()), 1e-3, &c);
         assert_eq!(k.class, "degraded");

@@ -79,6 +79,9 @@ pub enum SweepError {
     },
 }
 
+/// The steady-state tolerance (m) when neither `--tolerance` nor the scenario sets one.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+
 /// What to sweep.
 #[derive(Debug, Clone)]
 pub struct SweepRequest {
@@ -88,7 +91,8 @@ pub struct SweepRequest {
     pub vary: Vec<Vary>,
     /// Random draws instead of a grid (then `vary` must be empty).
     pub sampling: Option<Sampling>,
-    /// Classification thresholds beside `tolerance` (none: the tolerance only).
+    /// Classification thresholds beside `tolerance`, over the scenario's `criteria` field by
+    /// field (none: the scenario's alone).
     pub criteria: Option<criteria::Criteria>,
     /// Worker threads (default: all cores).
     pub threads: Option<usize>,
@@ -98,8 +102,9 @@ pub struct SweepRequest {
     pub out: PathBuf,
     /// Skip the cases already in the output directory.
     pub resume: bool,
-    /// Steady-state error tolerance for the report (m).
-    pub tolerance: f64,
+    /// Steady-state error tolerance for the report (m); `None`: the scenario's
+    /// `criteria.steady_state`, else [`DEFAULT_TOLERANCE`].
+    pub tolerance: Option<f64>,
     /// The control law of every case, replacing the scenario's `controller.kind` (unless
     /// `controller` is varied).
     pub controller: Option<crate::control::ControllerKind>,
@@ -317,6 +322,14 @@ pub fn run_sweep_with(
     }
     // Resolve the base once so a broken scenario fails before any case runs.
     base.clone().resolve(&req.scenario, None)?;
+    let criteria = match &req.criteria {
+        Some(file) => base.criteria.overridden_by(file),
+        None => base.criteria.clone(),
+    };
+    let tolerance = req
+        .tolerance
+        .or(criteria.steady_state)
+        .unwrap_or(DEFAULT_TOLERANCE);
     crate::io::output::ensure_writable_dir(&req.out)
         .map_err(|e| SweepError::Output(e.to_string()))?;
     let cases = match &req.sampling {
@@ -328,10 +341,10 @@ pub fn run_sweep_with(
         vary: req.vary.clone(),
         cases: cases.len(),
         shard: req.shard,
-        tolerance: req.tolerance,
+        tolerance,
         controller: req.controller,
         sampling: req.sampling.clone(),
-        criteria: req.criteria.clone(),
+        criteria: (!criteria.is_empty()).then_some(criteria),
     };
     let meta_path = req.out.join("sweep-meta.json");
     if req.resume
@@ -389,10 +402,7 @@ pub fn run_sweep_with(
         .map_err(|e| io_err(&stream_path, e))?;
     let writer = Mutex::new(std::io::BufWriter::new(file));
     let cache = PlantCache::default();
-    let speed_bound = req
-        .criteria
-        .as_ref()
-        .map_or(criteria::DEFAULT_JOINT_SPEED, |c| c.joint_speed_bound());
+    let speed_bound = meta.criteria().joint_speed_bound();
     progress.start(todo.len());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(req.threads.unwrap_or(0))
