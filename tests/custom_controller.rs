@@ -34,6 +34,7 @@ fn the_custom_controller_example_runs_and_settles_where_its_closed_loop_says() {
         "errors.png",
         "torques.png",
         "poses.png",
+        "response.png",
     ] {
         let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);
         assert!(len > 0, "{f} is missing or empty");

@@ -540,7 +540,7 @@ fn aborted_run_still_draws_its_figures() {
         v["controller"]["kp_ctrl"] = json!(1e9)
     });
     let a = c.run(&s, &["--figures"]);
-    for f in ["errors.png", "torques.png", "poses.png"] {
+    for f in ["errors.png", "torques.png", "poses.png", "response.png"] {
         let len = std::fs::metadata(a.dir.join(f))
             .unwrap_or_else(|e| panic!("{f}: {e}"))
             .len();

@@ -100,9 +100,10 @@ fn the_run_report_renders_with_every_picture_and_no_console_error() {
     let profile = dir.join("profile");
     let p = load(&browser, &profile, &page, &["--dump-dom".into()]);
     println!("console: {:?}", p.console);
+    // The animation and four figures (io::html::PICTURES).
     assert_eq!(
         body_attr(&p.dom, "data-images"),
-        Some(4),
+        Some(5),
         "{}",
         &p.dom[..p.dom.len().min(400)]
     );

@@ -21,6 +21,10 @@ const PICTURES: &[(&str, &str)] = &[
         "The arm over the run: tip trace, x0, the ideal tip x_imp, the forces (slow motion after each force edge).",
     ),
     (
+        "response.png",
+        "Tip x and y against the ideal impedance x_imp and the static target x0 + Gd⁻¹ f; distance to the final position with the 2 % settle band and the settle time; the tip force applied and measured; the posture error q − q* and ϑ̃. Force windows shaded.",
+    ),
+    (
         "errors.png",
         "Tracking error e = x − x_imp and impedance error w (13).",
     ),

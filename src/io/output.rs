@@ -268,9 +268,29 @@ pub fn write_report(
         )
         .map_err(plot)?;
         written.files.push(p);
-        let p = dir.join("poses.png");
         let x0 = summary.reproduce.scenario.controller.x0;
         let windows = force_windows(summary);
+        let p = dir.join("response.png");
+        let controller = &summary.reproduce.scenario.controller;
+        crate::io::figures::response_figure(
+            &out.log,
+            &crate::io::figures::ResponseSpec {
+                x0,
+                gd: controller.target.gd,
+                posture: controller
+                    .posture
+                    .clone()
+                    .unwrap_or_else(|| summary.reproduce.q0.clone()),
+                windows: windows.clone(),
+                settle_time: summary.metrics.settle_time,
+                zoom,
+            },
+            &format!("{title}: desired vs actual, forces, null space{status}"),
+            &p,
+        )
+        .map_err(plot)?;
+        written.files.push(p);
+        let p = dir.join("poses.png");
         let snapshots = out.poses.to_vec();
         let poses: Vec<(f64, Vec<[f64; 2]>)> =
             crate::io::figures::pose_moments(&snapshots, &windows, summary.metrics.settle_time)

@@ -22,6 +22,7 @@ mod heatmap;
 mod leaderboard;
 mod panels;
 mod poses;
+mod response;
 mod run;
 mod sweep;
 
@@ -31,6 +32,7 @@ pub use heatmap::{HeatCell, HeatFacet, HeatMap, MAX_FACETS, heatmap_figure};
 pub use leaderboard::leaderboard_figure;
 use panels::{Curve, Panel, draw_time_panels, draw_time_panels_zoomed};
 pub use poses::{pose_moments, poses_figure};
+pub use response::{ResponseSpec, response_figure};
 pub use run::{
     controllers_figure, errors_figure, errors_figure_zoomed, force_levels_figure, torques_figure,
     torques_figure_zoomed,

@@ -27,6 +27,12 @@ pub(super) struct Panel {
     /// Overrides the legend built from the curves (used when colour and line style encode
     /// different things).
     pub(super) legend: Option<Vec<Entry>>,
+    /// Time windows shaded behind the curves (s): when forces act.
+    pub(super) shaded: Vec<(f64, f64)>,
+    /// A y range shaded behind the curves (in the panel's unit): a tolerance band.
+    pub(super) band: Option<(f64, f64)>,
+    /// Vertical lines at these times (s), each labelled: the settle time.
+    pub(super) marks: Vec<(f64, String)>,
 }
 
 impl Panel {
@@ -42,7 +48,28 @@ impl Panel {
             unit,
             curves,
             legend: None,
+            shaded: Vec::new(),
+            band: None,
+            marks: Vec::new(),
         }
+    }
+
+    /// Shades `windows` (s).
+    pub(super) fn shade(mut self, windows: &[(f64, f64)]) -> Panel {
+        self.shaded = windows.to_vec();
+        self
+    }
+
+    /// Shades the y range `lo … hi`.
+    pub(super) fn band(mut self, lo: f64, hi: f64) -> Panel {
+        self.band = Some((lo, hi));
+        self
+    }
+
+    /// A labelled vertical line at `t` (s).
+    pub(super) fn mark(mut self, t: f64, label: String) -> Panel {
+        self.marks.push((t, label));
+        self
     }
 
     fn legend_entries(&self) -> Vec<Entry> {
@@ -104,6 +131,9 @@ fn zoomed(panel: &Panel, (a, b): (f64, f64)) -> Panel {
         unit: panel.unit,
         curves,
         legend: None,
+        shaded: panel.shaded.clone(),
+        band: panel.band,
+        marks: panel.marks.clone(),
     }
 }
 
@@ -208,6 +238,42 @@ fn draw_time_panel(
             .plotting_area()
             .draw(&Text::new("no data", ((xr.0 + xr.1) / 2.0, 0.5), style))?;
     } else {
+        // Behind the curves: the force windows, the band, then the marks.
+        let shade = RGBColor(255, 170, 60).mix(0.16);
+        for &(a, b) in &panel.shaded {
+            let (a, b) = (a.max(xr.0), b.min(xr.1));
+            if b > a {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(a, y0), (b, y1)],
+                    shade.filled(),
+                )))?;
+            }
+        }
+        if let Some((lo, hi)) = panel.band {
+            let (lo, hi) = ((lo * scale).max(y0), (hi * scale).min(y1));
+            if hi > lo {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(xr.0, lo), (xr.1, hi)],
+                    RGBColor(40, 160, 60).mix(0.18).filled(),
+                )))?;
+            }
+        }
+        for (t, label) in &panel.marks {
+            if (xr.0..=xr.1).contains(t) {
+                chart.draw_series(std::iter::once(DashedPathElement::new(
+                    vec![(*t, y0), (*t, y1)],
+                    6,
+                    4,
+                    BLACK.mix(0.7).stroke_width(2),
+                )))?;
+                let style = text(DESC_PX)
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Left, VPos::Top));
+                chart
+                    .plotting_area()
+                    .draw(&Text::new(label.clone(), (*t, y1), style))?;
+            }
+        }
         if y0 < 0.0 && y1 > 0.0 {
             let zero = PathElement::new(
                 vec![(xr.0, 0.0), (xr.1, 0.0)],
