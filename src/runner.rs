@@ -235,14 +235,7 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
 /// The command line that reproduces a run of `req` (with `r`'s law) into `out`.
 fn command_line(req: &RunRequest, r: &crate::scenario::Resolved, out: &Path) -> String {
     fn quote(s: &str) -> String {
-        let plain = !s.is_empty()
-            && s.chars()
-                .all(|c| c.is_ascii_alphanumeric() || "_./-:=,+".contains(c));
-        if plain {
-            s.to_string()
-        } else {
-            format!("'{}'", s.replace('\'', "'\\''"))
-        }
+        shell_words::quote(s).into_owned()
     }
     let mut c = format!(
         "cosim run --scenario {}",

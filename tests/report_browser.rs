@@ -142,3 +142,47 @@ fn the_run_report_renders_with_every_picture_and_no_console_error() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_sweep_report_renders_its_table_and_figure_with_no_console_error() {
+    let Some(browser) = chromium() else {
+        eprintln!("skipped: no chromium on PATH (install Debian's chromium to run this test)");
+        return;
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("cosim-study-report-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root.join("scenarios/paper.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["duration"] = serde_json::json!(1.0);
+    v["plant"]["model"] = serde_json::json!(root.join("models/planar3.xml"));
+    v["analysis"] = serde_json::json!({"realized_impedance": false, "null_space_audit": false});
+    let scenario = dir.join("paper-1s.json");
+    std::fs::write(&scenario, v.to_string()).unwrap();
+    let out = dir.join("sweep out");
+    let run = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["sweep", "--vary", "payload=0:1:2", "--vary", "delay=0,5", "--scenario"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let page = out.join("report.html");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(!html.contains("http://") && !html.contains("https://"));
+    // The command as typed, quoted where the shell needs it (the space in the directory).
+    assert!(html.contains("--out &#39;"), "{}", &html[..html.len().min(2000)]);
+    assert!(html.contains("<table>") && html.contains("<a href=\"sweep.csv\">"));
+    let p = load(&browser, &dir.join("profile"), &page, &["--dump-dom".into()]);
+    // One picture: sweep.png.
+    assert_eq!(body_attr(&p.dom, "data-images"), Some(1));
+    assert_eq!(body_attr(&p.dom, "data-broken"), Some(0));
+    assert!(p.console.is_empty(), "console: {}", p.console);
+    let _ = std::fs::remove_dir_all(&dir);
+}

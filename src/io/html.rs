@@ -39,7 +39,7 @@ const PICTURES: &[(&str, &str)] = &[
 ];
 
 /// Escapes text for HTML element content and attribute values.
-fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {
@@ -246,24 +246,9 @@ fn run_page(dir: &Path, summary: &Summary, command: &str) -> String {
     h.push_str("<h2>Figures</h2>\n");
     let mut missing = Vec::new();
     for (file, caption) in PICTURES {
-        let p = dir.join(file);
-        match std::fs::read(&p) {
-            Ok(bytes) => {
-                let mime = if file.ends_with(".gif") {
-                    "image/gif"
-                } else {
-                    "image/png"
-                };
-                let data = base64::engine::general_purpose::STANDARD.encode(&bytes);
-                let _ = writeln!(
-                    h,
-                    "<figure><img data-name=\"{file}\" alt=\"{}\" src=\"data:{mime};base64,{data}\">\
-                     <figcaption>{file}: {}</figcaption></figure>",
-                    esc(caption),
-                    esc(caption)
-                );
-            }
-            Err(_) => missing.push(*file),
+        match figure(dir, file, caption) {
+            Some(f) => h.push_str(&f),
+            None => missing.push(*file),
         }
     }
     if !missing.is_empty() {
@@ -331,7 +316,26 @@ fn run_page(dir: &Path, summary: &Summary, command: &str) -> String {
     h
 }
 
-const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1280px;margin:2em auto;\
+/// `dir/file` as an inline `<figure>` with its caption, or `None` when it was not written.
+pub(crate) fn figure(dir: &Path, file: &str, caption: &str) -> Option<String> {
+    let bytes = std::fs::read(dir.join(file)).ok()?;
+    let mime = if file.ends_with(".gif") {
+        "image/gif"
+    } else {
+        "image/png"
+    };
+    let data = base64::engine::general_purpose::STANDARD.encode(&bytes);
+    Some(format!(
+        "<figure><img data-name=\"{}\" alt=\"{}\" src=\"data:{mime};base64,{data}\">\
+         <figcaption>{}: {}</figcaption></figure>\n",
+        esc(file),
+        esc(caption),
+        esc(file),
+        esc(caption)
+    ))
+}
+
+pub(crate) const STYLE: &str = "body{font-family:system-ui,sans-serif;max-width:1280px;margin:2em auto;\
 padding:0 1em;color:#222}h1{margin-bottom:.2em}table{border-collapse:collapse;margin:.5em 0}\
 td,th{border:1px solid #ccc;padding:.25em .6em;text-align:left;font-variant-numeric:tabular-nums}\
 th{background:#f3f3f3}pre{background:#f7f7f7;padding:.6em;overflow-x:auto}\
@@ -340,7 +344,7 @@ border:1px solid #ddd}figcaption{color:#555;font-size:.95em}.status{font-weight:
 .status.aborted{color:#b00}.status.completed{color:#060}.note{color:#a60}";
 
 /// Marks pictures that failed to decode, and logs them to the console.
-const SELF_CHECK: &str = "window.addEventListener('load',function(){\
+pub(crate) const SELF_CHECK: &str = "window.addEventListener('load',function(){\
 var imgs=Array.prototype.slice.call(document.images);\
 var bad=imgs.filter(function(i){return !(i.complete&&i.naturalWidth>0);});\
 document.body.setAttribute('data-images',String(imgs.length));\

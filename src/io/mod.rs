@@ -6,9 +6,11 @@
 //!   memory; a streamed run's CSV is written during the loop by [`crate::record::CsvSink`]).
 //! - [`figures`]: the PNG figures and the GIF animation: a small plotting toolkit, run figures,
 //!   sweep figures, the arm animation.
-//! - [`html`]: `report.html`, one self-contained page per run.
+//! - [`html`]: `report.html`, one self-contained page per run; [`study_report`]: the same for a
+//!   sweep, a Monte-Carlo run, a merge or a comparison.
 
 pub mod figures;
 pub mod html;
 pub mod output;
 pub mod report;
+pub mod study_report;

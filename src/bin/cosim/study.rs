@@ -128,9 +128,31 @@ pub fn sweep(a: SweepArgs) -> Result<ExitCode> {
         tolerance: a.tolerance,
         controller: a.controller.map(Into::into),
     };
-    let o = sweep::run_sweep_with(&req, &ProgressBar::new("cases"))?;
+    let mut o = sweep::run_sweep_with(&req, &ProgressBar::new("cases"))?;
+    let title = if req.sampling.is_some() {
+        "Monte-Carlo sweep"
+    } else {
+        "sweep"
+    };
+    study_page(&req.out, title, &mut o.files)?;
     print_sweep(&o);
     Ok(ExitCode::SUCCESS)
+}
+
+/// The command line as typed, quoted for a POSIX shell: what a study page says reproduces it.
+fn invocation() -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    format!("cosim {}", shell_words::join(args))
+}
+
+/// Writes the study's `report.html` beside its `report.md` (a shard writes no report: its page
+/// comes with the merge).
+fn study_page(dir: &Path, title: &str, files: &mut Vec<PathBuf>) -> Result<()> {
+    if files.iter().any(|f| f.ends_with("report.md")) {
+        let page = cosim::io::study_report::write_study_report(dir, title, &invocation())?;
+        files.push(page);
+    }
+    Ok(())
 }
 
 /// Examples under `cosim margin --help`.
@@ -364,7 +386,8 @@ impl margin::MarginProgress for Spinner {
 
 /// Runs `cosim merge`.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode> {
-    let o = sweep::merge(dirs, out)?;
+    let mut o = sweep::merge(dirs, out)?;
+    study_page(out, "merged sweep", &mut o.files)?;
     print_sweep(&o);
     Ok(ExitCode::SUCCESS)
 }
@@ -539,7 +562,8 @@ pub fn compare(a: CompareArgs) -> Result<ExitCode> {
     let l = compare::compare(&req, &bar);
     bar.0.finish_and_clear();
     let l = l?;
-    let files = compare::report::write(&l, &a.out)?;
+    let mut files = compare::report::write(&l, &a.out)?;
+    study_page(&a.out, "controller leaderboard", &mut files)?;
     for line in compare::report::lines(&l) {
         outln!("{line}");
     }

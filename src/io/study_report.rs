@@ -1,0 +1,131 @@
+//! `report.html` for a study (a grid sweep, a Monte-Carlo sweep, a merge of shards, a controller
+//! comparison): the study's `report.md` rendered, its figures inline, the data files beside it
+//! linked by relative path, and the command that produced it. Self-contained like a run's page
+//! (nothing is loaded from the network) and checked by the same inline script.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::io::html::{SELF_CHECK, STYLE, esc, figure};
+use crate::io::output::{OutputError, write_atomically};
+
+/// The pictures a study page embeds when they are in the directory, with their captions.
+const PICTURES: &[(&str, &str)] = &[
+    (
+        "sweep.png",
+        "The sweep: the metric over the varied parameters, the tolerance, diverged cases by cause.",
+    ),
+    (
+        "leaderboard.png",
+        "Margin of each law on each parameter and its Monte-Carlo success.",
+    ),
+];
+
+/// The data files a study page links to when they are in the directory.
+const DATA: &[(&str, &str)] = &[
+    ("sweep.csv", "every case: parameters, metrics, class, cause"),
+    ("sweep.json", "the same table with the sweep's description"),
+    (
+        "cases.jsonl",
+        "the journal, one case per line as it finished",
+    ),
+    (
+        "sweep-meta.json",
+        "the grid or the draws, the scenario, the criteria",
+    ),
+    ("leaderboard.csv", "one row per law and parameter"),
+    (
+        "leaderboard.json",
+        "the leaderboard with its brackets and intervals",
+    ),
+    ("report.md", "this report as Markdown"),
+];
+
+/// Writes `dir/report.html` from `dir/report.md` and the study's figures. `title` heads the
+/// page; `command` is the command line that produced the study.
+///
+/// # Errors
+/// [`OutputError::Io`] naming `report.md` when it cannot be read, or `report.html` when it
+/// cannot be written.
+pub fn write_study_report(dir: &Path, title: &str, command: &str) -> Result<PathBuf, OutputError> {
+    let md_path = dir.join("report.md");
+    let markdown = std::fs::read_to_string(&md_path).map_err(|error| OutputError::Io {
+        path: md_path.clone(),
+        error,
+    })?;
+    let path = dir.join("report.html");
+    let page = study_page(dir, title, command, &markdown);
+    write_atomically(&path, page.as_bytes()).map_err(|error| OutputError::Io {
+        path: path.clone(),
+        error,
+    })?;
+    Ok(path)
+}
+
+fn study_page(dir: &Path, title: &str, command: &str, markdown: &str) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
+         <title>cosim: {}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n",
+        esc(title),
+        esc(title)
+    );
+    let _ = write!(
+        h,
+        "<h2>Reproduce</h2>\n<pre class=\"cmd\">{}</pre>\n",
+        esc(command)
+    );
+    for (file, caption) in PICTURES {
+        if let Some(f) = figure(dir, file, caption) {
+            h.push_str(&f);
+        }
+    }
+    // The Markdown is the study's own (written by this program); raw HTML in it is escaped
+    // all the same, so a parameter label cannot inject markup.
+    let events = pulldown_cmark::Parser::new_ext(markdown, pulldown_cmark::Options::ENABLE_TABLES)
+        .map(|e| match e {
+            pulldown_cmark::Event::Html(s) | pulldown_cmark::Event::InlineHtml(s) => {
+                pulldown_cmark::Event::Text(s)
+            }
+            e => e,
+        });
+    pulldown_cmark::html::push_html(&mut h, events);
+    let present: Vec<_> = DATA.iter().filter(|(f, _)| dir.join(f).is_file()).collect();
+    if !present.is_empty() {
+        h.push_str("<h2>Files</h2>\n<ul>\n");
+        for (f, what) in present {
+            let _ = writeln!(
+                h,
+                "<li><a href=\"{}\">{}</a>: {}</li>",
+                esc(f),
+                esc(f),
+                esc(what)
+            );
+        }
+        h.push_str("</ul>\n");
+    }
+    let _ = write!(h, "<script>{SELF_CHECK}</script>\n</body></html>\n");
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn markdown_tables_render_and_html_in_it_is_escaped() {
+        let dir = std::env::temp_dir().join(format!("cosim-study-page-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("sweep.csv"), "case\n0\n").unwrap();
+        let md = "# Sweep report\n\n| case | class |\n|---|---|\n| 0 | <b>x</b> |\n";
+        let page = study_page(&dir, "sweep", "cosim sweep --vary a=1,2", md);
+        assert!(page.contains("<table>"), "{page}");
+        assert!(page.contains("<td>&lt;b&gt;x&lt;/b&gt;</td>"), "{page}");
+        assert!(page.contains("<a href=\"sweep.csv\">"), "{page}");
+        assert!(!page.contains("leaderboard.csv"), "{page}");
+        assert!(page.contains("cosim sweep --vary a=1,2"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
