@@ -56,6 +56,9 @@ pub struct RunRequest {
     pub figures: bool,
     /// Write the arm animation (`animation.gif`).
     pub animation: bool,
+    /// Write the analysis probe runs as time series of their own
+    /// (`probe-realized-impedance.csv`, `probe-null-space-audit.csv`).
+    pub probe_logs: bool,
 }
 
 /// One finished run.
@@ -258,6 +261,9 @@ fn command_line(req: &RunRequest, r: &crate::scenario::Resolved, out: &Path) -> 
     } else if !req.animation {
         c += " --no-animation";
     }
+    if req.probe_logs {
+        c += " --probe-logs";
+    }
     c + &format!(" --out {}", quote(&out.to_string_lossy()))
 }
 
@@ -299,8 +305,18 @@ fn stream_run(
     if outcome.abort.is_none()
         && (r.scenario.analysis.realized_impedance || r.scenario.analysis.null_space_audit)
     {
-        summary.analysis = Some(crate::study::analysis::analyse(r, req.plant, None));
+        summary.analysis = Some(crate::study::analysis::analyse_keeping_logs(
+            r,
+            req.plant,
+            None,
+            req.probe_logs,
+        ));
     }
+    let probe_logs = summary
+        .analysis
+        .as_mut()
+        .map(|a| std::mem::take(&mut a.probe_logs))
+        .unwrap_or_default();
     let out = RunOutput {
         log: figure_copy.into_series(),
         poses: outcome.poses,
@@ -311,6 +327,11 @@ fn stream_run(
         files: vec![csv_path],
         ..Written::default()
     };
+    for p in &probe_logs {
+        let path = dir.join(format!("probe-{}.csv", p.name));
+        output::write_csv(&path, &p.output)?;
+        written.files.push(path);
+    }
     output::write_report(dir, &out, &summary, req.figures, &mut written)?;
     if req.animation {
         output::write_animation(dir, &out, &summary, &mut written)?;

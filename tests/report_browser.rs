@@ -162,7 +162,14 @@ fn a_sweep_report_renders_its_table_and_figure_with_no_console_error() {
     std::fs::write(&scenario, v.to_string()).unwrap();
     let out = dir.join("sweep out");
     let run = Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(["sweep", "--vary", "payload=0:1:2", "--vary", "delay=0,5", "--scenario"])
+        .args([
+            "sweep",
+            "--vary",
+            "payload=0:1:2",
+            "--vary",
+            "delay=0,5",
+            "--scenario",
+        ])
         .arg(&scenario)
         .arg("--out")
         .arg(&out)
@@ -177,9 +184,18 @@ fn a_sweep_report_renders_its_table_and_figure_with_no_console_error() {
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(!html.contains("http://") && !html.contains("https://"));
     // The command as typed, quoted where the shell needs it (the space in the directory).
-    assert!(html.contains("--out &#39;"), "{}", &html[..html.len().min(2000)]);
+    assert!(
+        html.contains("--out &#39;"),
+        "{}",
+        &html[..html.len().min(2000)]
+    );
     assert!(html.contains("<table>") && html.contains("<a href=\"sweep.csv\">"));
-    let p = load(&browser, &dir.join("profile"), &page, &["--dump-dom".into()]);
+    let p = load(
+        &browser,
+        &dir.join("profile"),
+        &page,
+        &["--dump-dom".into()],
+    );
     // One picture: sweep.png.
     assert_eq!(body_attr(&p.dom, "data-images"), Some(1));
     assert_eq!(body_attr(&p.dom, "data-broken"), Some(0));

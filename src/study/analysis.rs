@@ -60,6 +60,18 @@ pub struct AnalysisReport {
     pub null_space_audit: Option<NullSpaceAudit>,
     /// Why something was not measured.
     pub notes: Vec<String>,
+    /// The probe runs' logs, when [`analyse_keeping_logs`] was asked to keep them.
+    #[serde(skip)]
+    pub probe_logs: Vec<ProbeLog>,
+}
+
+/// One probe run's log: `realized-impedance` or `null-space-audit`.
+#[derive(Debug, Clone)]
+pub struct ProbeLog {
+    /// Which experiment.
+    pub name: &'static str,
+    /// Its run.
+    pub output: RunOutput,
 }
 
 /// Why an analysis experiment could not be measured (the report keeps it as a note).
@@ -137,7 +149,7 @@ fn realized(
     resolved: &Resolved,
     plant: PlantKind,
     cache: Option<&PlantCache>,
-) -> Result<RealizedImpedance, AnalysisError> {
+) -> Result<(RealizedImpedance, RunOutput), AnalysisError> {
     let f = resolved.scenario.analysis.probe_force;
     let step = |value: [f64; 2], on: f64, off: f64| ForceSpec {
         at: "tip".to_string(),
@@ -194,12 +206,15 @@ fn realized(
         res.damping_error[axis] =
             (res.damping[axis] - res.commanded_damping[axis]).abs() / res.commanded_damping[axis];
     }
-    Ok(res)
+    Ok((res, out))
 }
 
 /// No force for 2 s (posture drift from model error), then a push on the elbow marker
 /// perpendicular to link 1 from 2 s to 3 s, released until 5 s.
-fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAudit, AnalysisError> {
+fn audit(
+    resolved: &Resolved,
+    cache: Option<&PlantCache>,
+) -> Result<(NullSpaceAudit, RunOutput), AnalysisError> {
     let chain = &resolved.plant_chain;
     let joint2 = chain.params.links[0].next;
     let body = (1..chain.body_com.len())
@@ -245,13 +260,14 @@ fn audit(resolved: &Resolved, cache: Option<&PlantCache>) -> Result<NullSpaceAud
             null_motion = null_motion.max((q[k] - q[i2]).abs());
         }
     }
-    Ok(NullSpaceAudit {
+    let audit = NullSpaceAudit {
         posture_drift,
         tip_drift,
         null_motion,
         push,
         body: name,
-    })
+    };
+    Ok((audit, out))
 }
 
 /// Runs the experiments the scenario's `analysis` asks for.
@@ -259,6 +275,17 @@ pub fn analyse(
     resolved: &Resolved,
     plant: PlantKind,
     cache: Option<&PlantCache>,
+) -> AnalysisReport {
+    analyse_keeping_logs(resolved, plant, cache, false)
+}
+
+/// [`analyse`], keeping each probe run's log in [`AnalysisReport::probe_logs`] when `keep`
+/// (`cosim run --probe-logs` writes them as time series of their own).
+pub fn analyse_keeping_logs(
+    resolved: &Resolved,
+    plant: PlantKind,
+    cache: Option<&PlantCache>,
+    keep: bool,
 ) -> AnalysisReport {
     let mut rep = AnalysisReport::default();
     let a = &resolved.scenario.analysis;
@@ -269,13 +296,29 @@ pub fn analyse(
     }
     if a.realized_impedance {
         match realized(resolved, plant, cache) {
-            Ok(r) => rep.realized_impedance = Some(r),
+            Ok((r, out)) => {
+                rep.realized_impedance = Some(r);
+                if keep {
+                    rep.probe_logs.push(ProbeLog {
+                        name: "realized-impedance",
+                        output: out,
+                    });
+                }
+            }
             Err(e) => rep.notes.push(format!("realized impedance: {e}")),
         }
     }
     if a.null_space_audit {
         match audit(resolved, cache) {
-            Ok(r) => rep.null_space_audit = Some(r),
+            Ok((r, out)) => {
+                rep.null_space_audit = Some(r);
+                if keep {
+                    rep.probe_logs.push(ProbeLog {
+                        name: "null-space-audit",
+                        output: out,
+                    });
+                }
+            }
             Err(e) => rep.notes.push(format!("null-space audit: {e}")),
         }
     }

@@ -114,6 +114,10 @@ enum Command {
         /// Skip the arm animation (animation.gif).
         #[arg(long)]
         no_animation: bool,
+        /// Also write the analysis probe runs (realized impedance, null-space audit) as time
+        /// series: probe-realized-impedance.csv, probe-null-space-audit.csv.
+        #[arg(long)]
+        probe_logs: bool,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -240,6 +244,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controllers: Vec::new(),
                 figures: true,
                 animation: true,
+                probe_logs: false,
             },
             false,
         ),
@@ -252,6 +257,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             controller,
             no_figures,
             no_animation,
+            probe_logs,
             json,
         }) => run_scenario(
             scenario,
@@ -265,6 +271,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controllers: controller.into_iter().map(Into::into).collect(),
                 figures: !no_figures,
                 animation: !no_figures && !no_animation,
+                probe_logs,
             },
             json,
         ),
