@@ -122,11 +122,16 @@ pub fn resolve_all_with(
     let mut labels = std::collections::HashSet::new();
     let mut out = Vec::new();
     for (i, v) in s.variants.iter().enumerate() {
-        if v.slug().is_empty() || !labels.insert(v.slug()) {
+        // A label names a sub-directory of --out: "." or ".." would write into --out itself
+        // or its parent.
+        if v.slug().is_empty() || v.slug().chars().all(|c| c == '.') || !labels.insert(v.slug()) {
             return Err(ScenarioError::Invalid {
                 path: path.to_path_buf(),
                 field: format!("variants[{i}].label"),
-                message: format!("'{}': labels must be non-empty and distinct", v.label),
+                message: format!(
+                    "'{}': labels must be non-empty and distinct, and name a sub-directory of --out (not '.' or '..')",
+                    v.label
+                ),
             });
         }
         let mut one = s.clone();

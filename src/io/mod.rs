@@ -6,9 +6,11 @@
 //!   memory; a streamed run's CSV is written during the loop by [`crate::record::CsvSink`]).
 //! - [`figures`]: the PNG figures and the GIF animation: a small plotting toolkit, run figures,
 //!   sweep figures, the arm animation.
+//! - [`input`]: reading the JSON files a user names (regular files only).
 //! - [`html`]: `report.html`, one self-contained page per run.
 
 pub mod figures;
 pub mod html;
+pub mod input;
 pub mod output;
 pub mod report;

@@ -234,14 +234,31 @@ impl Model {
     pub fn from_xml(path: impl AsRef<Path>) -> Result<Model, MjError> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        if !path.is_file() {
-            return Err(MjError::Load {
-                source_name: shown,
-                message: "file not found (or not a regular file)".to_string(),
-            });
+        // Checked without opening the file: a FIFO would block the open.
+        match std::fs::metadata(path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(MjError::Load {
+                    source_name: shown,
+                    message: "file not found".to_string(),
+                });
+            }
+            Ok(m) if !m.is_file() => {
+                return Err(MjError::Load {
+                    source_name: shown,
+                    message:
+                        "not a regular file (a directory, FIFO or device); expected an MJCF file"
+                            .to_string(),
+                });
+            }
+            _ => {}
         }
+        // MuJoCo would say FILE_NOT_FOUND of a file it cannot read; give the OS's reason.
+        let bytes = std::fs::read(path).map_err(|e| MjError::Load {
+            source_name: shown.clone(),
+            message: format!("cannot read the file: {e}"),
+        })?;
         // MuJoCo reports an empty file as a TinyXML error code on "line 0"; say it plainly.
-        if std::fs::read(path).is_ok_and(|b| b.iter().all(u8::is_ascii_whitespace)) {
+        if bytes.iter().all(u8::is_ascii_whitespace) {
             return Err(MjError::Load {
                 source_name: shown,
                 message: "the file is empty; expected an MJCF document (XML with a <mujoco> root \

@@ -272,7 +272,7 @@ impl ChainParams {
 
     /// Reads, parses and validates a JSON parameter file.
     pub fn from_json_file(path: &Path) -> Result<Self, ParamError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ParamError::Io {
+        let text = crate::io::input::read_text(path).map_err(|error| ParamError::Io {
             path: path.to_owned(),
             error,
         })?;

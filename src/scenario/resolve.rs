@@ -168,7 +168,28 @@ impl Scenario {
                 e => model_err(&e),
             })?;
         let physics_dt = model.timestep();
+        if !(physics_dt.is_finite() && physics_dt > 0.0) {
+            return Err(invalid(
+                path,
+                "physics_dt",
+                format!(
+                    "{physics_dt} (the model's timestep): expected a finite time step > 0 s; set physics_dt or <option timestep> in {}",
+                    model_path.display()
+                ),
+            ));
+        }
         let (control_every, ticks) = self.timing(path, physics_dt)?;
+        if self.delay_ticks >= ticks {
+            return Err(invalid(
+                path,
+                "delay_ticks",
+                format!(
+                    "{} ticks is not shorter than the run ({ticks} control ticks): no delayed torque would ever arrive; expected 0 to {}",
+                    self.delay_ticks,
+                    ticks - 1
+                ),
+            ));
+        }
         let n = plant_chain.params.n();
         for (l, a) in plant_chain.actuators.iter().enumerate() {
             match a {

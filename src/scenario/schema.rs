@@ -319,7 +319,7 @@ impl Scenario {
     /// # Errors
     /// [`ScenarioError::Io`] or [`ScenarioError::Parse`].
     pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
+        let text = crate::io::input::read_text(path).map_err(|error| ScenarioError::Io {
             path: path.to_path_buf(),
             error,
         })?;

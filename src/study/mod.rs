@@ -13,3 +13,25 @@ pub mod margin;
 pub mod perturb;
 pub mod sweep;
 pub mod verify;
+
+/// Most worker threads a study may ask for, per core: beyond a few per core threads only
+/// contend (each case is CPU-bound), and a mistyped count (`--threads 18446744073709551615`)
+/// would otherwise try to spawn them all.
+pub const THREADS_PER_CORE: usize = 8;
+
+/// Checks a `--threads` count against the machine: at least 1, at most
+/// [`THREADS_PER_CORE`] × the cores.
+///
+/// # Errors
+/// [`crate::invalid::Invalid`] naming the value and the allowed range.
+pub fn check_threads(threads: Option<usize>) -> Result<(), crate::invalid::Invalid> {
+    let Some(t) = threads else { return Ok(()) };
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let most = THREADS_PER_CORE * cores;
+    if t == 0 || t > most {
+        return Err(crate::invalid::Invalid(format!(
+            "--threads {t}: expected 1 to {most} worker threads ({THREADS_PER_CORE} per core, {cores} cores)"
+        )));
+    }
+    Ok(())
+}

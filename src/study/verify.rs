@@ -251,6 +251,14 @@ pub fn verify(path: &Path, opts: &VerifyOptions) -> Result<VerifyReport, VerifyE
     Ok(r)
 }
 
+/// Most random states `verify` compares (each takes microseconds; a mistyped count would
+/// otherwise run for hours).
+pub const MAX_STATES: usize = 1_000_000;
+
+/// Most physics steps of the open-loop trajectory (the default 2 s at 1 ms is 2000 steps);
+/// a timestep of 0 or 1e-12 s would otherwise spin forever.
+pub const MAX_TRAJECTORY_STEPS: f64 = 1e7;
+
 /// [`verify`] on a model already loaded (e.g. from an XML string); `path` names it in reports.
 ///
 /// # Errors
@@ -266,6 +274,25 @@ pub fn verify_model(
              would pass without comparing anything)"
                 .to_string(),
         ));
+    }
+    if opts.states > MAX_STATES {
+        return Err(VerifyError::Invalid(format!(
+            "--states {}: expected at most {MAX_STATES} random states (the default 100 already \
+             covers the state space; more only takes longer)",
+            opts.states
+        )));
+    }
+    // The open-loop trajectory takes duration / timestep steps: a zero step would never end.
+    let dt = model.timestep();
+    let steps = opts.duration / dt;
+    if !(dt.is_finite() && dt > 0.0 && steps <= MAX_TRAJECTORY_STEPS) {
+        return Err(VerifyError::Invalid(format!(
+            "{}: timestep {dt} s: expected a finite time step > 0 s giving at most \
+             {MAX_TRAJECTORY_STEPS:e} steps over the {} s open-loop trajectory (<option timestep> \
+             in the MJCF)",
+            path.display(),
+            opts.duration
+        )));
     }
     let chain = from_mjcf(&model, &opts.tip_site).map_err(|error| VerifyError::Chain {
         path: path.display().to_string(),

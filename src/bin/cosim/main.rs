@@ -173,7 +173,8 @@ enum Command {
             long,
             value_delimiter = ',',
             allow_hyphen_values = true,
-            required = true
+            required = true,
+            value_parser = finite
         )]
         q: Vec<f64>,
         /// Joint velocities (rad/s), comma-separated.
@@ -181,11 +182,12 @@ enum Command {
             long,
             value_delimiter = ',',
             allow_hyphen_values = true,
-            required = true
+            required = true,
+            value_parser = finite
         )]
         qd: Vec<f64>,
         /// Tip force for the Jᵀ f row (N), comma-separated.
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = [10.0, -5.0])]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = [10.0, -5.0], value_parser = finite)]
         force: Vec<f64>,
         /// End-effector site name.
         #[arg(long, default_value = "tip")]
@@ -213,6 +215,15 @@ enum Command {
         #[arg(long, default_value = "scenarios/paper.json")]
         scenario: PathBuf,
     },
+}
+
+/// A command-line number that must be finite: clap's own `f64` parser accepts `nan` and `inf`.
+pub(crate) fn finite(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("{v} is not a finite number")),
+        Err(e) => Err(format!("'{s}' is not a number ({e})")),
+    }
 }
 
 fn main() -> ExitCode {
@@ -311,6 +322,20 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 );
             }
             let r = verify::inspect(&model, &tip_site, &q, &qd, [force[0], force[1]])?;
+            // Huge angles or speeds overflow a quantity to inf or NaN: a table with a NaN row
+            // beside "max |Δ| = 0" would read as agreement.
+            if let Some(row) = r.rows.iter().find(|row| {
+                row.mujoco
+                    .iter()
+                    .chain(&row.analytic)
+                    .chain([&row.max_abs_diff])
+                    .any(|x| !x.is_finite())
+            }) {
+                anyhow::bail!(
+                    "inspect: {} is not finite at q = {q:?} rad, q̇ = {qd:?} rad/s (the inputs are too large for double precision); expected angles and speeds of a physical state",
+                    row.quantity
+                );
+            }
             if json {
                 outln!("{}", serde_json::to_string_pretty(&r)?);
             } else {
@@ -458,9 +483,13 @@ fn run_scenario(
 ) -> Result<ExitCode> {
     let plant = req.plant;
     let out = out.unwrap_or_else(|| {
+        // The stem names a directory under out/: a file called `...json` (stem "..") must not
+        // put the run in the working directory.
         let stem = scenario
             .file_stem()
-            .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+            .map(|s| cosim::scenario::slug(&s.to_string_lossy()))
+            .filter(|s| !s.is_empty() && !s.chars().all(|c| c == '.'))
+            .unwrap_or_else(|| "run".into());
         let suffix = if plant == PlantKind::Analytic {
             "-analytic"
         } else {

@@ -58,7 +58,7 @@ pub struct SweepArgs {
     #[arg(long)]
     resume: bool,
     /// Steady-state error tolerance of the report (m).
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 1e-3, value_parser = crate::finite)]
     tolerance: f64,
     /// More classification thresholds, a JSON file: {"transient": m, "overshoot": fraction,
     /// "settle_time": s, "peak_torque": N m or "limit", "joint_speed": rad/s}, each optional.
@@ -167,10 +167,10 @@ pub struct MarginArgs {
     #[arg(long, value_enum)]
     criterion: CriterionArg,
     /// The bound of steady-state and transient (m; default 1e-3); not for stable.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     tolerance: Option<f64>,
     /// Relative width of the final bracket, (fails − holds) / |boundary|.
-    #[arg(long, default_value_t = margin::DEFAULT_PRECISION)]
+    #[arg(long, default_value_t = margin::DEFAULT_PRECISION, value_parser = crate::finite)]
     precision: f64,
     /// The control law, replacing the scenario's (docs/controllers.md).
     #[arg(long, value_enum)]
@@ -178,7 +178,7 @@ pub struct MarginArgs {
     /// Simulated time of every run, replacing the scenario's (s). Without it, a steady-state
     /// margin doubles the scenario's duration (at most 3 times) until the nominal error is at
     /// most a tenth of the tolerance, so a slowly settling law (jt-impedance) is judged settled.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     duration: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -457,10 +457,10 @@ pub struct CompareArgs {
     #[arg(long, value_enum, default_value = "steady-state")]
     criterion: CriterionArg,
     /// Its bound (m; default 1e-3); not for stable.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     tolerance: Option<f64>,
     /// Relative width of each margin's final bracket.
-    #[arg(long, default_value_t = compare::DEFAULT_PRECISION)]
+    #[arg(long, default_value_t = compare::DEFAULT_PRECISION, value_parser = crate::finite)]
     precision: f64,
     /// Monte-Carlo cases per law (the same draws for every law).
     #[arg(long, default_value_t = compare::DEFAULT_SAMPLES)]
@@ -472,7 +472,7 @@ pub struct CompareArgs {
     #[arg(long = "dist", value_name = "NAME=KIND:A:B")]
     dist: Vec<String>,
     /// Simulated time of every run of every law (s), instead of the per-law rule.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     duration: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]

@@ -330,8 +330,8 @@ fn check(req: &CompareRequest) -> Result<f64, CompareError> {
     {
         return arg(format!("--duration {d}: expected a finite time > 0 s"));
     }
-    if req.threads == Some(0) {
-        return arg("--threads 0: expected at least 1 worker thread".into());
+    if let Err(e) = crate::study::check_threads(req.threads) {
+        return arg(e.0);
     }
     match (req.criterion, req.tolerance) {
         (Criterion::Stable, Some(t)) => arg(format!(

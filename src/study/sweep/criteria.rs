@@ -86,7 +86,7 @@ impl Criteria {
             path: path.display().to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let text = crate::io::input::read_text(path).map_err(|e| err(e.to_string()))?;
         let de = &mut serde_json::Deserializer::from_str(&text);
         let c: Criteria = serde_path_to_error::deserialize(de).map_err(|e| {
             err(format!(

@@ -305,17 +305,23 @@ pub fn run_sweep_with(
             )));
         }
     }
-    if req.threads == Some(0) {
-        return Err(SweepError::Argument(
-            "--threads 0: expected at least 1 worker thread".to_string(),
-        ));
-    }
+    crate::study::check_threads(req.threads).map_err(|e| SweepError::Argument(e.0))?;
     let mut base = Scenario::from_file(&req.scenario)?;
+    // A case runs the scenario's own forces: its variants would be dropped without a word.
+    if !base.variants.is_empty() {
+        return Err(SweepError::Argument(format!(
+            "{}: the scenario has {} variants; a sweep runs one scenario per case (remove `variants`, or sweep each variant's forces as its own scenario)",
+            req.scenario.display(),
+            base.variants.len()
+        )));
+    }
     if let Some(kind) = req.controller {
         base.controller.kind = kind;
     }
     // Resolve the base once so a broken scenario fails before any case runs.
-    base.clone().resolve(&req.scenario, None)?;
+    let resolved_base = base.clone().resolve(&req.scenario, None)?;
+    params::check_grid_size(&req.vary).map_err(|e| SweepError::Argument(e.0))?;
+    check_delays(&req.vary, &resolved_base)?;
     crate::io::output::ensure_writable_dir(&req.out)
         .map_err(|e| SweepError::Output(e.to_string()))?;
     let cases = match &req.sampling {
@@ -450,6 +456,25 @@ pub fn run_sweep_with(
         resumed: done_ids.len(),
         summary,
     })
+}
+
+/// A delay as long as the run is refused by every case; say it once, before any case runs.
+/// (When the control period is varied too, each case checks its own length.)
+fn check_delays(vary: &[Vary], base: &Resolved) -> Result<(), SweepError> {
+    if vary.iter().any(|v| v.name == "control_period") {
+        return Ok(());
+    }
+    if let Some(v) = vary.iter().find(|v| v.name == "delay")
+        && let Some(d) = v.values().into_iter().find(|d| *d >= base.ticks as f64)
+    {
+        return Err(SweepError::Argument(format!(
+            "--vary delay: {d} ticks is not shorter than the run ({} control ticks of {} s); expected delays from 0 to {}",
+            base.ticks,
+            base.control_dt(),
+            base.ticks - 1
+        )));
+    }
+    Ok(())
 }
 
 /// Joins the shard directories of one sweep into the table the unsharded sweep writes, in

@@ -23,6 +23,53 @@ pub struct UnknownParameter {
 #[error("{0}")]
 pub struct ArgumentError(pub String);
 
+/// Most cases a grid may have (the same bound as `--samples`): every case's parameters and row
+/// are held in memory while the table is built.
+pub const MAX_CASES: usize = 100_000;
+
+/// Memory a case takes while a sweep runs and its table is built (its grid point, its row in
+/// the journal read back, its table line): about a kilobyte, from `CaseRow`'s 18 optional
+/// metrics, its strings and the grid's parameter names. Only used to say in a message what an
+/// oversized grid would need.
+pub const BYTES_PER_CASE: usize = 1024;
+
+/// "12 GB"-style size of `bytes`, for messages.
+pub fn human_bytes(bytes: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
+    let mut v = bytes;
+    let mut u = 0;
+    while v >= 1000.0 && u + 1 < units.len() {
+        v /= 1000.0;
+        u += 1;
+    }
+    format!("{v:.0} {}", units[u])
+}
+
+/// Largest whole number an `f64` holds exactly (2^53): a seed or a delay above it would be
+/// rounded (`1e20` and `1e20 + 1` are one value), so two grid points could be one case.
+pub const MAX_EXACT_INTEGER: f64 = 9_007_199_254_740_992.0;
+
+/// Checks the size of the grid `vary` spans before it is built.
+///
+/// # Errors
+/// [`ArgumentError`] with the case count, the bound and the memory the grid would take.
+pub fn check_grid_size(vary: &[Vary]) -> Result<usize, ArgumentError> {
+    let mut cases: f64 = 1.0;
+    for v in vary {
+        cases *= v.n as f64;
+    }
+    if cases > MAX_CASES as f64 {
+        let dims: Vec<String> = vary.iter().map(|v| format!("{} {}", v.name, v.n)).collect();
+        return Err(ArgumentError(format!(
+            "--vary: the grid has {cases:e} cases ({}); at most {MAX_CASES} are supported (about {} of memory, {} per case)",
+            dims.join(" × "),
+            human_bytes(cases * BYTES_PER_CASE as f64),
+            human_bytes(BYTES_PER_CASE as f64)
+        )));
+    }
+    Ok(cases as usize)
+}
+
 /// The parameters a sweep can vary: name, unit, meaning.
 pub const PARAMETERS: &[(&str, &str, &str)] = &[
     ("payload", "kg", "unmodelled point mass at the tip (plant)"),
@@ -162,9 +209,11 @@ impl Vary {
                     .ok()
                     .filter(|x| x.is_finite())
                     .ok_or_else(|| bad(format!("'{it}' is not a finite number")))?;
-                if (unit == "ticks" || name == "seed") && (x < 0.0 || x.fract() != 0.0) {
+                if (unit == "ticks" || name == "seed")
+                    && (x < 0.0 || x.fract() != 0.0 || x > MAX_EXACT_INTEGER)
+                {
                     return Err(bad(format!(
-                        "{name} must take whole values >= 0, and {x} is not"
+                        "{name} must take whole values from 0 to 2^53 = {MAX_EXACT_INTEGER} (exact integers), and {x} is not"
                     )));
                 }
                 v.push(x);
@@ -227,6 +276,12 @@ impl FromStr for Vary {
         if n == 0 {
             return Err(bad("N = 0 gives an empty range"));
         }
+        if n > MAX_CASES {
+            return Err(bad(&format!(
+                "N = {n} values: at most {MAX_CASES} cases are supported (about {} of memory)",
+                human_bytes(n as f64 * BYTES_PER_CASE as f64)
+            )));
+        }
         if hi < lo {
             return Err(bad(&format!(
                 "HI = {hi} is below LO = {lo} (an empty range)"
@@ -245,9 +300,9 @@ impl FromStr for Vary {
         };
         if *unit == "ticks" || name == "seed" {
             for x in v.values() {
-                if x < 0.0 || x.fract() != 0.0 {
+                if x < 0.0 || x.fract() != 0.0 || x > MAX_EXACT_INTEGER {
                     return Err(bad(&format!(
-                        "{name} must take whole values >= 0, and {x} is not"
+                        "{name} must take whole values from 0 to 2^53 = {MAX_EXACT_INTEGER} (exact integers), and {x} is not"
                     )));
                 }
             }

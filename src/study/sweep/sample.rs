@@ -258,7 +258,8 @@ impl Sampling {
     pub fn new(samples: usize, seed: u64, dists: Vec<DistSpec>) -> Result<Sampling, ArgumentError> {
         if samples == 0 || samples > MAX_SAMPLES {
             return Err(ArgumentError(format!(
-                "--samples {samples}: expected a number of cases from 1 to {MAX_SAMPLES}"
+                "--samples {samples}: expected a number of cases from 1 to {MAX_SAMPLES} ({samples} would take about {} of memory)",
+                super::params::human_bytes(samples as f64 * super::params::BYTES_PER_CASE as f64)
             )));
         }
         if dists.is_empty() {
