@@ -81,6 +81,18 @@ pub enum SetupError {
         /// Why.
         message: String,
     },
+    /// A sink failed during the loop (a full disk, …): the run simulated, but what it
+    /// recorded is incomplete. The message names the file.
+    #[error("{0}")]
+    Sink(crate::record::SinkError),
+}
+
+impl SetupError {
+    /// Whether the run had started simulating when it failed (a sink failed mid-run), so
+    /// something was simulated but not recorded.
+    pub fn simulated(&self) -> bool {
+        matches!(self, SetupError::Sink(_))
+    }
 }
 
 /// A finished (or stopped) run held in memory: the log, the arm's poses for the stroboscopic
@@ -339,6 +351,7 @@ pub fn run_with<const N: usize, C: Controller<N>, S: RecordSink>(
             path: path.clone(),
             message: e.to_string(),
         },
+        LoopError::Sink(e) => SetupError::Sink(e),
         e => record(&e),
     };
     match plant {

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::cosim::{self, PlantKind, RunOutput, SetupError};
-use crate::io::output::{self, OutputError, Written};
+use crate::io::output::{self, DirLock, LockError, OutputError, Written};
 use crate::io::report::{self, Summary};
 use crate::record::metrics::MetricsSink;
 use crate::record::{CsvSink, MemorySink};
@@ -19,9 +19,16 @@ pub enum RunError {
     /// The run could not start.
     #[error(transparent)]
     Setup(#[from] SetupError),
-    /// Outputs could not be written.
+    /// Outputs could not be written (before anything was simulated: the directory).
     #[error(transparent)]
     Output(#[from] OutputError),
+    /// Another process writes to the output directory.
+    #[error(transparent)]
+    Lock(#[from] LockError),
+    /// Something was simulated, but its outputs could not be written (a full disk, a
+    /// directory removed under the run): no `summary.json` claims the run completed.
+    #[error("simulated, but the outputs could not be written: {0}")]
+    NotWritten(String),
     /// Several controllers asked of a scenario that already has variants.
     #[error(
         "{}: the scenario has {variants} variants; compare controllers on a scenario without variants (or run one controller)",
@@ -78,6 +85,14 @@ pub struct RunSet {
     pub runs: Vec<RunRecord>,
     /// The force-level comparison figure, for scenarios with variants.
     pub comparison: Option<PathBuf>,
+}
+
+impl RunError {
+    /// Whether the run simulated before it failed ([`RunError::NotWritten`]): the CLI then
+    /// exits with its own code instead of "bad input, nothing simulated".
+    pub fn simulated(&self) -> bool {
+        matches!(self, RunError::NotWritten(_))
+    }
 }
 
 impl RunSet {
@@ -190,14 +205,24 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
     }
     let comparing_controllers = req.controllers.len() > 1;
     output::ensure_writable_dir(&req.out)?;
-    let mut runs = Vec::new();
-    let mut logs: Vec<(String, RunOutput)> = Vec::new();
-    for (label, r) in &resolved {
-        let dir = match label {
+    let _lock = DirLock::acquire(&req.out, "run")?;
+    // An earlier run's files are removed from every directory before the first simulation, so
+    // none of them sits beside this run's (or stands in for a file this run fails to write).
+    output::remove_run_files(&req.out)?;
+    let dirs: Vec<PathBuf> = resolved
+        .iter()
+        .map(|(label, _)| match label {
             Some(l) => req.out.join(crate::scenario::slug(l)),
             None => req.out.clone(),
-        };
-        output::ensure_writable_dir(&dir)?;
+        })
+        .collect();
+    for dir in &dirs {
+        output::ensure_writable_dir(dir)?;
+        output::remove_run_files(dir)?;
+    }
+    let mut runs = Vec::new();
+    let mut logs: Vec<(String, RunOutput)> = Vec::new();
+    for ((label, r), dir) in resolved.iter().zip(dirs) {
         let command = command_line(
             req,
             r,
@@ -218,20 +243,24 @@ pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
             written,
         });
     }
+    let not_written = |e: RunError| RunError::NotWritten(e.to_string());
     let comparison = if comparing_controllers {
-        Some(compare_controllers(&req.out, &runs, &logs, req.figures)?)
+        Some(compare_controllers(&req.out, &runs, &logs, req.figures).map_err(not_written)?)
     } else if logs.is_empty() || !req.figures {
         None
     } else {
         let p = req.out.join("force_levels.png");
         let refs: Vec<(String, &crate::record::TimeSeries)> =
             logs.iter().map(|(l, o)| (l.clone(), &o.log)).collect();
-        crate::io::figures::force_levels_figure(
-            &refs,
-            "Force-level comparison (Figs. 6-7): e, w and tip displacement",
-            &p,
-        )
-        .map_err(|e| OutputError::Plot(e.to_string()))?;
+        output::draw_atomically(&p, |tmp| {
+            crate::io::figures::force_levels_figure(
+                &refs,
+                "Force-level comparison (Figs. 6-7): e, w and tip displacement",
+                tmp,
+            )
+            .map_err(|e| OutputError::Plot(e.to_string()))
+        })
+        .map_err(|e| not_written(e.into()))?;
         Some(p)
     };
     Ok(RunSet { runs, comparison })
@@ -278,34 +307,30 @@ fn command_line(req: &RunRequest, r: &crate::scenario::Resolved, out: &Path) -> 
 pub const FIGURE_ROWS: usize = 20_000;
 
 /// One run, streamed: rows go to `timeseries.csv` as they are made, into the metrics and into a
-/// bounded copy for the figures, so memory does not grow with the run's length. A previous
-/// run's `summary.json` is removed first, so a run that does not finish never leaves one beside
-/// its own partial output.
+/// bounded copy for the figures, so memory does not grow with the run's length. The directory
+/// was emptied of an earlier run's files ([`output::remove_run_files`]); the CSV is renamed into
+/// place when the loop ends, the figures as each is drawn, and `summary.json` is written last,
+/// so a run that does not finish never leaves a summary, and a summary only describes files
+/// that are complete.
 fn stream_run(
     r: &crate::scenario::Resolved,
     req: &RunRequest,
     dir: &Path,
     command: &str,
 ) -> Result<(RunOutput, Summary, Written), RunError> {
-    let summary_path = dir.join("summary.json");
-    match std::fs::remove_file(&summary_path) {
-        Ok(()) => {}
-        Err(error) if error.kind() == std::io::ErrorKind::NotFound => {}
-        Err(error) => {
-            return Err(OutputError::Io {
-                path: summary_path,
-                error,
-            }
-            .into());
-        }
-    }
     let csv_path = dir.join("timeseries.csv");
     let mut sinks = (
         CsvSink::new(&csv_path),
         MetricsSink::new(report::metrics_spec(r)),
         MemorySink::decimated(if req.figures { FIGURE_ROWS } else { 4 }),
     );
-    let outcome = cosim::run_into(r, req.plant, &mut sinks)?;
+    let outcome = cosim::run_into(r, req.plant, &mut sinks).map_err(|e| {
+        if e.simulated() {
+            RunError::NotWritten(e.to_string())
+        } else {
+            e.into()
+        }
+    })?;
     let (_, metrics, figure_copy) = sinks;
     let mut summary = report::summarize_metrics(r, &metrics, outcome.abort.as_ref(), req.plant);
     if outcome.abort.is_none()
@@ -323,13 +348,17 @@ fn stream_run(
         files: vec![csv_path],
         ..Written::default()
     };
-    output::write_report(dir, &out, &summary, req.figures, &mut written)?;
+    let not_written = |e: OutputError| RunError::NotWritten(e.to_string());
+    output::write_figures(dir, &out, &summary, req.figures, &mut written).map_err(not_written)?;
     if req.animation {
-        output::write_animation(dir, &out, &summary, &mut written)?;
+        output::write_animation(dir, &out, &summary, &mut written).map_err(not_written)?;
     }
     written
         .files
-        .push(crate::io::html::write_run_report(dir, &summary, command)?);
+        .push(crate::io::html::write_run_report(dir, &summary, command).map_err(not_written)?);
+    let s = dir.join("summary.json");
+    output::write_summary(&s, &summary).map_err(not_written)?;
+    written.files.push(s);
     Ok((out, summary, written))
 }
 
@@ -347,7 +376,7 @@ fn compare_controllers(
         path: table.clone(),
         message: e.to_string(),
     };
-    let mut w = csv::Writer::from_path(&table).map_err(|e| io(&e))?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record([
         "controller",
         "status",
@@ -374,16 +403,19 @@ fn compare_controllers(
         ])
         .map_err(|e| io(&e))?;
     }
-    w.flush().map_err(|e| io(&e))?;
+    let bytes = w.into_inner().map_err(|e| io(e.error()))?;
+    output::write_atomically(&table, &bytes).map_err(|e| io(&e))?;
     if figures {
         let refs: Vec<(String, &crate::record::TimeSeries)> =
             logs.iter().map(|(l, o)| (l.clone(), &o.log)).collect();
-        crate::io::figures::controllers_figure(
-            &refs,
-            "Controllers on one scenario: |e|, |w| and |τ|",
-            &out.join("controllers.png"),
-        )
-        .map_err(|e| OutputError::Plot(e.to_string()))?;
+        output::draw_atomically(&out.join("controllers.png"), |tmp| {
+            crate::io::figures::controllers_figure(
+                &refs,
+                "Controllers on one scenario: |e|, |w| and |τ|",
+                tmp,
+            )
+            .map_err(|e| OutputError::Plot(e.to_string()))
+        })?;
     }
     Ok(table)
 }

@@ -143,7 +143,7 @@ fn sweep_samples_with_their_memory() {
 fn sweep_seed_range_beyond_2_pow_53() {
     let c = Case::new("h_sw_seed");
     sweep(&c, &["--vary", "seed=1e20:2e20:2"]).rejects(&[
-        "seed must take whole values from 0 to 2^53 = 9007199254740992 (exact integers)",
+        "seed must take whole values >= 0 and at most 2^53 = 9007199254740992 (exact integers)",
         "100000000000000000000 is not",
     ]);
 }
@@ -152,14 +152,14 @@ fn sweep_seed_range_beyond_2_pow_53() {
 fn sweep_seed_list_with_u64_max() {
     let c = Case::new("h_sw_seed_max");
     sweep(&c, &["--vary", "seed=1,18446744073709551615"])
-        .rejects(&["seed must take whole values from 0 to 2^53"]);
+        .rejects(&["seed must take whole values >= 0 and at most 2^53"]);
 }
 
 #[test]
 fn sweep_delay_list_beyond_2_pow_53() {
     let c = Case::new("h_sw_delay_exact");
     sweep(&c, &["--vary", "delay=0,1e17"])
-        .rejects(&["delay must take whole values from 0 to 2^53"]);
+        .rejects(&["delay must take whole values >= 0 and at most 2^53"]);
 }
 
 #[test]
@@ -550,4 +550,208 @@ fn scenario_named_dot_dot_json_stays_under_out() {
     assert!(c.dir.join("out/run/summary.json").is_file());
     assert!(!c.dir.join("summary.json").exists());
     assert!(!c.dir.join("out/summary.json").exists());
+}
+
+// =============================================================================================
+// Journals checked by content: `--resume` and `merge` refuse cases computed from another
+// scenario, model, grid or draws, naming what differs. The sweeps are 2-3 cases of 0.05 s
+// without the analysis runs (well under a second each).
+
+/// The short scenario without the realized-impedance and null-space probe runs.
+fn quick(v: &mut serde_json::Value) {
+    v["analysis"] = json!({"realized_impedance": false, "null_space_audit": false});
+}
+
+/// `cosim sweep --scenario s --out out extra...`, expected to succeed.
+fn sweep_ok(c: &Case, s: &str, out: &str, extra: &[&str]) {
+    let mut args = vec!["sweep", "--scenario", s, "--out", out];
+    args.extend_from_slice(extra);
+    let r = c.cosim(&args);
+    assert_eq!(
+        r.output.status.code(),
+        Some(0),
+        "cosim {}\n{}",
+        args.join(" "),
+        String::from_utf8_lossy(&r.output.stderr)
+    );
+}
+
+#[test]
+fn resume_after_the_scenario_was_edited() {
+    let c = Case::new("h_res_edit");
+    let s = c.scenario("s.json", quick);
+    let out = c.path("out");
+    sweep_ok(&c, &s, &out, &["--vary", "payload=0:1:2"]);
+    c.scenario("s.json", |v| {
+        quick(v);
+        v["controller"]["kq"] = json!(101);
+    });
+    c.cosim(&[
+        "sweep", "--scenario", &s, "--out", &out, "--vary", "payload=0:1:2", "--resume",
+    ])
+    .rejects(&[
+        "--resume:",
+        "sweep-meta.json describes another sweep than this one: the scenario's content differs (SHA-256",
+        "use a fresh --out",
+    ]);
+}
+
+#[test]
+fn resume_after_the_model_was_edited() {
+    let c = Case::new("h_res_model");
+    let m = c.planar3_with("m.xml", "planar", "planar");
+    let s = c.scenario("s.json", |v| {
+        quick(v);
+        v["plant"]["model"] = json!(m);
+    });
+    let out = c.path("out");
+    sweep_ok(&c, &s, &out, &["--vary", "payload=0:1:2"]);
+    // Same path, other content: one more comment line.
+    let text = std::fs::read_to_string(&m).expect("model");
+    std::fs::write(&m, format!("{text}\n<!-- edited -->\n")).expect("edit");
+    c.cosim(&[
+        "sweep",
+        "--scenario",
+        &s,
+        "--out",
+        &out,
+        "--vary",
+        "payload=0:1:2",
+        "--resume",
+    ])
+    .rejects(&["model file", "m.xml differs (SHA-256"]);
+}
+
+#[test]
+fn resume_with_another_grid() {
+    let c = Case::new("h_res_grid");
+    let s = c.scenario("s.json", quick);
+    let out = c.path("out");
+    sweep_ok(&c, &s, &out, &["--vary", "payload=0:1:2"]);
+    c.cosim(&[
+        "sweep",
+        "--scenario",
+        &s,
+        "--out",
+        &out,
+        "--vary",
+        "payload=0:2:2",
+        "--resume",
+    ])
+    .rejects(&["the grid differs (payload=0:1:2 vs payload=0:2:2)"]);
+}
+
+#[test]
+fn resume_a_journal_without_its_meta() {
+    let c = Case::new("h_res_nometa");
+    let s = c.scenario("s.json", quick);
+    let out = c.path("out");
+    sweep_ok(&c, &s, &out, &["--vary", "payload=0:1:2"]);
+    std::fs::remove_file(c.dir.join("out/sweep-meta.json")).expect("rm meta");
+    c.cosim(&[
+        "sweep",
+        "--scenario",
+        &s,
+        "--out",
+        &out,
+        "--vary",
+        "payload=0:1:2",
+        "--resume",
+    ])
+    .rejects(&[
+        "cases.jsonl holds finished cases but no sweep-meta.json says what they were computed from",
+    ]);
+}
+
+#[test]
+fn resume_a_journal_without_content_hashes() {
+    let c = Case::new("h_res_old");
+    let s = c.scenario("s.json", quick);
+    let out = c.path("out");
+    sweep_ok(&c, &s, &out, &["--vary", "payload=0:1:2"]);
+    let mp = c.dir.join("out/sweep-meta.json");
+    let mut meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&mp).expect("meta")).expect("json");
+    meta.as_object_mut().expect("object").remove("content");
+    std::fs::write(&mp, meta.to_string()).expect("write meta");
+    c.cosim(&[
+        "sweep",
+        "--scenario",
+        &s,
+        "--out",
+        &out,
+        "--vary",
+        "payload=0:1:2",
+        "--resume",
+    ])
+    .rejects(&["a journal without content hashes (written by an older cosim)"]);
+}
+
+#[test]
+fn merge_shards_run_across_a_scenario_edit() {
+    let c = Case::new("h_merge_edit");
+    let s = c.scenario("s.json", quick);
+    let (a, b) = (c.path("a"), c.path("b"));
+    sweep_ok(&c, &s, &a, &["--vary", "payload=0:1:2", "--shard", "1/2"]);
+    c.scenario("s.json", |v| {
+        quick(v);
+        v["controller"]["kv"] = json!(300);
+    });
+    sweep_ok(&c, &s, &b, &["--vary", "payload=0:1:2", "--shard", "2/2"]);
+    let out = c.path("merged");
+    c.cosim(&["merge", &a, &b, "--out", &out]).rejects(&[
+        "merge:",
+        "belongs to another sweep than",
+        "the scenario's content differs",
+    ]);
+}
+
+#[test]
+fn merge_into_one_of_its_inputs() {
+    let c = Case::new("h_merge_self");
+    let s = c.scenario("s.json", quick);
+    let (a, b) = (c.path("a"), c.path("b"));
+    sweep_ok(&c, &s, &a, &["--vary", "payload=0:1:2", "--shard", "1/2"]);
+    sweep_ok(&c, &s, &b, &["--vary", "payload=0:1:2", "--shard", "2/2"]);
+    let before = std::fs::read(c.dir.join("a/sweep-meta.json")).expect("meta");
+    // The same directory spelled differently.
+    let out = format!("{}/./a/", c.dir.display());
+    c.cosim(&["merge", &a, &b, "--out", &out]).rejects(&[
+        "it is one of the directories being merged",
+        "give a new directory",
+    ]);
+    assert_eq!(
+        std::fs::read(c.dir.join("a/sweep-meta.json")).expect("meta"),
+        before,
+        "the shard was changed"
+    );
+}
+
+#[test]
+fn sweep_into_a_directory_another_sweep_holds() {
+    let c = Case::new("h_lock_sweep");
+    std::fs::create_dir_all(c.dir.join("out")).expect("out");
+    // This test process is alive and is not the cosim child: its pid holds the lock.
+    let me = std::process::id();
+    std::fs::write(c.dir.join("out/.cosim.lock"), format!("sweep {me}\n")).expect("lock");
+    sweep(&c, &["--vary", "payload=0:1:2"]).rejects(&[
+        &format!("another cosim sweep (pid {me}) is writing to this directory"),
+        ".cosim.lock",
+        "use another --out",
+    ]);
+    assert!(
+        c.dir.join("out/.cosim.lock").exists(),
+        "the other's lock was removed"
+    );
+}
+
+#[test]
+fn run_into_a_directory_another_sweep_holds() {
+    let c = Case::new("h_lock_run");
+    std::fs::create_dir_all(c.dir.join("out")).expect("out");
+    let me = std::process::id();
+    std::fs::write(c.dir.join("out/.cosim.lock"), format!("sweep {me}\n")).expect("lock");
+    let s = c.scenario("s.json", quick);
+    c.run_scenario(&s)
+        .rejects(&[&format!("another cosim sweep (pid {me}) is writing")]);
 }

@@ -61,6 +61,103 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// The lock file that keeps two cosim processes out of one output directory.
+pub const LOCK_FILE: &str = ".cosim.lock";
+
+/// Why an output directory cannot be locked.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LockError {
+    /// Another live process holds the lock.
+    #[error(
+        "{}: another cosim {holder} is writing to this directory (lock file {}); wait for it to finish or use another --out",
+        .dir.display(), .lock.display()
+    )]
+    Held {
+        /// The directory.
+        dir: PathBuf,
+        /// The lock file.
+        lock: PathBuf,
+        /// What the lock file says of its holder (`sweep (pid 123)`).
+        holder: String,
+    },
+    /// The lock file could not be created.
+    #[error("cannot lock {}: {error}", .lock.display())]
+    Io {
+        /// The lock file.
+        lock: PathBuf,
+        /// The OS error.
+        error: std::io::Error,
+    },
+}
+
+/// An output directory held by this process until dropped: `<dir>/.cosim.lock` holds
+/// `<what> <pid>`. A lock whose process is gone (killed, interrupted) is taken over; the
+/// check reads `/proc/<pid>`, so on a system without `/proc` every old lock counts as stale.
+#[derive(Debug)]
+pub struct DirLock {
+    path: PathBuf,
+}
+
+impl DirLock {
+    /// Locks `dir` (which must exist) for `what` (`sweep`, `run`, `merge`).
+    ///
+    /// # Errors
+    /// [`LockError::Held`] naming the other process, or the I/O error.
+    pub fn acquire(dir: &Path, what: &str) -> Result<DirLock, LockError> {
+        use std::io::Write as _;
+        let path = dir.join(LOCK_FILE);
+        let me = std::process::id();
+        let io = |error| LockError::Io {
+            lock: path.clone(),
+            error,
+        };
+        // Two attempts: the second after removing a stale lock.
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    writeln!(f, "{what} {me}").map_err(io)?;
+                    return Ok(DirLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let text = std::fs::read_to_string(&path).unwrap_or_default();
+                    let mut words = text.split_whitespace();
+                    let holder_what = words.next().unwrap_or("process").to_string();
+                    let pid = words.next().and_then(|p| p.parse::<u32>().ok());
+                    let alive =
+                        pid.is_some_and(|p| p != me && Path::new(&format!("/proc/{p}")).exists());
+                    if alive {
+                        return Err(LockError::Held {
+                            dir: dir.to_path_buf(),
+                            lock: path.clone(),
+                            holder: format!("{holder_what} (pid {})", pid.unwrap_or_default()),
+                        });
+                    }
+                    match std::fs::remove_file(&path) {
+                        Ok(()) => {}
+                        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                        Err(e) => return Err(io(e)),
+                    }
+                }
+                Err(e) => return Err(io(e)),
+            }
+        }
+        Err(io(std::io::Error::other(
+            "another process took the lock while a stale one was removed",
+        )))
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
 /// Makes sure `dir` exists and is writable, before any simulation starts.
 ///
 /// # Errors
@@ -97,10 +194,77 @@ pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), OutputError> 
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    std::fs::write(path, text + "\n").map_err(|error| OutputError::Io {
+    write_atomically(path, (text + "\n").as_bytes()).map_err(|error| OutputError::Io {
         path: path.to_path_buf(),
         error,
     })
+}
+
+/// Every file a run writes into its directory (and, for variants or several controllers, into
+/// `--out`): what [`remove_run_files`] removes before a new run, so no file of an earlier run
+/// sits beside the new one's.
+pub const RUN_FILES: [&str; 12] = [
+    "summary.json",
+    "timeseries.csv",
+    "timeseries.csv.partial",
+    "errors.png",
+    "torques.png",
+    "poses.png",
+    "animation.gif",
+    "report.html",
+    "controllers.csv",
+    "controllers.png",
+    "force_levels.png",
+    "summary.json.partial",
+];
+
+/// Removes the files of an earlier run ([`RUN_FILES`]) from `dir`; other files (and
+/// sub-directories) are left alone.
+///
+/// # Errors
+/// [`OutputError::Io`] naming a file that exists but cannot be removed.
+pub fn remove_run_files(dir: &Path) -> Result<(), OutputError> {
+    for name in RUN_FILES {
+        let p = dir.join(name);
+        match std::fs::remove_file(&p) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(error) => return Err(OutputError::Io { path: p, error }),
+        }
+    }
+    Ok(())
+}
+
+/// Draws a file through `draw` under a temporary name in the same directory (`.NAME.partial.EXT`,
+/// keeping the extension the encoder goes by) and renames it to `path` when complete: a full
+/// disk or an interruption leaves no truncated picture under the final name.
+///
+/// # Errors
+/// `draw`'s error (the temporary file removed), or [`OutputError::Io`] of the rename.
+pub fn draw_atomically(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    let ext = path.extension().unwrap_or_default().to_string_lossy();
+    let tmp = path.with_file_name(format!(".{name}.partial.{ext}"));
+    // The drawing's errors name the file it wrote: the final name is the one a reader knows.
+    let named = |e: OutputError| match e {
+        OutputError::Plot(m) => {
+            OutputError::Plot(m.replace(&tmp.display().to_string(), &path.display().to_string()))
+        }
+        e => e,
+    };
+    let result = draw(&tmp).map_err(named).and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|error| OutputError::Io {
+            path: path.to_path_buf(),
+            error,
+        })
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// Writes `animation.gif`: the arm over the run with its tip trace, x0, the ideal tip x_imp
@@ -135,8 +299,10 @@ pub fn write_animation(
         ideal: ideal.as_deref(),
     };
     let p = dir.join("animation.gif");
-    crate::io::figures::arm_animation(&snapshots, &scene, &p)
-        .map_err(|e| OutputError::Plot(e.to_string()))?;
+    draw_atomically(&p, |tmp| {
+        crate::io::figures::arm_animation(&snapshots, &scene, tmp)
+            .map_err(|e| OutputError::Plot(e.to_string()))
+    })?;
     written.files.push(p);
     written.figures_seconds += t0.elapsed().as_secs_f64();
     Ok(())
@@ -219,8 +385,8 @@ pub fn write_run(
     Ok(written)
 }
 
-/// Writes the summary and (unless `figures` is false) the figures of a run whose CSV is
-/// already written (streamed by the loop); `out.log` may be a decimated copy.
+/// Writes (unless `figures` is false) the figures of a run, then its summary: the summary is
+/// written last, so it never describes files that are not there yet.
 ///
 /// # Errors
 /// The first [`OutputError`].
@@ -231,9 +397,26 @@ pub fn write_report(
     figures: bool,
     written: &mut Written,
 ) -> Result<(), OutputError> {
+    write_figures(dir, out, summary, figures, written)?;
     let s = dir.join("summary.json");
     write_summary(&s, summary)?;
     written.files.push(s);
+    Ok(())
+}
+
+/// Writes (unless `figures` is false) the figures of a run whose CSV is already written
+/// (streamed by the loop); `out.log` may be a decimated copy. Each is drawn under a temporary
+/// name and renamed ([`draw_atomically`]).
+///
+/// # Errors
+/// The first [`OutputError`].
+pub fn write_figures(
+    dir: &Path,
+    out: &RunOutput,
+    summary: &Summary,
+    figures: bool,
+    written: &mut Written,
+) -> Result<(), OutputError> {
     if figures && !out.log.is_empty() {
         let t1 = Instant::now();
         // The description can be a paragraph; the scenario's file name fits a figure title.
@@ -251,22 +434,26 @@ pub fn write_report(
         let plot = |e: crate::io::figures::PlotError| OutputError::Plot(e.to_string());
         let p = dir.join("errors.png");
         let zoom = transient_window(summary);
-        crate::io::figures::errors_figure_zoomed(
-            &out.log,
-            &format!("{title}: tracking error e and impedance error w{status}"),
-            zoom,
-            &p,
-        )
-        .map_err(plot)?;
+        draw_atomically(&p, |tmp| {
+            crate::io::figures::errors_figure_zoomed(
+                &out.log,
+                &format!("{title}: tracking error e and impedance error w{status}"),
+                zoom,
+                tmp,
+            )
+            .map_err(plot)
+        })?;
         written.files.push(p);
         let p = dir.join("torques.png");
-        crate::io::figures::torques_figure_zoomed(
-            &out.log,
-            &format!("{title}: task force τx, null-space torque τn, joint torque τ{status}"),
-            zoom,
-            &p,
-        )
-        .map_err(plot)?;
+        draw_atomically(&p, |tmp| {
+            crate::io::figures::torques_figure_zoomed(
+                &out.log,
+                &format!("{title}: task force τx, null-space torque τn, joint torque τ{status}"),
+                zoom,
+                tmp,
+            )
+            .map_err(plot)
+        })?;
         written.files.push(p);
         let p = dir.join("poses.png");
         let x0 = summary.reproduce.scenario.controller.x0;
@@ -277,13 +464,15 @@ pub fn write_report(
                 .into_iter()
                 .map(|i| (snapshots[i].t, snapshots[i].points.clone()))
                 .collect();
-        crate::io::figures::poses_figure(
-            &poses,
-            Some(x0),
-            &format!("{title}: arm poses{status}"),
-            &p,
-        )
-        .map_err(plot)?;
+        draw_atomically(&p, |tmp| {
+            crate::io::figures::poses_figure(
+                &poses,
+                Some(x0),
+                &format!("{title}: arm poses{status}"),
+                tmp,
+            )
+            .map_err(plot)
+        })?;
         written.files.push(p);
         written.figures_seconds = t1.elapsed().as_secs_f64();
     }

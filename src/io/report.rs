@@ -67,7 +67,8 @@ pub struct Summary {
     pub columns: Vec<crate::record::ColumnDoc>,
 }
 
-fn sha256_file(path: &std::path::Path) -> String {
+/// The SHA-256 of a file in hex (or why it could not be read, which never equals a hash).
+pub fn sha256_file(path: &std::path::Path) -> String {
     use sha2::{Digest, Sha256};
     match std::fs::read(path) {
         Ok(bytes) => format!("{:x}", Sha256::digest(&bytes)),

@@ -226,13 +226,22 @@ pub(crate) fn finite(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
+/// Exit code of a command that simulated but could not write its outputs (a full disk, …):
+/// 2 stays "bad input, nothing simulated" (README, "Exit codes").
+const EXIT_NOT_WRITTEN: u8 = 3;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            let simulated = e
+                .downcast_ref::<runner::RunError>()
+                .is_some_and(runner::RunError::simulated)
+                || e.downcast_ref::<cosim::study::sweep::SweepError>()
+                    .is_some_and(cosim::study::sweep::SweepError::simulated);
+            ExitCode::from(if simulated { EXIT_NOT_WRITTEN } else { 2 })
         }
     }
 }

@@ -533,7 +533,13 @@ pub fn compare(a: CompareArgs) -> Result<ExitCode> {
     let l = compare::compare(&req, &bar);
     bar.0.finish_and_clear();
     let l = l?;
-    let files = compare::report::write(&l, &a.out)?;
+    let files = match compare::report::write(&l, &a.out) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: simulated, but the outputs could not be written: {e}");
+            return Ok(ExitCode::from(crate::EXIT_NOT_WRITTEN));
+        }
+    };
     for line in compare::report::lines(&l) {
         outln!("{line}");
     }

@@ -99,6 +99,76 @@ pub struct SweepMeta {
     /// The classification thresholds beside the tolerance (`--criteria`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub criteria: Option<super::criteria::Criteria>,
+    /// What the cases were computed from, by content: `--resume` and `merge` compare it, so
+    /// an edited scenario or model is noticed even under the same path. (Absent in journals
+    /// written before it existed; those are refused by `--resume` and `merge`.)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub content: Option<Content>,
+}
+
+/// The content the cases of a sweep depend on, as SHA-256 hashes.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Content {
+    /// The scenario as parsed (its JSON re-serialised, so whitespace and key order do not
+    /// count, but every value does), with `--controller` applied.
+    pub scenario_sha256: String,
+    /// Each model file the scenario reads (the plant MJCF, a controller-model JSON), as
+    /// (path, SHA-256).
+    pub files: Vec<(String, String)>,
+}
+
+impl Content {
+    /// The content of `base` (parsed from `path`, resolved as `resolved`).
+    pub fn of(base: &crate::scenario::Scenario, resolved: &crate::scenario::Resolved) -> Content {
+        use sha2::{Digest, Sha256};
+        let json = serde_json::to_string(base).unwrap_or_default();
+        let mut files = vec![resolved.model_path.clone()];
+        if !matches!(base.controller_model.as_str(), "from-mjcf" | "table1") {
+            let dir = resolved.path.parent().unwrap_or(Path::new("."));
+            files.push(dir.join(&base.controller_model));
+        }
+        Content {
+            scenario_sha256: format!("{:x}", Sha256::digest(json.as_bytes())),
+            files: files
+                .iter()
+                .map(|p| (p.display().to_string(), crate::io::report::sha256_file(p)))
+                .collect(),
+        }
+    }
+
+    /// What differs from `other` (`None`: the same content), for a message.
+    pub fn differs_from(&self, other: &Content) -> Option<String> {
+        let short = |h: &str| h.chars().take(12).collect::<String>();
+        if self.scenario_sha256 != other.scenario_sha256 {
+            return Some(format!(
+                "the scenario's content differs (SHA-256 {} vs {})",
+                short(&self.scenario_sha256),
+                short(&other.scenario_sha256)
+            ));
+        }
+        if self.files.len() != other.files.len() {
+            return Some(format!(
+                "the model files differ ({} vs {} files)",
+                self.files.len(),
+                other.files.len()
+            ));
+        }
+        for ((pa, ha), (pb, hb)) in self.files.iter().zip(&other.files) {
+            if ha != hb {
+                return Some(format!(
+                    "model file {pa}{} differs (SHA-256 {} vs {})",
+                    if pa == pb {
+                        String::new()
+                    } else {
+                        format!(" (now {pb})")
+                    },
+                    short(ha),
+                    short(hb)
+                ));
+            }
+        }
+        None
+    }
 }
 
 impl SweepMeta {
@@ -136,6 +206,66 @@ impl SweepMeta {
             && self.sampling == other.sampling
             && self.controller == other.controller
     }
+
+    /// Why the cases journaled under `self` cannot be joined with those of `other` (`None`:
+    /// they can): the content of the scenario or a model file, then the grid, the draws and
+    /// the controller, each named. The scenario's path may differ (shards run elsewhere).
+    pub fn mismatch(&self, other: &SweepMeta) -> Option<String> {
+        match (&self.content, &other.content) {
+            (Some(a), Some(b)) => {
+                if let Some(d) = a.differs_from(b) {
+                    return Some(d);
+                }
+            }
+            _ => {
+                return Some(
+                    "a journal without content hashes (written by an older cosim) cannot be checked against the scenario"
+                        .to_string(),
+                );
+            }
+        }
+        if self.vary != other.vary {
+            return Some(format!(
+                "the grid differs ({} vs {})",
+                describe_vary(&self.vary),
+                describe_vary(&other.vary)
+            ));
+        }
+        if self.sampling != other.sampling {
+            let d = |s: &Option<Sampling>| {
+                s.as_ref().map_or_else(
+                    || "no draws".to_string(),
+                    |s| format!("{} samples, seed {}", s.samples, s.seed),
+                )
+            };
+            return Some(format!(
+                "the Monte-Carlo draws differ ({} vs {}, or their distributions)",
+                d(&self.sampling),
+                d(&other.sampling)
+            ));
+        }
+        if self.controller != other.controller {
+            return Some(format!(
+                "--controller differs ({:?} vs {:?})",
+                self.controller.map(|k| k.name()),
+                other.controller.map(|k| k.name())
+            ));
+        }
+        None
+    }
+}
+
+fn describe_vary(v: &[Vary]) -> String {
+    if v.is_empty() {
+        return "none".to_string();
+    }
+    v.iter()
+        .map(|v| match &v.list {
+            Some(l) => format!("{}={:?}", v.name, l),
+            None => format!("{}={}:{}:{}", v.name, v.lo, v.hi, v.n),
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 pub(super) fn io_err(path: &Path, e: impl std::fmt::Display) -> SweepError {

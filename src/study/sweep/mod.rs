@@ -76,6 +76,16 @@ pub enum SweepError {
         /// What failed.
         message: String,
     },
+    /// Cases were simulated, but the journal or the table could not be written.
+    #[error("simulated, but the outputs could not be written: {0}")]
+    NotWritten(Box<SweepError>),
+}
+
+impl SweepError {
+    /// Whether cases had been simulated when it failed ([`SweepError::NotWritten`]).
+    pub fn simulated(&self) -> bool {
+        matches!(self, SweepError::NotWritten(_))
+    }
 }
 
 /// What to sweep.
@@ -337,38 +347,23 @@ pub fn run_sweep_with(
         controller: req.controller,
         sampling: req.sampling.clone(),
         criteria: req.criteria.clone(),
+        content: Some(journal::Content::of(&base, &resolved_base)),
     };
+    let _lock = crate::io::output::DirLock::acquire(&req.out, "sweep")
+        .map_err(|e| SweepError::Output(e.to_string()))?;
     let meta_path = req.out.join("sweep-meta.json");
-    if req.resume
-        && let Ok(text) = std::fs::read_to_string(&meta_path)
-    {
-        {
-            let old: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&meta_path, e))?;
-            if !old.same_cases(&meta) || old.shard != meta.shard {
-                return Err(SweepError::Argument(format!(
-                    "--resume: {} describes another sweep ({} with {} {:?}{}); use a fresh --out",
-                    meta_path.display(),
-                    old.scenario,
-                    if old.sampling.is_some() {
-                        "draws of"
-                    } else {
-                        "a grid of"
-                    },
-                    old.param_names(),
-                    old.sampling.as_ref().map_or_else(String::new, |s| format!(
-                        ", {} samples, seed {}",
-                        s.samples, s.seed
-                    ))
-                )));
-            }
-        }
+    let stream_path = req.out.join(stream_name(req.shard));
+    if req.resume {
+        check_resume(&meta_path, &stream_path, &meta)?;
     }
-    std::fs::write(
+    clean_stale(&req.out, req.resume, &stream_path)?;
+    crate::io::output::write_atomically(
         &meta_path,
-        serde_json::to_string_pretty(&meta).unwrap_or_default(),
+        serde_json::to_string_pretty(&meta)
+            .unwrap_or_default()
+            .as_bytes(),
     )
     .map_err(|e| io_err(&meta_path, e))?;
-    let stream_path = req.out.join(stream_name(req.shard));
     let done: Vec<CaseRow> = if req.resume {
         read_rows(&stream_path)?
     } else {
@@ -438,7 +433,7 @@ pub fn run_sweep_with(
     });
     progress.finish();
     if let Some(e) = write_error.into_inner().ok().flatten() {
-        return Err(e);
+        return Err(SweepError::NotWritten(Box::new(e)));
     }
     drop(writer);
     let mut rows = read_rows(&stream_path)?;
@@ -447,7 +442,9 @@ pub fn run_sweep_with(
     let mut files = vec![meta_path, stream_path];
     let mut summary = None;
     if req.shard.is_none() {
-        files.extend(write_table(&req.out, &meta, &rows)?);
+        files.extend(
+            write_table(&req.out, &meta, &rows).map_err(|e| SweepError::NotWritten(Box::new(e)))?,
+        );
         summary = montecarlo::summarize(&meta, &rows, &table::metric_columns());
     }
     Ok(SweepOutcome {
@@ -456,6 +453,66 @@ pub fn run_sweep_with(
         resumed: done_ids.len(),
         summary,
     })
+}
+
+/// `--resume` continues only the sweep whose journal is in `--out`: the same content (scenario
+/// and model files, by hash), grid or draws, controller and shard.
+fn check_resume(meta_path: &Path, stream_path: &Path, meta: &SweepMeta) -> Result<(), SweepError> {
+    let text = match std::fs::read_to_string(meta_path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            if read_rows(stream_path)?.is_empty() {
+                return Ok(());
+            }
+            return Err(SweepError::Argument(format!(
+                "--resume: {} holds finished cases but no sweep-meta.json says what they were computed from; use a fresh --out",
+                stream_path.display()
+            )));
+        }
+        Err(e) => return Err(io_err(meta_path, e)),
+    };
+    let old: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(meta_path, e))?;
+    let why = old.mismatch(meta).or_else(|| {
+        (old.shard != meta.shard).then(|| {
+            format!(
+                "the shard differs ({:?} vs {:?})",
+                old.shard.map(|s| format!("{}/{}", s.k, s.n)),
+                meta.shard.map(|s| format!("{}/{}", s.k, s.n))
+            )
+        })
+    });
+    match why {
+        None => Ok(()),
+        Some(why) => Err(SweepError::Argument(format!(
+            "--resume: {} describes another sweep than this one: {why} (journal: {}, now: {}); use a fresh --out, or run without --resume to start over",
+            meta_path.display(),
+            old.scenario,
+            meta.scenario
+        ))),
+    }
+}
+
+/// The files a sweep writes into its output directory, apart from the journals.
+const TABLE_FILES: [&str; 4] = ["sweep.csv", "sweep.json", "sweep.png", "report.md"];
+
+/// Removes what an earlier sweep left in `out` that this one would not rewrite at once: the
+/// table, figure and report (rewritten only when every case is done, so an interrupted sweep
+/// never sits beside an older sweep's table) and, unless resuming, every journal (`cases.jsonl`,
+/// `shard-*.jsonl`) but this run's. Other files are left alone.
+fn clean_stale(out: &Path, resume: bool, stream_path: &Path) -> Result<(), SweepError> {
+    let entries = std::fs::read_dir(out).map_err(|e| io_err(out, e))?;
+    for e in entries.flatten() {
+        let p = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        let journal =
+            name == "cases.jsonl" || (name.starts_with("shard-") && name.ends_with(".jsonl"));
+        let stale =
+            TABLE_FILES.contains(&name.as_str()) || (journal && !(resume && p == stream_path));
+        if stale && p.is_file() {
+            std::fs::remove_file(&p).map_err(|e| io_err(&p, e))?;
+        }
+    }
+    Ok(())
 }
 
 /// A delay as long as the run is refused by every case; say it once, before any case runs.
@@ -485,16 +542,33 @@ fn check_delays(vary: &[Vary], base: &Resolved) -> Result<(), SweepError> {
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
     let mut meta: Option<SweepMeta> = None;
     let mut rows: BTreeMap<usize, CaseRow> = BTreeMap::new();
+    // Writing the merged table into a shard would replace its sweep-meta.json and table.
+    let same_dir = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    };
+    if let Some(d) = dirs.iter().find(|d| same_dir(d, out)) {
+        return Err(SweepError::Argument(format!(
+            "merge --out {}: it is one of the directories being merged ({}); give a new directory",
+            out.display(),
+            d.display()
+        )));
+    }
     for d in dirs {
         let mp = d.join("sweep-meta.json");
         let text = std::fs::read_to_string(&mp)
             .map_err(|e| io_err(&mp, format!("{e} (is this a sweep output directory?)")))?;
         let m: SweepMeta = serde_json::from_str(&text).map_err(|e| io_err(&mp, e))?;
-        if let Some(first) = &meta
-            && !first.same_cases(&m)
-        {
+        let why = match &meta {
+            Some(first) => first.mismatch(&m),
+            None if m.content.is_none() => {
+                Some("its journal has no content hashes (written by an older cosim)".to_string())
+            }
+            None => None,
+        };
+        if let Some(why) = why {
             return Err(SweepError::Argument(format!(
-                "{} belongs to another sweep than {}",
+                "merge: {} belongs to another sweep than {}: {why}",
                 d.display(),
                 dirs[0].display()
             )));
@@ -518,10 +592,18 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
     }
     meta.shard = None;
     crate::io::output::ensure_writable_dir(out).map_err(|e| SweepError::Output(e.to_string()))?;
+    let _lock = crate::io::output::DirLock::acquire(out, "merge")
+        .map_err(|e| SweepError::Output(e.to_string()))?;
+    clean_stale(out, false, Path::new(""))?;
     let rows: Vec<CaseRow> = rows.into_values().collect();
     let mp = out.join("sweep-meta.json");
-    std::fs::write(&mp, serde_json::to_string_pretty(&meta).unwrap_or_default())
-        .map_err(|e| io_err(&mp, e))?;
+    crate::io::output::write_atomically(
+        &mp,
+        serde_json::to_string_pretty(&meta)
+            .unwrap_or_default()
+            .as_bytes(),
+    )
+    .map_err(|e| io_err(&mp, e))?;
     let mut files = vec![mp];
     files.extend(write_table(out, &meta, &rows)?);
     let summary = montecarlo::summarize(&meta, &rows, &table::metric_columns());

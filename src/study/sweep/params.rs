@@ -213,7 +213,7 @@ impl Vary {
                     && (x < 0.0 || x.fract() != 0.0 || x > MAX_EXACT_INTEGER)
                 {
                     return Err(bad(format!(
-                        "{name} must take whole values from 0 to 2^53 = {MAX_EXACT_INTEGER} (exact integers), and {x} is not"
+                        "{name} must take whole values >= 0 and at most 2^53 = {MAX_EXACT_INTEGER} (exact integers), and {x} is not"
                     )));
                 }
                 v.push(x);
@@ -302,7 +302,7 @@ impl FromStr for Vary {
             for x in v.values() {
                 if x < 0.0 || x.fract() != 0.0 || x > MAX_EXACT_INTEGER {
                     return Err(bad(&format!(
-                        "{name} must take whole values from 0 to 2^53 = {MAX_EXACT_INTEGER} (exact integers), and {x} is not"
+                        "{name} must take whole values >= 0 and at most 2^53 = {MAX_EXACT_INTEGER} (exact integers), and {x} is not"
                     )));
                 }
             }

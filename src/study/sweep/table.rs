@@ -1,6 +1,7 @@
 //! The sweep's table and report: `sweep.csv`, `sweep.json`, the figure and `report.md`, in case
 //! order.
 
+use crate::io::output::write_atomically;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -44,7 +45,9 @@ pub(super) fn write_table(
     rows: &[CaseRow],
 ) -> Result<Vec<PathBuf>, SweepError> {
     let csv_path = out.join("sweep.csv");
-    let mut w = csv::Writer::from_path(&csv_path).map_err(|e| io_err(&csv_path, e))?;
+    // Built in memory (a row is a few hundred bytes, the cases are bounded) and renamed into
+    // place: an interrupted write leaves no torn table under the final name.
+    let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = vec!["case".into()];
     header.extend(meta.param_names());
     header.extend(["status".into(), "diverged_at_s".into()]);
@@ -78,23 +81,25 @@ pub(super) fn write_table(
         rec.push(r.reason.clone().unwrap_or_default());
         w.write_record(&rec).map_err(|e| io_err(&csv_path, e))?;
     }
-    w.flush().map_err(|e| io_err(&csv_path, e))?;
+    let bytes = w.into_inner().map_err(|e| io_err(&csv_path, e.error()))?;
+    write_atomically(&csv_path, &bytes).map_err(|e| io_err(&csv_path, e))?;
     let json_path = out.join("sweep.json");
     let summary = super::montecarlo::summarize(meta, rows, &metric_columns());
     let doc = match &summary {
         Some(sum) => serde_json::json!({ "meta": meta, "summary": sum, "rows": rows }),
         None => serde_json::json!({ "meta": meta, "rows": rows }),
     };
-    std::fs::write(
+    write_atomically(
         &json_path,
-        serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n",
+        (serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n").as_bytes(),
     )
     .map_err(|e| io_err(&json_path, e))?;
     let mut files = vec![csv_path, json_path];
     if let Some(sum) = &summary {
         // A Monte-Carlo sweep has no grid to draw: its report is the numbers.
         let md = out.join("report.md");
-        std::fs::write(&md, monte_carlo_report(meta, sum)).map_err(|e| io_err(&md, e))?;
+        write_atomically(&md, monte_carlo_report(meta, sum).as_bytes())
+            .map_err(|e| io_err(&md, e))?;
         files.push(md);
         return Ok(files);
     }
@@ -220,7 +225,7 @@ pub(super) fn write_table(
     }
     files.push(png);
     let md = out.join("report.md");
-    std::fs::write(&md, report_markdown(meta, rows)).map_err(|e| io_err(&md, e))?;
+    write_atomically(&md, report_markdown(meta, rows).as_bytes()).map_err(|e| io_err(&md, e))?;
     files.push(md);
     Ok(files)
 }
