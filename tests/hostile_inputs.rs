@@ -755,3 +755,46 @@ fn run_into_a_directory_another_sweep_holds() {
     c.run_scenario(&s)
         .rejects(&[&format!("another cosim sweep (pid {me}) is writing")]);
 }
+
+// =============================================================================================
+// Smaller: numbers printed in full, a force faster than the physics can sample.
+
+#[test]
+fn damping_factor_1e300_is_printed_short() {
+    let c = Case::new("h_lambda_big");
+    let s = c.scenario("s.json", |v| {
+        v["controller"]["singularity"] = json!({"policy": "damp", "lambda": 1e300});
+    });
+    let r = c.run_scenario(&s);
+    let stderr = String::from_utf8_lossy(&r.output.stderr).into_owned();
+    assert!(!stderr.contains(&"0".repeat(40)), "301 digits: {stderr}");
+    r.rejects(&[
+        "singularity.lambda",
+        "1e300: expected a finite damping factor > 0",
+    ]);
+}
+
+#[test]
+fn sinusoid_of_1e9_hz_would_alias() {
+    let c = Case::new("h_sin_alias");
+    let s = c.scenario("s.json", |v| {
+        v["forces"] = json!([{"at": "tip", "profile": {
+            "kind": "sinusoid", "amplitude": [5, 0], "frequency": 1e9}}]);
+    });
+    c.run_scenario(&s).rejects(&[
+        "forces[0].profile.frequency",
+        "1000000000 Hz: expected a frequency below 500 Hz, half the physics rate (dt = 0.001 s)",
+        "aliases",
+    ]);
+}
+
+#[test]
+fn sinusoid_at_exactly_half_the_physics_rate() {
+    let c = Case::new("h_sin_nyq");
+    let s = c.scenario("s.json", |v| {
+        v["forces"] = json!([{"at": "tip", "profile": {
+            "kind": "sinusoid", "amplitude": [5, 0], "frequency": 500}}]);
+    });
+    c.run_scenario(&s)
+        .rejects(&["500 Hz: expected a frequency below 500 Hz"]);
+}

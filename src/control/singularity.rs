@@ -100,10 +100,16 @@ impl SingularityPolicy {
             Self::Damp { lambda } => {
                 let l2 = lambda * lambda;
                 if !(lambda.is_finite() && lambda > 0.0 && l2.is_normal()) {
+                    // 1e300 in full is 301 digits: far from 1, the exponent form.
+                    let shown = if lambda == 0.0 || (1e-4..1e6).contains(&lambda.abs()) {
+                        format!("{lambda}")
+                    } else {
+                        format!("{lambda:e}")
+                    };
                     return Err(err(
                         "lambda",
                         format!(
-                            "{lambda}: expected a finite damping factor > 0 whose square is a \
+                            "{shown}: expected a finite damping factor > 0 whose square is a \
                              normal f64 (use the Stop policy for exact inverses)"
                         ),
                     ));

@@ -301,7 +301,11 @@ impl MetricsSink {
             peak_tau_n: s.and_then(|s| s.tau_n).map(|_| self.peak_tau_n.clone()),
             max_joint_excursion: self.excursion.clone(),
             final_posture_error,
-            max_condition: s.and_then(|s| s.cond).map(|_| self.max_cond),
+            // No row, no condition number: 0.0 would read as a measured, perfect conditioning.
+            max_condition: s
+                .and_then(|s| s.cond)
+                .filter(|_| rows > 0)
+                .map(|_| self.max_cond),
         }
     }
 }

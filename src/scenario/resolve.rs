@@ -603,6 +603,21 @@ impl Scenario {
             f.profile
                 .validate()
                 .map_err(|m| invalid(path, &format!("{field}.profile"), m.0))?;
+            // The force is sampled once per physics step: at or above half that rate a
+            // sinusoid aliases into a slower one that the scenario does not describe.
+            let nyquist = 0.5 / model.timestep();
+            if let crate::forces::ForceProfile::Sinusoid { frequency, .. } = &f.profile
+                && *frequency >= nyquist
+            {
+                return Err(invalid(
+                    path,
+                    &format!("{field}.profile.frequency"),
+                    format!(
+                        "{frequency} Hz: expected a frequency below {nyquist} Hz, half the physics rate (dt = {} s); faster, the sampled force aliases",
+                        model.timestep()
+                    ),
+                ));
+            }
             forces.push(
                 resolve_force(model, plant_chain, f)
                     .map_err(|m| invalid(path, &format!("{field}.at"), m.to_string()))?,
