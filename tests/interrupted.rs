@@ -132,6 +132,45 @@ fn a_full_disk_exits_3_and_leaves_no_summary() {
     assert!(!has_summary && !has_csv, "outputs left on a full disk");
 }
 
+/// A full disk while the figures are drawn (96 kB: the 0.05 s run's 50 kB CSV fits, errors.png
+/// does not): exit 3, the figure's path named once, no truncated PNG, no summary.
+#[test]
+fn a_disk_that_fills_during_the_figures_leaves_no_truncated_png() {
+    let c = Case::new("i_full_png");
+    let mnt = c.dir.join("mnt");
+    std::fs::create_dir_all(&mnt).expect("mnt");
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=96k", "tmpfs"])
+        .arg(&mnt)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("a_disk_that_fills_during_the_figures...: skipped, cannot mount a tmpfs here");
+        return;
+    }
+    let s = scenario(&c, "s.json", 0.05);
+    let out = mnt.join("out").display().to_string();
+    let r = c.cosim(&["run", "--scenario", &s, "--out", &out, "--no-animation"]);
+    let stderr = String::from_utf8_lossy(&r.output.stderr).into_owned();
+    let left: Vec<String> = std::fs::read_dir(mnt.join("out"))
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    let _ = Command::new("umount").arg(&mnt).status();
+    assert_eq!(r.output.status.code(), Some(3), "{stderr}");
+    assert_eq!(stderr.matches("errors.png").count(), 1, "{stderr}");
+    assert!(stderr.contains("No space left on device"), "{stderr}");
+    assert!(
+        left.iter()
+            .all(|f| !f.ends_with(".png") && f != "summary.json"),
+        "left: {left:?}"
+    );
+}
+
 #[test]
 fn a_new_run_removes_an_earlier_runs_files() {
     let c = Case::new("i_stale_run");
