@@ -798,3 +798,24 @@ fn sinusoid_at_exactly_half_the_physics_rate() {
     c.run_scenario(&s)
         .rejects(&["500 Hz: expected a frequency below 500 Hz"]);
 }
+
+#[test]
+fn margin_delay_range_beyond_the_run() {
+    let c = Case::new("h_mg_delay");
+    let s = c.scenario("s.json", |_| {});
+    c.cosim(&[
+        "margin",
+        "--scenario",
+        &s,
+        "--param",
+        "delay",
+        "--range",
+        "0:100",
+        "--criterion",
+        "stable",
+    ])
+    .rejects(&[
+        "--range 0:100 for --param delay: 100 ticks is not shorter than the run (50 control ticks)",
+        "expected HI <= 49",
+    ]);
+}

@@ -628,7 +628,20 @@ pub fn find_margins(
             control_period_range(resolved.control_dt(), physics_dt, *given)?
         } else {
             let v0 = nominal(&base, name)?;
-            (v0, range_of(name, v0, *given)?)
+            let (lo, hi) = range_of(name, v0, *given)?;
+            // A delay must be shorter than the run (the scenario refuses longer ones): the
+            // default range ends one tick before the run's end, a given one must.
+            let last = resolved.ticks.saturating_sub(1) as f64;
+            match (name.as_str(), given) {
+                ("delay", None) if hi > last && last > lo => (v0, (lo, last)),
+                ("delay", Some(_)) if hi > last => {
+                    return Err(MarginError::Argument(format!(
+                        "--range {lo}:{hi} for --param delay: {hi} ticks is not shorter than the run ({} control ticks); expected HI <= {last}",
+                        resolved.ticks
+                    )));
+                }
+                _ => (v0, (lo, hi)),
+            }
         };
         let unit = PARAMETERS
             .iter()
