@@ -67,15 +67,24 @@ fn assert_same_tree(a: &Path, b: &Path, journals: &[&str]) {
             assert_eq!(lines(x), lines(y), "{} holds different lines", p.display());
             continue;
         }
-        // report.html prints the command that reproduces the run, which names its own --out.
-        let renamed;
-        let y = if p.file_name().is_some_and(|f| f == "report.html") {
-            renamed = String::from_utf8_lossy(y)
-                .replace(&b.display().to_string(), &a.display().to_string())
-                .into_bytes();
-            &renamed
+        // report.html prints the command that reproduces the run or study, which names its
+        // own --out (and, for a sweep, its own --threads): that line alone may differ.
+        let (kept_x, kept_y);
+        let (x, y) = if p.file_name().is_some_and(|f| f == "report.html") {
+            let without_command = |v: &[u8], own: &Path| -> Vec<u8> {
+                String::from_utf8_lossy(v)
+                    .replace(&own.display().to_string(), "OUT")
+                    .lines()
+                    .filter(|l| !l.starts_with("<pre class=\"cmd\">cosim sweep"))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+                    .into_bytes()
+            };
+            kept_x = without_command(x, a);
+            kept_y = without_command(y, b);
+            (&kept_x[..], &kept_y[..])
         } else {
-            y
+            (&x[..], &y[..])
         };
         if x != y {
             let line = String::from_utf8_lossy(x)

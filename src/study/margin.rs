@@ -517,8 +517,8 @@ fn check_request(req: &MarginRequest) -> Result<f64, MarginError> {
     {
         return arg(format!("--duration {d}: expected a finite time > 0 s"));
     }
-    if req.threads == Some(0) {
-        return arg("--threads 0: expected at least 1 worker thread".to_string());
+    if let Err(e) = crate::study::check_threads(req.threads) {
+        return arg(e.0);
     }
     match (req.criterion, req.tolerance) {
         (Criterion::Stable, Some(t)) => arg(format!(
@@ -652,7 +652,20 @@ pub fn find_margins(
             control_period_range(resolved.control_dt(), physics_dt, *given)?
         } else {
             let v0 = nominal(&base, name)?;
-            (v0, range_of(name, v0, *given)?)
+            let (lo, hi) = range_of(name, v0, *given)?;
+            // A delay must be shorter than the run (the scenario refuses longer ones): the
+            // default range ends one tick before the run's end, a given one must.
+            let last = resolved.ticks.saturating_sub(1) as f64;
+            match (name.as_str(), given) {
+                ("delay", None) if hi > last && last > lo => (v0, (lo, last)),
+                ("delay", Some(_)) if hi > last => {
+                    return Err(MarginError::Argument(format!(
+                        "--range {lo}:{hi} for --param delay: {hi} ticks is not shorter than the run ({} control ticks); expected HI <= {last}",
+                        resolved.ticks
+                    )));
+                }
+                _ => (v0, (lo, hi)),
+            }
         };
         let unit = PARAMETERS
             .iter()

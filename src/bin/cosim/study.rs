@@ -59,7 +59,7 @@ pub struct SweepArgs {
     resume: bool,
     /// Steady-state error tolerance of the report (m) [default: the scenario's
     /// criteria.steady_state, else 1e-3].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     tolerance: Option<f64>,
     /// Classification thresholds over the scenario's `criteria`, field by field, a JSON file:
     /// {"steady_state": m, "transient": m, "overshoot": fraction, "settle_time": s,
@@ -149,7 +149,10 @@ fn invocation() -> String {
 /// comes with the merge).
 fn study_page(dir: &Path, title: &str, files: &mut Vec<PathBuf>) -> Result<()> {
     if files.iter().any(|f| f.ends_with("report.md")) {
-        let page = cosim::io::study_report::write_study_report(dir, title, &invocation())?;
+        // The study has run: a page that cannot be written is exit code 3, not bad input.
+        let page = cosim::io::study_report::write_study_report(dir, title, &invocation()).map_err(
+            |e| sweep::SweepError::NotWritten(Box::new(sweep::SweepError::Output(e.to_string()))),
+        )?;
         files.push(page);
     }
     Ok(())
@@ -194,10 +197,10 @@ pub struct MarginArgs {
     criterion: CriterionArg,
     /// The bound of steady-state and transient (m; default: the scenario's
     /// criteria.steady_state or criteria.transient, else 1e-3); not for stable.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     tolerance: Option<f64>,
     /// Relative width of the final bracket, (fails − holds) / |boundary|.
-    #[arg(long, default_value_t = margin::DEFAULT_PRECISION)]
+    #[arg(long, default_value_t = margin::DEFAULT_PRECISION, value_parser = crate::finite)]
     precision: f64,
     /// The control law, replacing the scenario's (docs/controllers.md).
     #[arg(long, value_enum)]
@@ -205,7 +208,7 @@ pub struct MarginArgs {
     /// Simulated time of every run, replacing the scenario's (s). Without it, a steady-state
     /// margin doubles the scenario's duration (at most 3 times) until the nominal error is at
     /// most a tenth of the tolerance, so a slowly settling law (jt-impedance) is judged settled.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     duration: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -486,10 +489,10 @@ pub struct CompareArgs {
     criterion: CriterionArg,
     /// Its bound (m; default: the scenario's criteria.steady_state or criteria.transient,
     /// else 1e-3); not for stable.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     tolerance: Option<f64>,
     /// Relative width of each margin's final bracket.
-    #[arg(long, default_value_t = compare::DEFAULT_PRECISION)]
+    #[arg(long, default_value_t = compare::DEFAULT_PRECISION, value_parser = crate::finite)]
     precision: f64,
     /// Monte-Carlo cases per law (the same draws for every law).
     #[arg(long, default_value_t = compare::DEFAULT_SAMPLES)]
@@ -501,7 +504,7 @@ pub struct CompareArgs {
     #[arg(long = "dist", value_name = "NAME=KIND:A:B")]
     dist: Vec<String>,
     /// Simulated time of every run of every law (s), instead of the per-law rule.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite)]
     duration: Option<f64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -562,7 +565,13 @@ pub fn compare(a: CompareArgs) -> Result<ExitCode> {
     let l = compare::compare(&req, &bar);
     bar.0.finish_and_clear();
     let l = l?;
-    let mut files = compare::report::write(&l, &a.out)?;
+    let mut files = match compare::report::write(&l, &a.out) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: simulated, but the outputs could not be written: {e}");
+            return Ok(ExitCode::from(crate::EXIT_NOT_WRITTEN));
+        }
+    };
     study_page(&a.out, "controller leaderboard", &mut files)?;
     for line in compare::report::lines(&l) {
         outln!("{line}");
