@@ -324,11 +324,8 @@ pub fn run_with<const N: usize, C: Controller<N>, S: RecordSink>(
     };
     let mut stages = Stages {
         sensing: Sensing::new(noise, source, sc.filter_force, ctrl_chain),
-        actuation: Actuation::new(
-            sc.delay_ticks,
-            resolved.ticks,
-            resolved.torque_limit.as_deref(),
-        ),
+        actuation: Actuation::new(sc.delay_ticks, resolved.ticks, None)
+            .with_range(resolved.actuation_range.as_deref()),
     };
     let record = |e: &dyn std::fmt::Display| SetupError::Record {
         path: path.clone(),

@@ -12,8 +12,10 @@
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
+mod actuators;
 mod tip_body;
 
+pub use actuators::{Actuator, chain_actuators, read_actuator};
 pub use tip_body::{PlantModel, TIP_BODY_NAME, TipBodyError, add_tip_body, load_with_tip_body};
 
 use crate::mj::{Integrator, JointKind, MjError, Model, ObjKind};
@@ -60,8 +62,12 @@ pub struct MjcfChain {
     pub link_bodies: Vec<usize>,
     /// The end-effector site.
     pub tip_site: usize,
-    /// For each joint, the actuator that drives it and its gear, if any.
-    pub actuators: Vec<Option<(usize, f64)>>,
+    /// For each joint, the actuator that drives it, if it has exactly one the harness can
+    /// drive (see [`actuators`]).
+    pub actuators: Vec<Option<Actuator>>,
+    /// Every problem with the actuators (a joint without one, with two, a servo or filter the
+    /// harness cannot drive); empty when every joint has one usable actuator.
+    pub actuator_problems: Vec<String>,
     /// Joint properties MuJoCo simulates that the analytic model lacks.
     pub unmodelled: Vec<Unmodelled>,
     /// For every body on the arm: its link (0-based) and its centre of mass in that link's
@@ -361,15 +367,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
         .map_err(|e| MjcfError::Params(e.to_string()))?;
 
     let joints: Vec<String> = joint_ids.iter().map(|&j| joint_name(j)).collect();
-    let mut actuators = vec![None; n];
-    for a in 0..model.nu() {
-        if let Some(l) = model
-            .actuator_joint(a)
-            .and_then(|j| joint_ids.iter().position(|&x| x == j))
-        {
-            actuators[l] = Some((a, model.actuator_gear()[a][0]));
-        }
-    }
+    let (actuators, actuator_problems) = chain_actuators(model, &joint_ids, &joints);
     let mut unmodelled = Vec::new();
     for (l, &j) in joint_ids.iter().enumerate() {
         let dof = dofs[l];
@@ -415,6 +413,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
         link_bodies,
         tip_site,
         actuators,
+        actuator_problems,
         unmodelled,
     })
 }

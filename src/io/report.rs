@@ -89,7 +89,7 @@ pub fn metrics_spec(resolved: &Resolved) -> MetricsSpec {
             .posture
             .clone()
             .unwrap_or_else(|| resolved.q0.clone()),
-        torque_limit: resolved.torque_limit.clone(),
+        torque_range: resolved.torque_range.clone(),
     }
 }
 

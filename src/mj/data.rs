@@ -89,8 +89,11 @@ data_arrays! {
     qfrc_bias, qfrc_bias_mut: f64, nv;
     /// Passive forces (damping, springs) (N m).
     qfrc_passive, qfrc_passive_mut: f64, nv;
-    /// Actuator forces (N m).
+    /// Actuator forces in joint space (N m): what the actuators apply, after MuJoCo clamps
+    /// `ctrl` to `ctrlrange` and the force to `forcerange`.
     qfrc_actuator, qfrc_actuator_mut: f64, nv;
+    /// Actuator forces in actuation space (before the gear), after clamping.
+    actuator_force, actuator_force_mut: f64, nu;
     /// Net unconstrained force: passive − bias + applied + actuator + Jᵀ xfrc (N m).
     qfrc_smooth, qfrc_smooth_mut: f64, nv;
     /// Constraint forces (contacts, friction loss, limits) (N m).
@@ -327,6 +330,17 @@ impl<'m> Data<'m> {
     /// As [`Data::step`].
     pub fn step2(&mut self) -> Result<(), MjError> {
         self.call(sys::mj_step2)
+    }
+
+    /// Actuator forces for the current `ctrl` (`mj_fwdActuation`: `actuator_force` and
+    /// `qfrc_actuator`, with `ctrlrange` and `forcerange` applied as `mj_step` applies them).
+    /// Uses the actuator moments of the last position stage, which for a joint transmission
+    /// are the gear, independent of the state.
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn actuation(&mut self) -> Result<(), MjError> {
+        self.call(sys::mj_fwdActuation)
     }
 
     /// Computes all derived quantities for the current state without integrating (`mj_forward`).

@@ -331,6 +331,14 @@ impl Model {
     pub fn ngeom(&self) -> usize {
         self.m().ngeom as usize
     }
+    /// Number of equality constraints.
+    pub fn neq(&self) -> usize {
+        self.m().neq as usize
+    }
+    /// Number of tendons.
+    pub fn ntendon(&self) -> usize {
+        self.m().ntendon as usize
+    }
     /// Number of sensors.
     pub fn nsensor(&self) -> usize {
         self.m().nsensor as usize
@@ -355,6 +363,18 @@ impl Model {
     /// Sets the gravity vector (m/s², world frame).
     pub fn set_gravity(&mut self, g: [f64; 3]) {
         self.m_mut().opt.gravity = g;
+    }
+    /// Density of the medium (kg/m³; 0: no fluid forces), `opt.density`.
+    pub fn density(&self) -> f64 {
+        self.m().opt.density
+    }
+    /// Viscosity of the medium (Pa s; 0: none), `opt.viscosity`.
+    pub fn viscosity(&self) -> f64 {
+        self.m().opt.viscosity
+    }
+    /// Wind velocity of the medium (m/s, world frame), `opt.wind`.
+    pub fn wind(&self) -> [f64; 3] {
+        self.m().opt.wind
     }
     /// The integrator `mj_step` uses.
     pub fn integrator(&self) -> Integrator {
@@ -554,6 +574,34 @@ model_arrays! {
     actuator_gear: [f64; 6], nu;
     /// Whether each actuator's control is clamped.
     actuator_ctrllimited: u8, nu;
+    /// Control range of each actuator (used when `ctrllimited`).
+    actuator_ctrlrange: [f64; 2], nu;
+    /// Whether each actuator's force is clamped.
+    actuator_forcelimited: u8, nu;
+    /// Force range of each actuator (used when `forcelimited`), in actuator units.
+    actuator_forcerange: [f64; 2], nu;
+    /// Activation dynamics type of each actuator (`mjtDyn`).
+    actuator_dyntype: i32, nu;
+    /// Gain type of each actuator (`mjtGain`).
+    actuator_gaintype: i32, nu;
+    /// Bias type of each actuator (`mjtBias`).
+    actuator_biastype: i32, nu;
+    /// Gain parameters of each actuator (`mjNGAIN` = 10 in 2.2.2).
+    actuator_gainprm: [f64; 10], nu;
+    /// Bias parameters of each actuator (`mjNBIAS` = 10 in 2.2.2).
+    actuator_biasprm: [f64; 10], nu;
+    /// Joint limits (rad for hinges; used when `jnt_limited`).
+    jnt_range: [f64; 2], njnt;
+    /// Equality constraint type (`mjtEq`).
+    eq_type: i32, neq;
+    /// First object of each equality constraint.
+    eq_obj1id: i32, neq;
+    /// Second object of each equality constraint (-1: the world).
+    eq_obj2id: i32, neq;
+    /// Whether each equality constraint is active initially.
+    eq_active: u8, neq;
+    /// Number of objects in each tendon's path.
+    tendon_num: i32, ntendon;
     /// Body id of each geom.
     geom_bodyid: i32, ngeom;
     /// Contact type bits of each geom.
@@ -596,6 +644,15 @@ impl Model {
         }
         usize::try_from(self.actuator_trnid()[actuator][0]).ok()
     }
+
+    /// `mjtDyn` code of an actuator without activation dynamics.
+    pub const DYN_NONE: i32 = sys::mjDYN_NONE as i32;
+    /// `mjtGain` code of a fixed gain.
+    pub const GAIN_FIXED: i32 = sys::mjGAIN_FIXED as i32;
+    /// `mjtBias` code of an actuator without bias.
+    pub const BIAS_NONE: i32 = sys::mjBIAS_NONE as i32;
+    /// `mjtEq` codes, in order: connect, weld, joint, tendon, distance.
+    pub const EQ_LABELS: [&'static str; 5] = ["connect", "weld", "joint", "tendon", "distance"];
 
     /// `mjtSensor` code of a force sensor (for matching `sensor_type`).
     pub const SENSOR_FORCE: i32 = sys::mjSENS_FORCE as i32;

@@ -41,7 +41,7 @@ pub static TAU: Channel = Channel::indexed("tau", "N m", "joint torque the contr
 pub static TAU_APPLIED: Channel = Channel::indexed(
     "tauapp",
     "N m",
-    "joint torque applied to the plant (after delay and saturation)",
+    "joint torque the plant applied (after delay, the torque limit and the actuators' own ctrlrange/forcerange: MuJoCo's qfrc_actuator)",
 );
 /// True external torque τe = −Σ J_pᵀ f_p, N m.
 pub static TAU_EXTERNAL: Channel = Channel::indexed(

@@ -129,8 +129,10 @@ pub struct MetricsSpec {
     pub q0: Vec<f64>,
     /// The posture q* (rad), for the final posture error.
     pub posture: Vec<f64>,
-    /// The actuators' torque limit per joint (N m), for the saturated fraction; `None`: none.
-    pub torque_limit: Option<Vec<f64>>,
+    /// The torque range [lo, hi] per joint (N m) the plant lets through (the scenario's
+    /// `torque_limit` and the actuators' `ctrlrange` / `forcerange`), for the saturated
+    /// fraction; `None`: unlimited.
+    pub torque_range: Option<Vec<[f64; 2]>>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -285,7 +287,7 @@ impl MetricsSink {
             settle_time_resolution: settle.and_then(|s| s.1),
             peak_tau: self.peak_tau.clone(),
             peak_tau_applied: self.peak_tau_applied.clone(),
-            saturated_fraction: self.spec.torque_limit.as_ref().map(|_| {
+            saturated_fraction: self.spec.torque_range.as_ref().map(|_| {
                 self.saturated_ticks
                     .iter()
                     .map(|&n| {
@@ -328,8 +330,8 @@ impl RecordSink for MetricsSink {
         self.peak_tau = vec![0.0; tau.width];
         self.peak_tau_applied = vec![0.0; tau_applied.width];
         self.saturated_ticks = vec![0; tau_applied.width];
-        if let Some(l) = &mut self.spec.torque_limit {
-            l.resize(tau_applied.width, f64::INFINITY);
+        if let Some(l) = &mut self.spec.torque_range {
+            l.resize(tau_applied.width, [f64::NEG_INFINITY, f64::INFINITY]);
         }
         self.peak_tau_n = vec![0.0; s.tau_n.map_or(0, |s| s.width)];
         self.excursion = vec![0.0; q.width];
@@ -364,13 +366,18 @@ impl RecordSink for MetricsSink {
             *p = p.max(row[s.tau.offset + i].abs());
         }
         for (i, p) in self.peak_tau_applied.iter_mut().enumerate() {
-            let applied = row[s.tau_applied.offset + i].abs();
-            *p = p.max(applied);
-            // The actuation stage clamps to exactly ±limit, so a clipped tick sits on it.
-            if let Some(l) = &self.spec.torque_limit
-                && applied >= l[i]
-            {
-                self.saturated_ticks[i] += 1;
+            let applied = row[s.tau_applied.offset + i];
+            *p = p.max(applied.abs());
+            // A clipped tick sits on the limit: exactly when the actuation stage clamps, and
+            // to a few ulps when MuJoCo clamps the control (its torque is gear · (gain · u)
+            // with u = τ / (gear · gain), rounded twice); 1e-12 relative covers that and is
+            // far below any torque that is genuinely inside the range.
+            if let Some(r) = &self.spec.torque_range {
+                let [lo, hi] = r[i];
+                let tol = 1e-12 * lo.abs().max(hi.abs());
+                if applied >= hi - tol || applied <= lo + tol {
+                    self.saturated_ticks[i] += 1;
+                }
             }
         }
         if let Some(o) = s.tau_x {

@@ -66,8 +66,15 @@ pub struct Resolved {
     pub ticks: usize,
     /// Forces, resolved against the model.
     pub forces: Vec<ResolvedForce>,
-    /// Torque limit per joint (N m), if any.
+    /// Torque limit per joint (N m), if any: the largest |τ| the plant lets through, from the
+    /// scenario's `torque_limit` and the motors' `ctrlrange` / `forcerange`.
     pub torque_limit: Option<Vec<f64>>,
+    /// The torque range [lo, hi] per joint (N m) the plant lets through (the scenario's
+    /// `torque_limit` intersected with the motors' own range), if any joint is limited.
+    pub torque_range: Option<Vec<[f64; 2]>>,
+    /// The range the actuation stage clamps to: `torque_range` when the scenario's
+    /// `actuator_limits_known`, otherwise only the scenario's `torque_limit`.
+    pub actuation_range: Option<Vec<[f64; 2]>>,
     /// The force sensor, for `measurement: sensor`.
     pub sensor: Option<ForceSensor>,
 }
@@ -170,20 +177,31 @@ impl Scenario {
         let physics_dt = model.timestep();
         let (control_every, ticks) = self.timing(path, physics_dt)?;
         let n = plant_chain.params.n();
-        for (l, a) in plant_chain.actuators.iter().enumerate() {
-            match a {
-                Some((_, g)) if *g != 0.0 => {}
-                _ => {
-                    return Err(model_err(&format!(
-                        "joint '{}' has no <motor> actuator with a non-zero gear; the controller drives every joint through one",
-                        plant_chain.joints[l]
-                    )));
-                }
-            }
+        if !plant_chain.actuator_problems.is_empty() {
+            return Err(model_err(&plant_chain.actuator_problems.join("; ")));
         }
 
         let controller_params = self.controller_params(path, base_dir, &nominal, n, &model_path)?;
-        let torque_limit = self.torque_limit(path, n)?;
+        let scenario_limit = self.torque_limit(path, n)?;
+        let scenario_range: Option<Vec<[f64; 2]>> = scenario_limit
+            .as_ref()
+            .map(|l| l.iter().map(|&x| [-x, x]).collect());
+        let torque_range = intersect_ranges(
+            scenario_range.clone(),
+            plant_chain
+                .actuators
+                .iter()
+                .map(|a| a.as_ref().and_then(|a| a.torque_range()))
+                .collect(),
+        );
+        let torque_limit = torque_range
+            .as_ref()
+            .map(|r| r.iter().map(|[lo, hi]| lo.abs().max(hi.abs())).collect());
+        let actuation_range = if self.actuator_limits_known {
+            torque_range.clone()
+        } else {
+            scenario_range
+        };
         self.check_noise_and_probe(path)?;
         let sensor = self.force_sensor(path, &model)?;
         let (q0, qd0) = self.initial_state(path, &plant_chain)?;
@@ -203,6 +221,8 @@ impl Scenario {
             ticks,
             forces,
             torque_limit,
+            torque_range,
+            actuation_range,
             sensor,
         })
     }
@@ -590,6 +610,29 @@ impl Scenario {
 
         Ok(forces)
     }
+}
+
+/// The per-joint intersection of the scenario's symmetric limits and the motors' own ranges;
+/// `None` when neither limits any joint.
+fn intersect_ranges(
+    scenario: Option<Vec<[f64; 2]>>,
+    model: Vec<Option<[f64; 2]>>,
+) -> Option<Vec<[f64; 2]>> {
+    if scenario.is_none() && model.iter().all(Option::is_none) {
+        return None;
+    }
+    let unlimited = [f64::NEG_INFINITY, f64::INFINITY];
+    Some(
+        model
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let s = scenario.as_ref().map_or(unlimited, |s| s[i]);
+                let m = m.unwrap_or(unlimited);
+                [s[0].max(m[0]), s[1].min(m[1])]
+            })
+            .collect(),
+    )
 }
 
 /// Why a force's `at` does not name a point of the arm.

@@ -72,6 +72,17 @@ pub struct Scenario {
         deserialize_with = "number_or_list"
     )]
     pub torque_limit: Option<Vec<f64>>,
+    /// Whether the harness knows the actuators' own limits (`ctrlrange` / `forcerange` of the
+    /// plant's motors, default true): the actuation stage then clamps to them, so the torque
+    /// the controller's observer is told was applied is the one MuJoCo applies. With false,
+    /// only MuJoCo clamps: the controller believes its command was applied (the log's
+    /// `tauapp` is what MuJoCo applied either way).
+    #[serde(default = "default_true")]
+    pub actuator_limits_known: bool,
+    /// Refuse to run when the plant has features the controller's model lacks (the pre-run
+    /// report of what the controller does not know; also `cosim run --strict`).
+    #[serde(default)]
+    pub strict: bool,
     /// Seeded Gaussian measurement noise on what the controller sees.
     #[serde(default, skip_serializing_if = "Noise::is_none")]
     pub noise: Noise,

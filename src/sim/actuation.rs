@@ -11,7 +11,8 @@ pub struct Actuation<const N: usize> {
     /// same, so the line never needs more slots than the run has ticks).
     delay: usize,
     line: Vec<VecN<N>>,
-    limit: VecN<N>,
+    lo: VecN<N>,
+    hi: VecN<N>,
 }
 
 impl<const N: usize> Actuation<N> {
@@ -27,8 +28,27 @@ impl<const N: usize> Actuation<N> {
         Actuation {
             delay,
             line: vec![VecN::<N>::zeros(); delay + 1],
-            limit,
+            lo: -limit,
+            hi: limit,
         }
+    }
+
+    /// The same stage clamping joint i to `range[i]` = [lo, hi] (N m; the actuators' own
+    /// range, possibly asymmetric) instead; `None` or a wrong length: unlimited.
+    pub fn with_range(mut self, range: Option<&[[f64; 2]]>) -> Self {
+        let (lo, hi) = match range {
+            Some(r) if r.len() == N => (
+                VecN::<N>::from_fn(|i, _| r[i][0]),
+                VecN::<N>::from_fn(|i, _| r[i][1]),
+            ),
+            _ => (
+                VecN::<N>::repeat(f64::NEG_INFINITY),
+                VecN::<N>::repeat(f64::INFINITY),
+            ),
+        };
+        self.lo = lo;
+        self.hi = hi;
+        self
     }
 
     /// The torque to apply at tick `k` (0-based, consecutive) when `tau` is commanded.
@@ -44,7 +64,7 @@ impl<const N: usize> Actuation<N> {
             applied = self.line[(k + 1) % (d + 1)];
         }
         for i in 0..N {
-            applied[i] = applied[i].clamp(-self.limit[i], self.limit[i]);
+            applied[i] = applied[i].clamp(self.lo[i], self.hi[i]);
         }
         applied
     }
@@ -65,6 +85,9 @@ mod tests {
         assert_eq!(a.actuate(5, &tau(-9.0))[0], 4.0);
         let mut b = Actuation::<3>::new(0, 10, Some(&[5.0, 5.0, 5.0]));
         assert_eq!(b.actuate(0, &tau(-9.0)), tau(-5.0));
+        let mut c = Actuation::<3>::new(0, 10, None).with_range(Some(&[[-1.0, 2.0]; 3]));
+        assert_eq!(c.actuate(0, &tau(-9.0)), tau(-1.0));
+        assert_eq!(c.actuate(1, &tau(9.0)), tau(2.0));
     }
 
     #[test]

@@ -24,7 +24,7 @@ pub struct MujocoPlant<'m, const N: usize> {
     data: Data<'m>,
     qpos_adr: [usize; N],
     dofs: [usize; N],
-    /// (actuator, 1 / gear) per joint.
+    /// (actuator, 1 / (gear · gain)) per joint.
     actuators: [(usize, f64); N],
     /// The jointless body whose centre of mass is the tip, if the model has one.
     tip_marker: Option<usize>,
@@ -48,8 +48,8 @@ impl<'m, const N: usize> MujocoPlant<'m, N> {
         let mut data = Data::new(model)?;
         let qpos_adr = std::array::from_fn(|l| model.jnt_qposadr()[chain.joint_ids[l]] as usize);
         let dofs = std::array::from_fn(|l| chain.dofs[l]);
-        let actuators = std::array::from_fn(|l| match chain.actuators[l] {
-            Some((a, gear)) => (a, 1.0 / gear),
+        let actuators = std::array::from_fn(|l| match &chain.actuators[l] {
+            Some(a) => (a.id, 1.0 / a.torque_per_ctrl()),
             // Scenario resolution refuses such models; keep the type total anyway.
             None => (0, 0.0),
         });
@@ -121,6 +121,15 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
             let (a, inv_gear) = self.actuators[l];
             ctrl[a] = tau[l] * inv_gear;
         }
+    }
+
+    fn applied_torque(&mut self) -> Result<VecN<N>, PlantError> {
+        // MuJoCo's own actuation stage for the controls just written: ctrl clamped to
+        // ctrlrange, force to forcerange, times the gear, into qfrc_actuator. mj_step repeats
+        // it from the same ctrl at every stage, so this is the torque the step applies.
+        self.data.actuation()?;
+        let qfrc = self.data.qfrc_actuator();
+        Ok(VecN::<N>::from_fn(|l, _| qfrc[self.dofs[l]]))
     }
 
     fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {

@@ -65,6 +65,12 @@ pub trait Plant<const N: usize> {
     fn qd(&self) -> VecN<N>;
     /// Joint torques (N m) held until changed.
     fn set_torque(&mut self, tau: &VecN<N>);
+    /// The joint torques (N m) the plant applies for the torques last set: what its actuators
+    /// let through (MuJoCo clamps to `ctrlrange` / `forcerange`), which the log records.
+    ///
+    /// # Errors
+    /// A failure evaluating the actuators.
+    fn applied_torque(&mut self) -> Result<VecN<N>, PlantError>;
     /// The external forces acting during the next physics step (replacing the previous ones).
     ///
     /// # Errors
@@ -143,6 +149,11 @@ impl<const N: usize> Plant<N> for AnalyticPlant<N> {
 
     fn set_torque(&mut self, tau: &VecN<N>) {
         self.tau = *tau;
+    }
+
+    fn applied_torque(&mut self) -> Result<VecN<N>, PlantError> {
+        // The analytic plant has ideal actuators: it applies what it is given.
+        Ok(self.tau)
     }
 
     fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {

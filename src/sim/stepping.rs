@@ -406,7 +406,16 @@ where
         }
         let applied = stages.actuation.actuate(k, &tau);
         plant.set_torque(&applied);
+        // What the controller's side believes it applied (the observer's input) is the
+        // actuation stage's output; the log records what the plant's actuators let through.
         tau_applied = applied;
+        let plant_applied = match plant.applied_torque() {
+            Ok(t) => t,
+            Err(e) => {
+                abort = Some(Abort::at(t, format!("plant: {e}"), &q, &qd));
+                break;
+            }
+        };
 
         row_values = HarnessRow {
             t,
@@ -416,7 +425,7 @@ where
             xd: kin.xd,
             x_imp: ideal.x,
             tau,
-            tau_applied: applied,
+            tau_applied: plant_applied,
             tau_e,
             tau_e_measured: sensed.tau_e,
             f_tip,

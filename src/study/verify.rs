@@ -214,13 +214,12 @@ fn load_chain(path: &Path, tip_site: &str) -> Result<(Model, MjcfChain), VerifyE
 /// Writes joint torques `tau` (chain order) into MuJoCo's controls through each joint's motor.
 fn write_torques(d: &mut Data<'_>, chain: &MjcfChain, tau: &[f64]) -> Result<(), VerifyError> {
     for (l, t) in tau.iter().enumerate() {
-        match chain.actuators[l] {
-            Some((a, gear)) if gear != 0.0 => d.ctrl_mut()[a] = t / gear,
+        match &chain.actuators[l] {
+            Some(a) if chain.actuator_problems.is_empty() => {
+                d.ctrl_mut()[a.id] = t / a.torque_per_ctrl()
+            }
             _ => {
-                return Err(VerifyError::Invalid(format!(
-                    "joint '{}' has no motor actuator with a non-zero gear; the harness drives every joint through a <motor joint=...>",
-                    chain.joints[l]
-                )));
+                return Err(VerifyError::Invalid(chain.actuator_problems.join("; ")));
             }
         }
     }

@@ -1,0 +1,165 @@
+//! Actuators as MuJoCo applies them (issue 11 item 2): `ctrlrange` / `forcerange` (also
+//! inherited from a `<default>` class) become the run's torque limit, the logged applied torque
+//! is MuJoCo's `qfrc_actuator`, the summary reports saturation, a `<general>` with a fixed gain
+//! is modelled exactly, and servos or filters are refused with the reason, all in one message.
+
+use std::path::{Path, PathBuf};
+
+use cosim::cosim::{PlantKind, RunOutput, run};
+use cosim::io::report::summarize;
+use cosim::scenario::{Resolved, Scenario};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cosim-actuators-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// planar3.xml with `edit` applied to its text, written to a temp directory.
+fn planar3_edited(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("models/planar3.xml")).unwrap();
+    let edited = edit(text.clone());
+    assert_ne!(edited, text, "{name}: the edit must change the model");
+    let p = tmp(name).join("arm.xml");
+    std::fs::write(&p, edited).unwrap();
+    p
+}
+
+/// The paper scenario on `model`, `duration` s, without the analysis probes.
+fn paper_on(model: &Path, duration: f64, edit: impl Fn(&mut Scenario)) -> Resolved {
+    let p = root().join("scenarios/paper.json");
+    let mut s = Scenario::from_file(&p).unwrap();
+    s.duration = duration;
+    s.analysis.realized_impedance = false;
+    s.analysis.null_space_audit = false;
+    edit(&mut s);
+    s.resolve(&p, Some(model)).unwrap()
+}
+
+fn peak(out: &RunOutput, col: &str) -> f64 {
+    out.log
+        .column(col)
+        .unwrap()
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()))
+}
+
+const CTRL50: &str = r#"<motor gear="1" ctrllimited="true" ctrlrange="-50 50"/>"#;
+
+fn with_ctrlrange_default(t: String) -> String {
+    // The limit is inherited from the <default> class: the actuators themselves say nothing.
+    t.replace(r#"<motor gear="1" ctrllimited="false"/>"#, CTRL50)
+}
+
+#[test]
+fn an_inherited_ctrlrange_is_the_torque_limit_and_the_log_is_what_mujoco_applied() {
+    let model = planar3_edited("ctrl50", with_ctrlrange_default);
+    // 0.3 s covers the force ramp (50 ms) and the first swing, where the unlimited paper run
+    // commands 1842 N m (README): far beyond ±50.
+    for known in [true, false] {
+        let r = paper_on(&model, 0.3, |s| s.actuator_limits_known = known);
+        assert_eq!(r.torque_range, Some(vec![[-50.0, 50.0]; 3]));
+        assert_eq!(r.torque_limit, Some(vec![50.0; 3]));
+        // Unknown to the harness: only MuJoCo clamps, so the log's ±50 is MuJoCo's doing.
+        let harness_clamps = if known {
+            Some(vec![[-50.0, 50.0]; 3])
+        } else {
+            None
+        };
+        assert_eq!(r.actuation_range, harness_clamps);
+        let out = run(&r, PlantKind::Mujoco).unwrap();
+        let sum = summarize(&r, &out, PlantKind::Mujoco).unwrap();
+        let m = &sum.metrics;
+        let commanded = (1..=3)
+            .map(|i| peak(&out, &format!("tau{i}")))
+            .fold(0.0, f64::max);
+        let applied: Vec<f64> = (1..=3).map(|i| peak(&out, &format!("tauapp{i}"))).collect();
+        let sat = m.saturated_fraction.clone().unwrap();
+        eprintln!(
+            "ctrlrange ±50, known {known}: commanded peak {commanded:.1}, applied {applied:?}, \
+             saturated {sat:?}, abort {:?}",
+            out.abort.as_ref().map(|a| &a.reason)
+        );
+        assert!(commanded > 50.0, "the limit must be reached: {commanded}");
+        // MuJoCo applies ctrl clamped to ±50 with gear 1: exactly ±50 at most.
+        assert!(applied.iter().all(|&a| a <= 50.0), "{applied:?}");
+        assert!(sat.iter().any(|&f| f > 0.0), "{sat:?}");
+        assert!(sat.iter().all(|&f| (0.0..=1.0).contains(&f)), "{sat:?}");
+    }
+}
+
+#[test]
+fn forcerange_and_gear_combine_into_the_joint_torque_range() {
+    // forcerange ±20 on the actuator force, gear 2 on joint 1: ±40 N m at the joint; the
+    // harness sends τ / (gear · gain).
+    let model = planar3_edited("force20", |t| {
+        t.replace(
+            r#"<motor name="motor1" joint="joint1"/>"#,
+            r#"<motor name="motor1" joint="joint1" gear="2" forcelimited="true" forcerange="-20 20"/>"#,
+        )
+    });
+    let r = paper_on(&model, 0.3, |s| s.actuator_limits_known = false);
+    let inf = f64::INFINITY;
+    assert_eq!(
+        r.torque_range,
+        Some(vec![[-40.0, 40.0], [-inf, inf], [-inf, inf]])
+    );
+    let out = run(&r, PlantKind::Mujoco).unwrap();
+    let a1 = peak(&out, "tauapp1");
+    eprintln!("forcerange ±20 gear 2: peak applied joint 1 {a1}");
+    // MuJoCo clamps the force to ±20 and multiplies by gear 2: ±40 exactly.
+    assert!(a1 <= 40.0 && a1 > 39.0, "{a1}");
+}
+
+#[test]
+fn a_general_actuator_with_a_fixed_gain_is_modelled_exactly() {
+    // gainprm="2": MuJoCo applies 2 u; the harness sends τ / 2, so the run is planar3's. The
+    // only difference is the rounding of (τ / 2) · 2, which is exact in binary: 0 difference.
+    let model = planar3_edited("gain2", |t| {
+        t.replace(
+            r#"<motor name="motor2" joint="joint2"/>"#,
+            r#"<general name="motor2" joint="joint2" gainprm="2"/>"#,
+        )
+    });
+    let nominal = run(
+        &paper_on(&root().join("models/planar3.xml"), 0.5, |_| {}),
+        PlantKind::Mujoco,
+    )
+    .unwrap();
+    let gain2 = run(&paper_on(&model, 0.5, |_| {}), PlantKind::Mujoco).unwrap();
+    let last = |o: &RunOutput, c: &str| *o.log.column(c).unwrap().last().unwrap();
+    let d =
+        (last(&nominal, "x") - last(&gain2, "x")).hypot(last(&nominal, "y") - last(&gain2, "y"));
+    eprintln!("gain 2 vs motor: tip difference {d:e} m");
+    assert_eq!(d, 0.0);
+}
+
+#[test]
+fn servos_filters_and_missing_motors_are_refused_together_with_their_reasons() {
+    let model = planar3_edited("servos", |t| {
+        t.replace(
+            r#"<motor name="motor2" joint="joint2"/>"#,
+            r#"<position name="servo2" joint="joint2" kp="100"/>"#,
+        )
+        .replace(
+            r#"<motor name="motor3" joint="joint3"/>"#,
+            r#"<general name="filter3" joint="joint3" dyntype="filter" dynprm="0.01"/>"#,
+        )
+        .replace(r#"<motor name="motor1" joint="joint1"/>"#, "")
+    });
+    let p = root().join("scenarios/paper.json");
+    let s = Scenario::from_file(&p).unwrap();
+    let e = s.resolve(&p, Some(&model)).unwrap_err().to_string();
+    eprintln!("{e}");
+    for part in [
+        "joint 'joint1' has no <motor> actuator",
+        "'servo2' has a bias",
+        "'filter3' has activation dynamics",
+    ] {
+        assert!(e.contains(part), "missing «{part}» in: {e}");
+    }
+}
