@@ -14,9 +14,11 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
 mod actuators;
 mod tip_body;
+mod unknowns;
 
 pub use actuators::{Actuator, chain_actuators, read_actuator};
 pub use tip_body::{PlantModel, TIP_BODY_NAME, TipBodyError, add_tip_body, load_with_tip_body};
+pub use unknowns::{Unknown, plant_features};
 
 use crate::mj::{Integrator, JointKind, MjError, Model, ObjKind};
 use crate::model::{ChainParams, LinkParams, Scheme};

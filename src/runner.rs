@@ -56,6 +56,9 @@ pub struct RunRequest {
     pub figures: bool,
     /// Write the arm animation (`animation.gif`).
     pub animation: bool,
+    /// Refuse plants with features the controller's model lacks (`--strict`; the scenario's
+    /// `strict` does the same).
+    pub strict: bool,
 }
 
 /// One finished run.
@@ -95,10 +98,11 @@ pub fn resolve_all(
     path: &Path,
     model: Option<&Path>,
 ) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
-    resolve_all_with(path, model, None)
+    resolve_all_with(path, model, None, false)
 }
 
-/// [`resolve_all`] with the controller model overridden (see [`RunRequest::controller_model`]).
+/// [`resolve_all`] with the controller model overridden (see [`RunRequest::controller_model`])
+/// and, with `strict`, the scenario's `strict` set.
 ///
 /// # Errors
 /// The first invalid field.
@@ -106,8 +110,10 @@ pub fn resolve_all_with(
     path: &Path,
     model: Option<&Path>,
     controller_model: Option<&str>,
+    strict: bool,
 ) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
     let mut s = Scenario::from_file(path)?;
+    s.strict |= strict;
     if let Some(cm) = controller_model {
         s.controller_model = match cm {
             "from-mjcf" | "table1" => cm.to_string(),
@@ -155,11 +161,32 @@ pub fn resolve_all_with(
 /// # Errors
 /// [`RunError`]; a run that stops early is not an error (its summary says why).
 pub fn execute(req: &RunRequest) -> Result<RunSet, RunError> {
-    let mut resolved = resolve_all_with(
+    execute_resolved(req, resolve_request(req)?)
+}
+
+/// The runs of `req`, resolved (for the pre-run report before [`execute_resolved`]).
+///
+/// # Errors
+/// As [`resolve_all_with`].
+pub fn resolve_request(
+    req: &RunRequest,
+) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
+    resolve_all_with(
         &req.scenario,
         req.model.as_deref(),
         req.controller_model.as_deref(),
-    )?;
+        req.strict,
+    )
+}
+
+/// [`execute`] on runs already resolved by [`resolve_request`].
+///
+/// # Errors
+/// As [`execute`].
+pub fn execute_resolved(
+    req: &RunRequest,
+    mut resolved: Vec<(Option<String>, crate::scenario::Resolved)>,
+) -> Result<RunSet, RunError> {
     // The law does not change how a scenario resolves, only what runs on it.
     match req.controllers.as_slice() {
         [] => {}
@@ -256,6 +283,9 @@ fn command_line(req: &RunRequest, r: &crate::scenario::Resolved, out: &Path) -> 
     }
     if req.plant == PlantKind::Analytic {
         c += " --plant analytic";
+    }
+    if req.strict {
+        c += " --strict";
     }
     if !req.controllers.is_empty() {
         c += &format!(" --controller {}", r.scenario.controller.kind.name());

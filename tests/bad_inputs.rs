@@ -1673,3 +1673,110 @@ fn compare_tolerance_for_stable() {
     compare(&c, &["--criterion", "stable", "--tolerance", "1e-3"])
         .rejects(&["--tolerance 0.001: the criterion 'stable' has no tolerance"]);
 }
+
+// ---- issue 11: plants as users write them (actuators, the pre-run report, joint limits) ----
+
+#[test]
+fn mjcf_weld_refused_with_strict() {
+    let c = Case::new("i11_weld_strict");
+    let m = c.planar3_with(
+        "weld.xml",
+        "</worldbody>",
+        "</worldbody><equality><weld name=\"pin\" body1=\"link3\"/></equality>",
+    );
+    let s = c.scenario("scenario.json", |v| v["plant"]["model"] = json!(m));
+    let out = c.path("out");
+    c.cosim(&[
+        "run",
+        "--scenario",
+        &s,
+        "--out",
+        &out,
+        "--no-figures",
+        "--strict",
+    ])
+    .rejects(&[
+        "scenario.json",
+        "strict",
+        "equality constraint (pin): weld between link3 and the world",
+    ]);
+}
+
+#[test]
+fn scenario_strict_refuses_a_joint_equality() {
+    let c = Case::new("i11_eq_strict");
+    let m = c.planar3_with(
+        "couple.xml",
+        "</worldbody>",
+        "</worldbody><equality><joint name=\"couple\" joint1=\"joint2\" joint2=\"joint1\"/></equality>",
+    );
+    let s = c.scenario("scenario.json", |v| {
+        v["plant"]["model"] = json!(m);
+        v["strict"] = json!(true);
+    });
+    c.run_scenario(&s).rejects(&[
+        "strict",
+        "equality constraint (couple): joint between joint2 and joint1",
+    ]);
+}
+
+#[test]
+fn mjcf_position_servo_refused_with_the_reason() {
+    let c = Case::new("i11_servo");
+    let m = c.planar3_with(
+        "servo.xml",
+        "<motor name=\"motor2\" joint=\"joint2\"/>",
+        "<position name=\"servo2\" joint=\"joint2\" kp=\"100\"/>",
+    );
+    let s = c.scenario("scenario.json", |v| v["plant"]["model"] = json!(m));
+    c.run_scenario(&s).rejects(&[
+        "plant.model",
+        "joint 'joint2': actuator 'servo2' has a bias",
+        "expected a <motor>",
+    ]);
+}
+
+#[test]
+fn mjcf_filter_actuator_refused_with_the_reason() {
+    let c = Case::new("i11_filter");
+    let m = c.planar3_with(
+        "filter.xml",
+        "<motor name=\"motor3\" joint=\"joint3\"/>",
+        "<general name=\"f3\" joint=\"joint3\" dyntype=\"filter\" dynprm=\"0.05\"/>",
+    );
+    let s = c.scenario("scenario.json", |v| v["plant"]["model"] = json!(m));
+    c.run_scenario(&s)
+        .rejects(&["actuator 'f3' has activation dynamics"]);
+}
+
+#[test]
+fn mjcf_two_motors_on_one_joint() {
+    let c = Case::new("i11_two_motors");
+    let m = c.planar3_with(
+        "two.xml",
+        "<motor name=\"motor3\" joint=\"joint3\"/>",
+        "<motor name=\"motor3\" joint=\"joint3\"/><motor name=\"extra\" joint=\"joint3\"/>",
+    );
+    let s = c.scenario("scenario.json", |v| v["plant"]["model"] = json!(m));
+    c.run_scenario(&s).rejects(&[
+        "joint 'joint3' is driven by 2 actuators (motor3, extra); expected exactly one",
+    ]);
+}
+
+#[test]
+fn scenario_initial_q_outside_the_joint_limits() {
+    let c = Case::new("i11_q0_limits");
+    let m = c.planar3_with(
+        "limits.xml",
+        "<joint name=\"joint3\"/>",
+        "<joint name=\"joint3\" limited=\"true\" range=\"-0.5 0.5\"/>",
+    );
+    let s = c.scenario("scenario.json", |v| {
+        v["plant"]["model"] = json!(m);
+        v["initial"] = json!({ "q": [0.5, 1.0, 1.2] });
+    });
+    c.run_scenario(&s).rejects(&[
+        "initial.q",
+        "joint 'joint3' starts at q[2] = 1.2 rad, outside its range [-0.5, 0.5] rad",
+    ]);
+}

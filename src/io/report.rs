@@ -57,6 +57,9 @@ pub struct Summary {
     pub description: String,
     /// The numbers.
     pub metrics: Metrics,
+    /// What the controller does not know about the plant: the pre-run report (every plant
+    /// feature its model lacks; empty when the model represents the plant).
+    pub unknown_to_controller: Vec<crate::mjcf::Unknown>,
     /// Realized impedance and null-space audit (extra experiments on the same configuration).
     pub analysis: Option<crate::study::analysis::AnalysisReport>,
     /// How to run it again.
@@ -151,6 +154,7 @@ pub fn summarize_metrics(
         abort: abort.cloned(),
         description: resolved.scenario.description.clone(),
         metrics,
+        unknown_to_controller: resolved.unknowns.clone(),
         analysis: None,
         reproduce: Reproduce {
             scenario_file: resolved.path.display().to_string(),

@@ -21,6 +21,10 @@ pub enum ObjKind {
     Sensor,
     /// A geom.
     Geom,
+    /// An equality constraint.
+    Equality,
+    /// A tendon.
+    Tendon,
 }
 
 impl ObjKind {
@@ -32,6 +36,8 @@ impl ObjKind {
             ObjKind::Actuator => sys::mjOBJ_ACTUATOR,
             ObjKind::Sensor => sys::mjOBJ_SENSOR,
             ObjKind::Geom => sys::mjOBJ_GEOM,
+            ObjKind::Equality => sys::mjOBJ_EQUALITY,
+            ObjKind::Tendon => sys::mjOBJ_TENDON,
         }) as c_int
     }
 
@@ -44,6 +50,8 @@ impl ObjKind {
             ObjKind::Actuator => "actuator",
             ObjKind::Sensor => "sensor",
             ObjKind::Geom => "geom",
+            ObjKind::Equality => "equality",
+            ObjKind::Tendon => "tendon",
         }
     }
 }
@@ -339,6 +347,14 @@ impl Model {
     pub fn ntendon(&self) -> usize {
         self.m().ntendon as usize
     }
+    /// Number of explicit contact pairs (`<contact><pair>`).
+    pub fn npair(&self) -> usize {
+        self.m().npair as usize
+    }
+    /// Number of excluded body pairs (`<contact><exclude>`).
+    pub fn nexclude(&self) -> usize {
+        self.m().nexclude as usize
+    }
     /// Number of sensors.
     pub fn nsensor(&self) -> usize {
         self.m().nsensor as usize
@@ -375,6 +391,23 @@ impl Model {
     /// Wind velocity of the medium (m/s, world frame), `opt.wind`.
     pub fn wind(&self) -> [f64; 3] {
         self.m().opt.wind
+    }
+    /// Whether `opt.disableflags` leaves `flag` on: `"contact"`, `"filterparent"`,
+    /// `"equality"`, `"limit"`, `"passive"`, `"gravity"`, `"clampctrl"` or `"actuation"`
+    /// (any other name: true).
+    pub fn enabled(&self, flag: &str) -> bool {
+        let bit = match flag {
+            "equality" => sys::mjDSBL_EQUALITY,
+            "limit" => sys::mjDSBL_LIMIT,
+            "contact" => sys::mjDSBL_CONTACT,
+            "passive" => sys::mjDSBL_PASSIVE,
+            "gravity" => sys::mjDSBL_GRAVITY,
+            "clampctrl" => sys::mjDSBL_CLAMPCTRL,
+            "filterparent" => sys::mjDSBL_FILTERPARENT,
+            "actuation" => sys::mjDSBL_ACTUATION,
+            _ => return true,
+        } as c_int;
+        self.m().opt.disableflags & bit == 0
     }
     /// The integrator `mj_step` uses.
     pub fn integrator(&self) -> Integrator {
@@ -418,6 +451,8 @@ impl Model {
             ObjKind::Actuator => self.nu(),
             ObjKind::Sensor => self.nsensor(),
             ObjKind::Geom => self.ngeom(),
+            ObjKind::Equality => self.neq(),
+            ObjKind::Tendon => self.ntendon(),
         }
     }
 
@@ -528,6 +563,8 @@ model_arrays! {
     body_jntnum: i32, nbody;
     /// First joint id of each body (-1: none).
     body_jntadr: i32, nbody;
+    /// Id of the body each body is welded to (itself if it has a joint; 0: the world).
+    body_weldid: i32, nbody;
     /// Body frame position in the parent frame (m).
     body_pos: [f64; 3], nbody;
     /// Body frame orientation in the parent frame (w, x, y, z).
@@ -602,6 +639,8 @@ model_arrays! {
     eq_active: u8, neq;
     /// Number of objects in each tendon's path.
     tendon_num: i32, ntendon;
+    /// Body pair each exclusion names: (body1 + 1) << 16 + body2 + 1.
+    exclude_signature: i32, nexclude;
     /// Body id of each geom.
     geom_bodyid: i32, ngeom;
     /// Contact type bits of each geom.

@@ -5,6 +5,7 @@
 //! - [`error`]: [`ScenarioError`] and the JSON parsing that names the field path.
 //! - [`resolve`]: checking a scenario against its model and building a [`Resolved`] run.
 //! - [`cache`]: [`PlantCache`], plant models shared read-only between the cases of a sweep.
+//! - [`unknowns`]: the pre-run report of what the controller does not know about the plant.
 //!
 //! Paths inside a scenario (the plant model, a controller parameter file) are relative to the
 //! scenario file's own directory, so a scenario runs the same from any working directory.
@@ -13,6 +14,7 @@ pub mod cache;
 pub mod error;
 pub mod resolve;
 pub mod schema;
+pub mod unknowns;
 
 pub use cache::PlantCache;
 pub use error::{ScenarioError, parse_json};

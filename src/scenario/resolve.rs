@@ -77,6 +77,9 @@ pub struct Resolved {
     pub actuation_range: Option<Vec<[f64; 2]>>,
     /// The force sensor, for `measurement: sensor`.
     pub sensor: Option<ForceSensor>,
+    /// What the controller does not know about the plant (the pre-run report; empty for a
+    /// plant the controller's model represents exactly).
+    pub unknowns: Vec<crate::mjcf::Unknown>,
 }
 
 impl Resolved {
@@ -205,8 +208,28 @@ impl Scenario {
         self.check_noise_and_probe(path)?;
         let sensor = self.force_sensor(path, &model)?;
         let (q0, qd0) = self.initial_state(path, &plant_chain)?;
+        self.check_joint_limits(path, &model, &plant_chain, &q0)?;
         self.check_target(path, &plant_chain)?;
         let forces = self.resolve_forces(path, &model, &plant_chain)?;
+        let unknowns = super::unknowns::controller_unknowns(
+            &model,
+            &plant_chain,
+            &controller_params,
+            self.actuator_limits_known,
+        );
+        if self.strict && !unknowns.is_empty() {
+            let list: Vec<String> = unknowns.iter().map(ToString::to_string).collect();
+            return Err(invalid(
+                path,
+                "strict",
+                format!(
+                    "the plant has {} feature(s) the controller's model lacks: {}; expected none with strict (remove them from the model, give the controller a model \
+                     that has them, or run without --strict / \"strict\": true)",
+                    unknowns.len(),
+                    list.join("; ")
+                ),
+            ));
+        }
         Ok(Resolved {
             scenario: self,
             path: path.to_path_buf(),
@@ -224,6 +247,7 @@ impl Scenario {
             torque_range,
             actuation_range,
             sensor,
+            unknowns,
         })
     }
 
@@ -546,6 +570,47 @@ impl Scenario {
         };
 
         Ok((q0, qd0))
+    }
+
+    /// The initial posture must lie within the plant's joint limits (MuJoCo would push the
+    /// joint back with a limit force at the first step).
+    fn check_joint_limits(
+        &self,
+        path: &Path,
+        model: &Model,
+        plant_chain: &MjcfChain,
+        q0: &[f64],
+    ) -> Result<(), ScenarioError> {
+        if !model.enabled("limit") {
+            return Ok(());
+        }
+        let field = if self.initial.q.is_some() {
+            "initial.q"
+        } else {
+            "initial.tip"
+        };
+        let mut bad = Vec::new();
+        for (l, &j) in plant_chain.joint_ids.iter().enumerate() {
+            let [lo, hi] = model.jnt_range()[j];
+            if model.jnt_limited()[j] != 0 && !(lo..=hi).contains(&q0[l]) {
+                bad.push(format!(
+                    "joint '{}' starts at q[{l}] = {} rad, outside its range [{lo}, {hi}] rad",
+                    plant_chain.joints[l], q0[l]
+                ));
+            }
+        }
+        if bad.is_empty() {
+            Ok(())
+        } else {
+            Err(invalid(
+                path,
+                field,
+                format!(
+                    "{}; expected an initial posture within the joint limits",
+                    bad.join("; ")
+                ),
+            ))
+        }
     }
 
     /// The task target x0 must be finite and strictly inside the arm's reach.

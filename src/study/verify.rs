@@ -144,8 +144,11 @@ pub struct VerifyReport {
     pub checks: Vec<Check>,
     /// Duration of the open-loop trajectory (s).
     pub trajectory_duration: f64,
-    /// Properties MuJoCo simulates that the analytic model lacks.
+    /// Joint properties MuJoCo simulates that the analytic model lacks.
     pub unmodelled: Vec<Unmodelled>,
+    /// Every plant feature the analytic model lacks (joint limits, stiffness, friction,
+    /// equality constraints, tendons, fluid, contacts, actuator limits).
+    pub plant_features: Vec<crate::mjcf::Unknown>,
     /// Controller parameter file diffed against the MJCF, if any.
     pub controller_model: Option<String>,
     /// The diff, if a controller parameter file was given.
@@ -429,6 +432,7 @@ fn verify_n<const N: usize>(
         checks,
         trajectory_duration: opts.duration,
         unmodelled: chain.unmodelled.clone(),
+        plant_features: crate::mjcf::plant_features(&model, &chain),
         controller_model,
         param_diff,
         pass,

@@ -117,6 +117,10 @@ enum Command {
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
+        /// Refuse to run a plant with features the controller's model lacks (the pre-run
+        /// report becomes an error, exit 2; the scenario field "strict": true does the same).
+        #[arg(long)]
+        strict: bool,
     },
     /// Run a grid of variations of a scenario in parallel (plant perturbations, force level,
     /// gains, control period, noise, delay), or a Monte-Carlo sample of random mismatches, and
@@ -240,6 +244,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controllers: Vec::new(),
                 figures: true,
                 animation: true,
+                strict: false,
             },
             false,
         ),
@@ -253,6 +258,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             no_figures,
             no_animation,
             json,
+            strict,
         }) => run_scenario(
             scenario,
             out,
@@ -265,6 +271,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 controllers: controller.into_iter().map(Into::into).collect(),
                 figures: !no_figures,
                 animation: !no_figures && !no_animation,
+                strict,
             },
             json,
         ),
@@ -412,10 +419,10 @@ fn print_verify(r: &VerifyReport) {
             if c.pass { "pass" } else { "FAIL" }
         );
     }
-    if !r.unmodelled.is_empty() {
+    if !r.plant_features.is_empty() {
         outln!("\nMuJoCo simulates what the analytic model lacks:");
-        for u in &r.unmodelled {
-            outln!("  {}: {} = {}", u.joint, u.property, u.value);
+        for u in &r.plant_features {
+            outln!("  - {u}");
         }
     }
     if let Some(name) = &r.controller_model {
@@ -470,7 +477,9 @@ fn run_scenario(
     });
     req.scenario = scenario;
     req.out = out;
-    let set = runner::execute(&req)?;
+    let resolved = runner::resolve_request(&req)?;
+    print_unknowns(&resolved, json);
+    let set = runner::execute_resolved(&req, resolved)?;
     if json {
         let summaries: Vec<&Summary> = set.runs.iter().map(|r| &r.summary).collect();
         if summaries.len() == 1 {
@@ -504,6 +513,31 @@ fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
 
 fn v2(v: [f64; 2], prec: usize) -> String {
     format!("[{:.prec$}, {:.prec$}]", v[0], v[1])
+}
+
+/// The pre-run report: what the controller does not know about the plant, once per distinct
+/// list (variants of one scenario share it). On stderr with --json, so stdout stays JSON.
+fn print_unknowns(resolved: &[(Option<String>, cosim::scenario::Resolved)], json: bool) {
+    let mut shown: Vec<&Vec<cosim::mjcf::Unknown>> = Vec::new();
+    for (label, r) in resolved {
+        if r.unknowns.is_empty() || shown.contains(&&r.unknowns) {
+            continue;
+        }
+        shown.push(&r.unknowns);
+        let mut text = format!(
+            "What the controller does not know about the plant{} ({} item(s); --strict refuses them):",
+            label.as_ref().map_or(String::new(), |l| format!(" [{l}]")),
+            r.unknowns.len()
+        );
+        for u in &r.unknowns {
+            text += &format!("\n  - {u}");
+        }
+        if json {
+            eprintln!("{text}");
+        } else {
+            outln!("{text}\n");
+        }
+    }
 }
 
 fn print_runs(set: &RunSet) {
