@@ -1,14 +1,20 @@
 //! Reads the analytic parameters of a planar chain out of a loaded MJCF model: the adapter that
 //! lets `verify` and `--controller-model from-mjcf` build the controller's model from a plant.
 //!
-//! What counts as a planar chain: every joint is a hinge about +z; the jointed bodies form one
-//! chain from the world (each one's nearest jointed ancestor is the previous one); every body
-//! frame on the chain is rotated about z only. Bodies without a joint are welded to their
-//! nearest jointed ancestor and folded into that link (mass, COM and inertia combined exactly);
+//! What counts as a planar chain: every joint is a hinge, all about one axis n (any direction,
+//! the same way round: the first hinge's); the jointed bodies form one chain from the world
+//! (each one's nearest jointed ancestor is the previous one); every body frame rotates about n
+//! only. The chain moves in the plane normal to n, read in the basis of [`Plane`] (task
+//! coordinates (x, y) for hinges about +z, (x, z) for hinges about −y as in MuJoCo's own
+//! planar examples); gravity enters through its in-plane part (a component along n exerts no
+//! torque about parallel hinges). Bodies without a joint are welded to their nearest jointed
+//! ancestor and folded into that link (mass, COM and inertia about n combined exactly);
 //! jointless bodies attached to the world are environment (a wall, a table) and ignored.
 //! Joint damping and armature are carried over; what the analytic model cannot represent
-//! (dry friction, joint stiffness, limits) is reported in [`MjcfChain::unmodelled`].
-//! Loading a plant so that a tip force has a body to act on is [`load_with_tip_body`].
+//! (dry friction, joint stiffness, limits) is reported in [`MjcfChain::unmodelled`], and every
+//! other plant feature it lacks by [`plant_features`]. Every problem with the joints, their
+//! actuators and the site is reported in one message. Loading a plant so that a tip force has
+//! a body to act on is [`load_with_tip_body`].
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
@@ -49,11 +55,90 @@ pub struct Unmodelled {
     pub value: f64,
 }
 
+/// The plane a chain moves in: the unit normal n (the first hinge's axis, in every frame of
+/// the chain, which only rotate about it) and the in-plane basis (e1, e2) with e2 = n × e1, so
+/// a positive joint angle turns counter-clockwise from e1 towards e2 as in the analytic model.
+/// e1 is world x projected into the plane (world y if the hinges are about x). Task
+/// coordinates (x0, forces, tip positions, figures) are (p · e1, p · e2) of a world point p:
+/// for hinges about +z that is (x, y); about −y (MuJoCo's planar examples), (x, z).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Plane {
+    /// Unit normal (world frame).
+    pub normal: [f64; 3],
+    /// First in-plane axis (world frame).
+    pub e1: [f64; 3],
+    /// Second in-plane axis, n × e1 (world frame).
+    pub e2: [f64; 3],
+}
+
+impl Plane {
+    /// The x-y plane (hinges about +z).
+    pub const XY: Plane = Plane {
+        normal: [0.0, 0.0, 1.0],
+        e1: [1.0, 0.0, 0.0],
+        e2: [0.0, 1.0, 0.0],
+    };
+
+    /// The plane normal to the unit vector `n`.
+    pub fn normal_to(n: [f64; 3]) -> Plane {
+        let n = Vector3::from(n);
+        let mut e1 = Vector3::x() - n * n.x;
+        if e1.norm() < 1e-6 {
+            e1 = Vector3::y() - n * n.y;
+        }
+        let e1 = e1.normalize();
+        let e2 = n.cross(&e1);
+        Plane {
+            normal: n.into(),
+            e1: e1.into(),
+            e2: e2.into(),
+        }
+    }
+
+    /// Task coordinates of a world vector (its in-plane part).
+    pub fn to_plane(&self, v: [f64; 3]) -> Vector2<f64> {
+        let dot = |a: [f64; 3]| a[0] * v[0] + a[1] * v[1] + a[2] * v[2];
+        Vector2::new(dot(self.e1), dot(self.e2))
+    }
+
+    /// The world vector of task coordinates `v`.
+    pub fn to_world(&self, v: Vector2<f64>) -> [f64; 3] {
+        std::array::from_fn(|i| self.e1[i] * v.x + self.e2[i] * v.y)
+    }
+
+    /// A short name for messages: `x-y plane`, `x-z plane`, or the normal.
+    pub fn label(&self) -> String {
+        let n = self.normal;
+        match n.iter().position(|c| c.abs() == 1.0) {
+            Some(2) => "x-y plane".into(),
+            Some(1) => "x-z plane".into(),
+            Some(0) => "y-z plane".into(),
+            _ => format!("plane normal to [{}, {}, {}]", n[0], n[1], n[2]),
+        }
+    }
+}
+
+fn axis_label(n: [f64; 3]) -> String {
+    let names = ["x", "y", "z"];
+    match n.iter().position(|c| c.abs() == 1.0) {
+        Some(i) => {
+            let sign = if n[i] > 0.0 { "+" } else { "-" };
+            let mut v = [0.0_f64; 3];
+            v[i] = n[i];
+            format!("{sign}{} ({} {} {})", names[i], v[0], v[1], v[2])
+        }
+        None => format!("[{}, {}, {}]", n[0], n[1], n[2]),
+    }
+}
+
 /// A planar chain read out of an MJCF model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MjcfChain {
-    /// The analytic parameters (gravity from the model's option, in-plane part).
+    /// The analytic parameters, in the chain's plane coordinates (gravity: the in-plane part
+    /// of the model's option).
     pub params: ChainParams,
+    /// The plane the chain moves in and its basis (task coordinates ↔ world).
+    pub plane: Plane,
     /// Joint names, base to tip.
     pub joints: Vec<String>,
     /// Joint ids, base to tip.
@@ -110,15 +195,18 @@ pub fn analytic_scheme(integrator: Integrator) -> Scheme {
     }
 }
 
-/// Rotation about z of a unit quaternion (w, x, y, z), or `None` if it tilts the z axis.
-fn z_angle(q: [f64; 4]) -> Option<f64> {
+/// Rotation about the unit axis `n` of a unit quaternion (w, x, y, z), or `None` if it tilts
+/// `n`.
+fn angle_about(q: [f64; 4], n: Vector3<f64>) -> Option<f64> {
     // Tolerance: MJCF quaternions are normalised by the compiler in double precision, so a
-    // genuine z rotation has |x|, |y| at round-off level.
+    // genuine rotation about n has a vector part off n at round-off level.
     const TOL: f64 = 1e-9;
-    if q[1].abs() > TOL || q[2].abs() > TOL {
+    let v = Vector3::new(q[1], q[2], q[3]);
+    let along = v.dot(&n);
+    if (v - n * along).norm() > TOL {
         return None;
     }
-    Some(2.0 * q[3].atan2(q[0]))
+    Some(2.0 * along.atan2(q[0]))
 }
 
 fn rot2(a: f64) -> nalgebra::Matrix2<f64> {
@@ -134,8 +222,9 @@ struct Pose {
 }
 
 impl Pose {
-    fn apply(&self, p: [f64; 3]) -> Vector2<f64> {
-        self.origin + rot2(self.angle) * Vector2::new(p[0], p[1])
+    /// A point of the body's frame in the link frame (its in-plane part).
+    fn apply(&self, p: [f64; 3], plane: &Plane) -> Vector2<f64> {
+        self.origin + rot2(self.angle) * plane.to_plane(p)
     }
 }
 
@@ -163,29 +252,57 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             "the model has {njnt} joint(s); a redundant planar chain needs at least 2 hinges"
         )));
     }
+    // The plane: normal to the first hinge's axis. Every problem with the joints and their
+    // actuators is collected, so that one message lists them all.
+    let first_hinge = (0..njnt).find(|&j| model.joint_kind(j) == JointKind::Hinge);
+    let normal = Vector3::from(first_hinge.map_or([0.0, 0.0, 1.0], |j| model.jnt_axis()[j]));
+    let plane = Plane::normal_to(normal.into());
+    let mut problems = Vec::new();
     for j in 0..njnt {
         let kind = model.joint_kind(j);
         let b = model.jnt_bodyid()[j] as usize;
         if kind != JointKind::Hinge {
-            return Err(not_chain(format!(
-                "joint '{}' on body '{}' is a {} joint; only hinges about z are supported",
+            problems.push(format!(
+                "joint '{}' on body '{}' is a {} joint; only hinges about z are supported (or \
+                 about any one direction every hinge shares)",
                 joint_name(j),
                 body_name(b),
                 kind.label()
-            )));
+            ));
+            continue;
         }
         let axis = model.jnt_axis()[j];
-        // Tolerance: the compiler normalises axes; anything but round-off off z is a real tilt.
-        if axis[2] < 1.0 - 1e-9 {
-            return Err(not_chain(format!(
-                "joint '{}' on body '{}' has axis [{}, {}, {}]; expected +z (0 0 1)",
+        // Tolerance: the compiler normalises axes; anything but round-off off the first
+        // hinge's axis is a real tilt (or a hinge turning the other way).
+        if Vector3::from(axis).dot(&normal) < 1.0 - 1e-9 {
+            problems.push(format!(
+                "joint '{}' on body '{}' has axis [{}, {}, {}]; expected {} like joint '{}' \
+                 (every hinge of a planar chain turns about the same axis, the same way)",
                 joint_name(j),
                 body_name(b),
                 axis[0],
                 axis[1],
-                axis[2]
-            )));
+                axis[2],
+                axis_label(normal.into()),
+                first_hinge.map_or_else(String::new, joint_name)
+            ));
         }
+    }
+    if !problems.is_empty() {
+        // The other problems a user would meet next: joints without a motor, a missing site.
+        for j in 0..njnt {
+            if !(0..model.nu()).any(|a| model.actuator_joint(a) == Some(j)) {
+                problems.push(format!(
+                    "joint '{}' has no <motor> actuator with a non-zero gear; the controller \
+                     drives every joint through one",
+                    joint_name(j)
+                ));
+            }
+        }
+        if let Err(e) = model.id(ObjKind::Site, tip_site) {
+            problems.push(format!("end-effector site: {e}"));
+        }
+        return Err(not_chain(problems.join("; ")));
     }
 
     let nbody = model.nbody();
@@ -244,11 +361,13 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
     let qposadr = model.jnt_qposadr();
     for b in 1..nbody {
         let p = parent[b] as usize;
-        let a = z_angle(body_quat[b]).ok_or_else(|| {
+        let a = angle_about(body_quat[b], normal).ok_or_else(|| {
             not_chain(format!(
-                "body '{}' has orientation quat {:?}, which tilts the z axis; the chain must stay in the x-y plane",
+                "body '{}' has orientation quat {:?}, which tilts the hinge axis {}; the chain must stay in the {}",
                 body_name(b),
-                body_quat[b]
+                body_quat[b],
+                axis_label(normal.into()),
+                plane.label()
             ))
         })?;
         if jntnum[b] == 1 {
@@ -260,13 +379,13 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             let anchor = jnt_pos[j];
             pose[b] = Some(Pose {
                 angle: 0.0,
-                origin: -Vector2::new(anchor[0], anchor[1]),
+                origin: -plane.to_plane(anchor),
             });
         } else {
             if let Some(pp) = pose[p] {
                 pose[b] = Some(Pose {
                     angle: pp.angle + a,
-                    origin: pp.apply(body_pos[b]),
+                    origin: pp.apply(body_pos[b], &plane),
                 });
             }
         }
@@ -282,10 +401,9 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
         let pp = pose[p].expect("parent of a link lies on the previous link");
         let anchor = jnt_pos[joint_ids[l]];
         // The joint anchor is at body_pos + R(quat) * jnt_pos in the parent body frame.
-        let a = z_angle(body_quat[b]).unwrap_or(0.0);
-        let anchor_in_parent = Vector2::new(body_pos[b][0], body_pos[b][1])
-            + rot2(a) * Vector2::new(anchor[0], anchor[1]);
-        let p_anchor = pp.apply([anchor_in_parent.x, anchor_in_parent.y, 0.0]);
+        let a = angle_about(body_quat[b], normal).unwrap_or(0.0);
+        let anchor_in_parent = plane.to_plane(body_pos[b]) + rot2(a) * plane.to_plane(anchor);
+        let p_anchor = pp.origin + rot2(pp.angle) * anchor_in_parent;
         if l == 0 {
             base = p_anchor;
         } else {
@@ -304,7 +422,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
     }
     next[n - 1] = pose[site_body]
         .expect("site body is on the last link")
-        .apply(model.site_pos()[tip_site]);
+        .apply(model.site_pos()[tip_site], &plane);
 
     // Mass properties of each link: all bodies welded to it, combined.
     let mass = model.body_mass();
@@ -316,7 +434,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
     for b in 1..nbody {
         if let (Some(l), Some(ps)) = (link_of[b], pose[b]) {
             m_sum[l] += mass[b];
-            mc_sum[l] += mass[b] * ps.apply(ipos[b]);
+            mc_sum[l] += mass[b] * ps.apply(ipos[b], &plane);
         }
     }
     let mut links = Vec::with_capacity(n);
@@ -343,8 +461,8 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
                     .to_rotation_matrix()
                     .into_inner();
                 let i_body = r * Matrix3::from_diagonal(&Vector3::from(inertia[b])) * r.transpose();
-                let d = ps.apply(ipos[b]) - com;
-                izz += i_body[(2, 2)] + mass[b] * d.norm_squared();
+                let d = ps.apply(ipos[b], &plane) - com;
+                izz += normal.dot(&(i_body * normal)) + mass[b] * d.norm_squared();
             }
         }
         let dof = dofs[l];
@@ -358,9 +476,9 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             damping: model.dof_damping()[dof],
         });
     }
-    let g = model.gravity();
+    let g = plane.to_plane(model.gravity());
     let params = ChainParams {
-        gravity: [g[0], g[1]],
+        gravity: [g.x, g.y],
         base: [base.x, base.y],
         links,
     };
@@ -400,7 +518,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
     let body_com = (0..nbody)
         .map(|b| match (link_of[b], pose[b]) {
             (Some(l), Some(ps)) => {
-                let c = ps.apply(ipos[b]);
+                let c = ps.apply(ipos[b], &plane);
                 Some((l, [c.x, c.y]))
             }
             _ => None,
@@ -409,6 +527,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
     Ok(MjcfChain {
         body_com,
         params,
+        plane,
         joints,
         joint_ids,
         dofs,

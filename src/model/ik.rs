@@ -1,5 +1,7 @@
 //! Inverse kinematics of the planar chain: joint angles that put the tip at a given position,
-//! with the distal links (3..N) at given angles and a chosen elbow branch.
+//! with the distal links (3..N) pointing in given directions and a chosen elbow branch. It
+//! works from the chain's geometry (each link's `next` vector, any direction in its frame, and
+//! its `offset`), not from links laid along +x.
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -37,7 +39,10 @@ pub enum IkError {
     },
 }
 
-/// Solves the planar IK for the tip position with the distal link angles fixed.
+/// Solves the planar IK for the tip position with the distal links' directions fixed:
+/// `distal_angles[k]` is the direction (rad from the plane's first axis, counter-clockwise) of
+/// link k + 3's segment from its joint to the next joint (or the tip). For links laid along
+/// their frame's x axis (Table I) that is the absolute link angle θ.
 ///
 /// # Errors
 /// [`IkError::OutOfReach`] with the wrist distance and the reach of links 1-2.
@@ -54,8 +59,10 @@ pub fn inverse_kinematics(
         Vector2::new(c * v[0] - s * v[1], s * v[0] + c * v[1])
     };
     let mut wrist = Vector2::from(tip) - Vector2::from(params.base);
+    let dir = |v: [f64; 2]| v[1].atan2(v[0]);
     for (k, &a) in distal_angles.iter().enumerate() {
-        wrist -= rot(a, links[k + 2].next);
+        let len = Vector2::from(links[k + 2].next).norm();
+        wrist -= rot(a, [len, 0.0]);
     }
     let (a, b) = (Vector2::from(links[0].next), Vector2::from(links[1].next));
     let (la, lb) = (a.norm(), b.norm());
@@ -78,7 +85,12 @@ pub fn inverse_kinematics(
     let theta1 = phi1 - a.y.atan2(a.x);
     let theta2 = phi1 + delta - b.y.atan2(b.x);
     let mut thetas = vec![theta1, theta2];
-    thetas.extend_from_slice(distal_angles);
+    thetas.extend(
+        distal_angles
+            .iter()
+            .enumerate()
+            .map(|(k, &a)| a - dir(links[k + 2].next)),
+    );
     let mut q = Vec::with_capacity(n);
     let mut prev = 0.0;
     for (i, th) in thetas.iter().enumerate() {

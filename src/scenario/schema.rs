@@ -283,15 +283,18 @@ pub struct InitialSpec {
     /// Joint velocities (rad/s); default zero.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub qd: Option<Vec<f64>>,
-    /// Tip position (m, world), solved by IK with the absolute angles of links 3..n fixed to
+    /// Tip position (m, in the chain's plane coordinates: world (x, y) for hinges about +z,
+    /// see `mjcf::Plane`), solved by IK with the directions of links 3..n fixed to
     /// `distal_angles` and the elbow branch `elbow`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip: Option<[f64; 2]>,
     /// IK elbow branch (default `positive`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elbow: Option<Elbow>,
-    /// Absolute angles (rad, from +x) of the link frames 3..n for the IK; default all 0 (the
-    /// distal links along +x).
+    /// Directions (rad, from the plane's first axis, +x for the x-y plane) of links 3..n for
+    /// the IK: the direction of each link's segment from its joint to the next (for links laid
+    /// along their frame's x axis, the absolute link angle); default all 0 (the distal links
+    /// along the first axis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distal_angles: Option<Vec<f64>>,
 }

@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 
 use super::plant::{ForcePoint, Plant, PlantError, PointForce};
 use crate::mj::{Data, MjError, Model};
-use crate::mjcf::{MjcfChain, tip_marker_body};
+use crate::mjcf::{MjcfChain, Plane, tip_marker_body};
 use crate::model::VecN;
 
 /// A MuJoCo force sensor at the tip: where its values are and the site whose frame they are in.
@@ -32,6 +32,8 @@ pub struct MujocoPlant<'m, const N: usize> {
     /// mass go to `xfrc_applied`, which MuJoCo applies there.
     coms: Vec<(usize, [f64; 2], usize)>,
     sensor: Option<ForceSensor>,
+    /// The chain's plane: forces come in its coordinates and go to MuJoCo in the world's.
+    plane: Plane,
 }
 
 impl<'m, const N: usize> MujocoPlant<'m, N> {
@@ -72,6 +74,7 @@ impl<'m, const N: usize> MujocoPlant<'m, N> {
             tip_marker: tip_marker_body(model, chain),
             coms,
             sensor: None,
+            plane: chain.plane,
         })
     }
 
@@ -150,9 +153,11 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
             let b = self
                 .body_at(&f.at)
                 .ok_or(PlantError::NoBodyAt { at: f.at })?;
+            let w = self.plane.to_world(f.force);
             let row = &mut self.data.xfrc_applied_mut()[b];
-            row[0] += f.force.x;
-            row[1] += f.force.y;
+            row[0] += w[0];
+            row[1] += w[1];
+            row[2] += w[2];
         }
         Ok(())
     }
@@ -170,10 +175,13 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
         let s = &self.data.sensordata()[sensor.adr..sensor.adr + 3];
         let r = self.data.site_xmat()[sensor.site];
         // Force of the parent on the sensor body, in the site frame (row-major R: world ← site).
-        let fx = r[0] * s[0] + r[1] * s[1] + r[2] * s[2];
-        let fy = r[3] * s[0] + r[4] * s[1] + r[5] * s[2];
+        let world = [
+            r[0] * s[0] + r[1] * s[1] + r[2] * s[2],
+            r[3] * s[0] + r[4] * s[1] + r[5] * s[2],
+            r[6] * s[0] + r[7] * s[1] + r[8] * s[2],
+        ];
         // The sensor body is a massless marker in static balance, so the contact force on the
         // robot is the opposite of what its parent holds it with.
-        Ok(-Vector2::new(fx, fy))
+        Ok(-self.plane.to_plane(world))
     }
 }

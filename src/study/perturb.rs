@@ -139,9 +139,14 @@ impl Perturbation {
             model.body_mass_mut()[b] *= self.mass_scale;
             let i = &mut model.body_inertia_mut()[b];
             *i = i.map(|v| v * self.inertia_scale);
+            // The shift is in the chain's plane (every frame of the chain shares its basis).
+            let d = chain
+                .plane
+                .to_world(nalgebra::Vector2::from(self.com_shift));
             let c = &mut model.body_ipos_mut()[b];
-            c[0] += self.com_shift[0];
-            c[1] += self.com_shift[1];
+            c[0] += d[0];
+            c[1] += d[1];
+            c[2] += d[2];
         }
         for &dof in &chain.dofs {
             model.dof_damping_mut()[dof] += self.damping;

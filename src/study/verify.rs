@@ -238,6 +238,20 @@ fn set_state(d: &mut Data<'_>, chain: &MjcfChain, q: &[f64], qd: &[f64]) {
     }
 }
 
+/// The tip Jacobian in the chain's plane coordinates (rows e1 · J, e2 · J) from MuJoCo's
+/// world-frame 3 × nv translational Jacobian.
+fn plane_jacobian<const N: usize>(
+    jac: &[f64],
+    nv: usize,
+    chain: &MjcfChain,
+) -> nalgebra::SMatrix<f64, 2, N> {
+    nalgebra::SMatrix::<f64, 2, N>::from_fn(|r, c| {
+        let dof = chain.dofs[c];
+        let col = [jac[dof], jac[nv + dof], jac[2 * nv + dof]];
+        chain.plane.to_plane(col)[r]
+    })
+}
+
 fn dof_vec<const N: usize>(v: &[f64], chain: &MjcfChain) -> VecN<N> {
     VecN::<N>::from_fn(|l, _| v[chain.dofs[l]])
 }
@@ -345,24 +359,27 @@ fn verify_n<const N: usize>(
         acc_m.add(dynm.mass_matrix.as_slice(), m_mj.as_slice());
 
         let x_mj = d.site_xpos()[chain.tip_site];
-        acc_x.add(dynm.kin.x.as_slice(), &x_mj[..2]);
+        acc_x.add(dynm.kin.x.as_slice(), chain.plane.to_plane(x_mj).as_slice());
         d.jac_site_into(chain.tip_site, &mut jac)?;
-        let j_mj = nalgebra::SMatrix::<f64, 2, N>::from_fn(|r, c| jac[r * nv + chain.dofs[c]]);
+        let j_mj = plane_jacobian::<N>(&jac, nv, &chain);
         acc_j.add(dynm.kin.jacobian.as_slice(), j_mj.as_slice());
 
         // J̇ q̇ is the tip's acceleration when q̈ = 0; MuJoCo's cacc carries the −gravity offset.
         d.qacc_mut().iter_mut().for_each(|a| *a = 0.0);
         d.rne_post_constraint()?;
         let a = d.object_acceleration(ObjKind::Site, chain.tip_site, false)?;
-        let jdqd_mj = [a[3] + g3[0], a[4] + g3[1]];
+        let jdqd_mj = chain
+            .plane
+            .to_plane([a[3] + g3[0], a[4] + g3[1], a[5] + g3[2]]);
         let jdqd = dynm.kin.jacobian_dot * qd;
-        acc_jdqd.add(jdqd.as_slice(), &jdqd_mj);
+        acc_jdqd.add(jdqd.as_slice(), jdqd_mj.as_slice());
 
         // Jᵀ f: the change of MuJoCo's net generalized force when f acts at the tip.
         let base = dof_vec::<N>(d.qfrc_smooth(), &chain);
+        let fw = chain.plane.to_world(f);
         match ee_body {
-            Some(b) => d.xfrc_applied_mut()[b] = [f.x, f.y, 0.0, 0.0, 0.0, 0.0],
-            None => d.apply_ft(tip_body, x_mj, [f.x, f.y, 0.0], [0.0; 3])?,
+            Some(b) => d.xfrc_applied_mut()[b] = [fw[0], fw[1], fw[2], 0.0, 0.0, 0.0],
+            None => d.apply_ft(tip_body, x_mj, fw, [0.0; 3])?,
         }
         d.forward()?;
         let jtf_mj = dof_vec::<N>(d.qfrc_smooth(), &chain) - base;
@@ -470,6 +487,7 @@ fn open_loop<const N: usize>(
     };
     set_state(&mut d, chain, s.q.as_slice(), s.qd.as_slice());
     let f = Vector2::from(OPEN_LOOP_FORCE);
+    let fw = chain.plane.to_world(f);
     let tip_body = model.site_bodyid()[chain.tip_site] as usize;
     let (mut acc_q, mut acc_x) = (Acc::default(), Acc::default());
     for k in 0..steps {
@@ -478,14 +496,14 @@ fn open_loop<const N: usize>(
         write_torques(&mut d, chain, tau.as_slice())?;
         let mut tau_extra = VecN::<N>::zeros();
         match ee_body {
-            Some(b) => d.xfrc_applied_mut()[b] = [f.x, f.y, 0.0, 0.0, 0.0, 0.0],
+            Some(b) => d.xfrc_applied_mut()[b] = [fw[0], fw[1], fw[2], 0.0, 0.0, 0.0],
             None => {
                 // Without a marker body the force is applied as a generalized force frozen over
                 // the step, so the analytic side must do the same to compare like with like.
                 d.kinematics()?;
                 d.qfrc_applied_mut().iter_mut().for_each(|v| *v = 0.0);
                 let p = d.site_xpos()[chain.tip_site];
-                d.apply_ft(tip_body, p, [f.x, f.y, 0.0], [0.0; 3])?;
+                d.apply_ft(tip_body, p, fw, [0.0; 3])?;
                 tau_extra = analytic.jacobian(&s.q).transpose() * f;
             }
         }
@@ -717,18 +735,23 @@ fn inspect_n<const N: usize>(
         dynm.gravity.as_slice().to_vec(),
     );
     let x = d.site_xpos()[chain.tip_site];
-    push("tip x (m)", x[..2].to_vec(), dynm.kin.x.as_slice().to_vec());
+    push(
+        "tip x (m)",
+        chain.plane.to_plane(x).as_slice().to_vec(),
+        dynm.kin.x.as_slice().to_vec(),
+    );
     let v = d.object_velocity(ObjKind::Site, chain.tip_site, false)?;
     push(
         "tip ẋ (m/s)",
-        v[3..5].to_vec(),
+        chain.plane.to_plane([v[3], v[4], v[5]]).as_slice().to_vec(),
         dynm.kin.xd.as_slice().to_vec(),
     );
     let mut jac = vec![0.0; 3 * nv];
     d.jac_site_into(chain.tip_site, &mut jac)?;
+    let jp = plane_jacobian::<N>(&jac, nv, chain);
     let j_mj: Vec<f64> = (0..2)
         .flat_map(|r| (0..N).map(move |c| (r, c)))
-        .map(|(r, c)| jac[r * nv + chain.dofs[c]])
+        .map(|(r, c)| jp[(r, c)])
         .collect();
     let j_an: Vec<f64> = (0..2)
         .flat_map(|r| (0..N).map(move |c| (r, c)))
@@ -741,14 +764,19 @@ fn inspect_n<const N: usize>(
     let g3 = model.gravity();
     push(
         "J̇ q̇ (m/s²)",
-        vec![a[3] + g3[0], a[4] + g3[1]],
+        chain
+            .plane
+            .to_plane([a[3] + g3[0], a[4] + g3[1], a[5] + g3[2]])
+            .as_slice()
+            .to_vec(),
         (dynm.kin.jacobian_dot * qdv).as_slice().to_vec(),
     );
     let base = dof_vec::<N>(d.qfrc_smooth(), chain);
     let tip_body = model.site_bodyid()[chain.tip_site] as usize;
+    let fw = chain.plane.to_world(fv);
     match ee_body {
-        Some(b) => d.xfrc_applied_mut()[b] = [f[0], f[1], 0.0, 0.0, 0.0, 0.0],
-        None => d.apply_ft(tip_body, x, [f[0], f[1], 0.0], [0.0; 3])?,
+        Some(b) => d.xfrc_applied_mut()[b] = [fw[0], fw[1], fw[2], 0.0, 0.0, 0.0],
+        None => d.apply_ft(tip_body, x, fw, [0.0; 3])?,
     }
     d.forward()?;
     let jtf = dof_vec::<N>(d.qfrc_smooth(), chain) - base;
