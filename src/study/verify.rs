@@ -19,7 +19,10 @@ use crate::mj::{Data, Integrator, MjError, Model, ObjKind};
 use crate::mjcf::{
     MjcfChain, MjcfError, TipBodyError, Unmodelled, analytic_scheme, from_mjcf, load_with_tip_body,
 };
-use crate::model::{ChainParams, PlanarChain, Scheme, State, VecN, step};
+use crate::model::{ChainParams, PlanarChain, VecN};
+
+mod open_loop;
+use open_loop::{Excitation, open_loop};
 
 /// Errors of `verify` / `inspect`.
 #[derive(Debug, thiserror::Error)]
@@ -97,6 +100,9 @@ pub struct Check {
     pub unit: &'static str,
     /// `max_abs <= tolerance`.
     pub pass: bool,
+    /// Why the check could not run, or how its input was sized.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 /// One row of the parameter diff between a controller parameter file and the MJCF.
@@ -149,6 +155,9 @@ pub struct VerifyReport {
     /// Every plant feature the analytic model lacks (joint limits, stiffness, friction,
     /// equality constraints, tendons, fluid, contacts, actuator limits).
     pub plant_features: Vec<crate::mjcf::Unknown>,
+    /// When a check fails: the plant features the analytic model lacks that can make it fail
+    /// (clamping by actuator limits, joint limits, fluid drag, contacts, …).
+    pub causes: Vec<String>,
     /// Controller parameter file diffed against the MJCF, if any.
     pub controller_model: Option<String>,
     /// The diff, if a controller parameter file was given.
@@ -157,18 +166,21 @@ pub struct VerifyReport {
     pub pass: bool,
 }
 
-/// Tolerance of the per-state comparisons: the round-off target. The quantities are
-/// O(1..300) in SI units; double-precision round-off through a few dozen operations is ~1e-13.
+/// Tolerance of the per-state comparisons, relative to the largest |value| of each quantity
+/// (at least 1 in its unit): the round-off target. Double-precision round-off through
+/// a few dozen operations is ~1e-15 relative (planar3: 6.5e-16 relative on M, README).
 const ROUNDOFF_TOL: f64 = 1e-9;
 
 /// Tolerance of the 2 s open-loop joint-angle gap between MuJoCo and the analytic model with the
 /// same integrator (both at the model time step, same zero-order-hold torques and tip force).
 /// Both integrate the same ODE with the same scheme and the same stage evaluations, so the gap
-/// is round-off amplified by the chaotic dynamics: measured 6.7e-16 rad on planar3 with RK4
-/// (`cosim verify`), 6.7e-16 rad on an Euler copy, 1.8e-15 rad on an Euler copy with joint
+/// is round-off amplified by the chaotic dynamics: measured 8.9e-16 rad on planar3 with RK4
+/// (`cosim verify`, the model-sized excitation of `open_loop`; 6.7e-16 rad with the earlier
+/// fixed 20/k N m), and with the fixed excitation 6.7e-16 rad on an Euler copy, 1.8e-15 rad on an Euler copy with joint
 /// damping and 1.2e-15 rad on an implicit copy (tests/plant_paths.rs). 1e-9 rad
 /// leaves six orders of magnitude for more chaotic user chains, while any genuine modelling
-/// difference (a parameter off in its 9th digit) moves q by more within 2 s.
+/// difference (a parameter off in its 9th digit) moves q by more within 2 s. Relative to the
+/// largest |q| of the trajectory (at least 1 rad), as every check's tolerance.
 const TRAJECTORY_TOL: f64 = 1e-9;
 
 #[derive(Default)]
@@ -188,7 +200,11 @@ impl Acc {
             self.max_mag = self.max_mag.max(w.abs());
         }
     }
+    /// The check with a tolerance relative to the size of the quantity: `tolerance` times
+    /// the largest |MuJoCo value| (at least 1 in its unit), so a 2000 rad trajectory is held
+    /// to the same relative round-off as a 2 rad one.
     fn check(&self, quantity: &str, tolerance: f64, unit: &'static str) -> Check {
+        let tolerance = tolerance * self.max_mag.max(1.0);
         Check {
             quantity: quantity.to_string(),
             max_abs: self.max_abs,
@@ -200,6 +216,7 @@ impl Acc {
             tolerance,
             unit,
             pass: self.max_abs <= tolerance && self.max_abs.is_finite(),
+            note: None,
         }
     }
 }
@@ -413,21 +430,44 @@ fn verify_n<const N: usize>(
     if model_integrator != Integrator::Rk4 {
         integrators.push(Integrator::Rk4);
     }
+    let excitation = Excitation::of::<N>(&analytic, &chain);
     for &i in &integrators {
         model.set_integrator(i);
         let scheme = analytic_scheme(i);
-        let (traj_q, traj_x) =
-            open_loop::<N>(&model, &chain, &analytic, ee_body, opts.duration, scheme)?;
-        checks.push(traj_q.check(
-            &format!("open-loop q(t), {} s {}", opts.duration, i.label()),
-            TRAJECTORY_TOL,
-            "rad",
-        ));
-        checks.push(traj_x.check(
-            &format!("open-loop tip x(t), {} s {}", opts.duration, i.label()),
-            TRAJECTORY_TOL,
-            "m",
-        ));
+        let names = [
+            format!("open-loop q(t), {} s {}", opts.duration, i.label()),
+            format!("open-loop tip x(t), {} s {}", opts.duration, i.label()),
+        ];
+        match open_loop::<N>(
+            &model,
+            &chain,
+            &analytic,
+            ee_body,
+            opts.duration,
+            scheme,
+            &excitation,
+        ) {
+            Ok((traj_q, traj_x)) => {
+                let mut cq = traj_q.check(&names[0], TRAJECTORY_TOL, "rad");
+                cq.note = Some(excitation.note.clone());
+                checks.push(cq);
+                checks.push(traj_x.check(&names[1], TRAJECTORY_TOL, "m"));
+            }
+            // The other checks still print: this one says why it could not run.
+            Err(e) => {
+                for (name, unit) in names.iter().zip(["rad", "m"]) {
+                    checks.push(Check {
+                        quantity: name.clone(),
+                        max_abs: f64::NAN,
+                        max_rel: f64::NAN,
+                        tolerance: TRAJECTORY_TOL,
+                        unit,
+                        pass: false,
+                        note: Some(format!("could not run: {e}")),
+                    });
+                }
+            }
+        }
     }
     model.set_integrator(model_integrator);
     let (controller_model, param_diff) = match &opts.controller_params {
@@ -435,6 +475,13 @@ fn verify_n<const N: usize>(
         None => (None, Vec::new()),
     };
     let pass = checks.iter().all(|c| c.pass);
+    let plant_features = crate::mjcf::plant_features(&model, &chain);
+    // A failure on a plant with features the analytic model lacks is named after them.
+    let causes = if pass {
+        Vec::new()
+    } else {
+        plant_features.iter().map(ToString::to_string).collect()
+    };
     Ok(VerifyReport {
         model: path.display().to_string(),
         mujoco_version: crate::mj::version_string(),
@@ -449,85 +496,12 @@ fn verify_n<const N: usize>(
         checks,
         trajectory_duration: opts.duration,
         unmodelled: chain.unmodelled.clone(),
-        plant_features: crate::mjcf::plant_features(&model, &chain),
+        plant_features,
+        causes,
         controller_model,
         param_diff,
         pass,
     })
-}
-
-/// The open-loop torque profile of the trajectory check: smooth, different per joint, and large
-/// enough (with gravity) to swing the arm through a wide range of configurations.
-fn open_loop_torque<const N: usize>(t: f64) -> VecN<N> {
-    VecN::<N>::from_fn(|i, _| {
-        let k = i as f64 + 1.0;
-        (20.0 / k) * (1.3 * k * t).sin()
-    })
-}
-
-/// Tip force of the open-loop check (N, world frame).
-const OPEN_LOOP_FORCE: [f64; 2] = [3.0, -2.0];
-
-fn open_loop<const N: usize>(
-    model: &Model,
-    chain: &MjcfChain,
-    analytic: &PlanarChain<N>,
-    ee_body: Option<usize>,
-    duration: f64,
-    scheme: Scheme,
-) -> Result<(Acc, Acc), VerifyError> {
-    let mut d = Data::new(model)?;
-    let dt = model.timestep();
-    let steps = (duration / dt).round() as usize;
-    let q0 =
-        VecN::<N>::from_fn(|i, _| 0.3 * (i as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 });
-    let mut s = State {
-        q: q0,
-        qd: VecN::<N>::zeros(),
-    };
-    set_state(&mut d, chain, s.q.as_slice(), s.qd.as_slice());
-    let f = Vector2::from(OPEN_LOOP_FORCE);
-    let fw = chain.plane.to_world(f);
-    let tip_body = model.site_bodyid()[chain.tip_site] as usize;
-    let (mut acc_q, mut acc_x) = (Acc::default(), Acc::default());
-    for k in 0..steps {
-        let t = k as f64 * dt;
-        let tau = open_loop_torque::<N>(t);
-        write_torques(&mut d, chain, tau.as_slice())?;
-        let mut tau_extra = VecN::<N>::zeros();
-        match ee_body {
-            Some(b) => d.xfrc_applied_mut()[b] = [fw[0], fw[1], fw[2], 0.0, 0.0, 0.0],
-            None => {
-                // Without a marker body the force is applied as a generalized force frozen over
-                // the step, so the analytic side must do the same to compare like with like.
-                d.kinematics()?;
-                d.qfrc_applied_mut().iter_mut().for_each(|v| *v = 0.0);
-                let p = d.site_xpos()[chain.tip_site];
-                d.apply_ft(tip_body, p, fw, [0.0; 3])?;
-                tau_extra = analytic.jacobian(&s.q).transpose() * f;
-            }
-        }
-        d.step()?;
-        // With a tip body MuJoCo applies the force where each stage puts the tip; with
-        // mj_applyFT the generalized force of q_k is held over the step.
-        let tip = |q: &VecN<N>| analytic.jacobian(q).transpose() * f;
-        let held = |_: &VecN<N>| tau_extra;
-        let ext: &dyn Fn(&VecN<N>) -> VecN<N> = match ee_body {
-            Some(_) => &tip,
-            None => &held,
-        };
-        s = step(analytic, scheme, &s, dt, &tau, ext).ok_or_else(|| {
-            VerifyError::Invalid(format!(
-                "analytic {scheme:?} step failed at t = {t:.3} s (mass matrix not positive definite)"
-            ))
-        })?;
-        let q_mj =
-            VecN::<N>::from_fn(|l, _| d.qpos()[model.jnt_qposadr()[chain.joint_ids[l]] as usize]);
-        acc_q.add(s.q.as_slice(), q_mj.as_slice());
-        let x_mj = analytic.tip_position(&q_mj);
-        acc_x.add(analytic.tip_position(&s.q).as_slice(), x_mj.as_slice());
-    }
-    Ok((acc_q, acc_x))
 }
 
 fn fmt_num(v: f64) -> String {

@@ -418,8 +418,19 @@ fn print_verify(r: &VerifyReport) {
             c.unit,
             if c.pass { "pass" } else { "FAIL" }
         );
+        if let Some(note) = &c.note {
+            outln!("    ({note})");
+        }
     }
-    if !r.plant_features.is_empty() {
+    if !r.causes.is_empty() {
+        outln!(
+            "\nA check failed on a plant with features the analytic model lacks; likely causes:"
+        );
+        for c in &r.causes {
+            outln!("  - {c}");
+        }
+    }
+    if !r.plant_features.is_empty() && r.causes.is_empty() {
         outln!("\nMuJoCo simulates what the analytic model lacks:");
         for u in &r.plant_features {
             outln!("  - {u}");
