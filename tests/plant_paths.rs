@@ -341,10 +341,11 @@ fn verify_checks_the_integrator_the_model_selects() {
         assert_eq!(r.integrator, selected);
         assert_eq!(r.integrators_checked, [selected, "RK4"]);
         for (q, gap) in open_loop_gaps(&r) {
-            // Measured over verify's 2 s open loop (q / tip x): Euler 6.7e-16 rad / 2.0e-15 m,
-            // Euler with damping 1.8e-15 / 2.4e-15, Euler without markers as Euler, implicit
-            // 1.2e-15 / 2.9e-15, RK4 on each 6.7e-16 / 2.2e-15. What 1e-12 rules out, measured
-            // by changing the analytic step: explicit Euler (q advanced with the old q̇)
+            // Measured over verify's 2 s open loop (q / tip x) with the model-sized excitation
+            // (issue 11): Euler 6.7e-16 rad / 2.6e-15 m, Euler with damping 9.4e-16 / 1.3e-15,
+            // Euler without markers as Euler, implicit 7.8e-16 / 1.7e-15, RK4 on each
+            // 8.9e-16 / 3.9e-15 (2.2e-15 on the damped copy). What 1e-12 rules out, measured
+            // (with the earlier fixed 20/k N m excitation) by changing the analytic step: explicit Euler (q advanced with the old q̇)
             // 4.4e-3 rad; Euler with explicit damping 1.2e-4 rad on the damped copy; implicit
             // without the Coriolis derivative (M + h·diag(b) only) 7.5e-4 rad.
             assert!(gap <= 1e-12, "{name}: {q} {gap}");
