@@ -93,6 +93,35 @@ fn an_inherited_ctrlrange_is_the_torque_limit_and_the_log_is_what_mujoco_applied
 }
 
 #[test]
+fn the_logged_applied_torque_is_mujocos_qfrc_actuator_bit_for_bit() {
+    // The plant computes MuJoCo's rule (clamp ctrl, × gain, clamp force, × gear) itself, so
+    // that MuJoCo's own check of ctrl keeps firing in the step; here MuJoCo's actuation stage
+    // (in mj_forward) is run on the same controls and must give the same numbers exactly.
+    let model = planar3_edited("exact", |t| {
+        with_ctrlrange_default(t).replace(
+            r#"<motor name="motor2" joint="joint2"/>"#,
+            r#"<general name="motor2" joint="joint2" gainprm="3" gear="0.7" forcelimited="true" forcerange="-20 10"/>"#,
+        )
+    });
+    let m = cosim::mj::Model::from_xml(&model).unwrap();
+    let chain = cosim::mjcf::from_mjcf(&m, "tip").unwrap();
+    let mut d = cosim::mj::Data::new(&m).unwrap();
+    for tau in [[-80.0, 33.3, 7.0], [49.9, -123.0, -60.0], [0.1, 5.0, 51.0]] {
+        for (l, a) in chain.actuators.iter().enumerate() {
+            let a = a.as_ref().unwrap();
+            d.ctrl_mut()[a.id] = tau[l] * (1.0 / a.torque_per_ctrl());
+        }
+        d.forward().unwrap();
+        for (l, a) in chain.actuators.iter().enumerate() {
+            let a = a.as_ref().unwrap();
+            let mine = a.joint_torque(d.ctrl()[a.id]);
+            let mujoco = d.qfrc_actuator()[chain.dofs[l]];
+            assert_eq!(mine, mujoco, "joint {l}, τ {tau:?}");
+        }
+    }
+}
+
+#[test]
 fn forcerange_and_gear_combine_into_the_joint_torque_range() {
     // forcerange ±20 on the actuator force, gear 2 on joint 1: ±40 N m at the joint; the
     // harness sends τ / (gear · gain).

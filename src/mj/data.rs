@@ -332,17 +332,6 @@ impl<'m> Data<'m> {
         self.call(sys::mj_step2)
     }
 
-    /// Actuator forces for the current `ctrl` (`mj_fwdActuation`: `actuator_force` and
-    /// `qfrc_actuator`, with `ctrlrange` and `forcerange` applied as `mj_step` applies them).
-    /// Uses the actuator moments of the last position stage, which for a joint transmission
-    /// are the gear, independent of the state.
-    ///
-    /// # Errors
-    /// As [`Data::step`].
-    pub fn actuation(&mut self) -> Result<(), MjError> {
-        self.call(sys::mj_fwdActuation)
-    }
-
     /// Computes all derived quantities for the current state without integrating (`mj_forward`).
     ///
     /// # Errors

@@ -55,6 +55,23 @@ impl Actuator {
         Some(t)
     }
 
+    /// The joint torque MuJoCo applies for control `u` (N m): `u` clamped to the control
+    /// range, times the gain, clamped to the force range, times the gear, as
+    /// `mj_fwdActuation` computes it for an actuator without bias or dynamics on a joint
+    /// (whose moment is the gear). Computed here rather than by calling MuJoCo each tick,
+    /// whose own check of `ctrl` would then fire before the step that reports it.
+    pub fn joint_torque(&self, u: f64) -> f64 {
+        let mut u = u;
+        if let Some([lo, hi]) = self.ctrl_range {
+            u = u.max(lo).min(hi);
+        }
+        let mut f = self.gain * u;
+        if let Some([lo, hi]) = self.force_range {
+            f = f.max(lo).min(hi);
+        }
+        self.gear * f
+    }
+
     /// Where MuJoCo's limits come from, for messages (`ctrlrange [-50, 50]`, …).
     pub fn limit_source(&self) -> String {
         let mut parts = Vec::new();

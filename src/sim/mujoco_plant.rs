@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 
 use super::plant::{ForcePoint, Plant, PlantError, PointForce};
 use crate::mj::{Data, MjError, Model};
-use crate::mjcf::{MjcfChain, Plane, tip_marker_body};
+use crate::mjcf::{Actuator, MjcfChain, Plane, tip_marker_body};
 use crate::model::VecN;
 
 /// A MuJoCo force sensor at the tip: where its values are and the site whose frame they are in.
@@ -34,6 +34,8 @@ pub struct MujocoPlant<'m, const N: usize> {
     sensor: Option<ForceSensor>,
     /// The chain's plane: forces come in its coordinates and go to MuJoCo in the world's.
     plane: Plane,
+    /// Each joint's actuator, for the torque MuJoCo applies from a control.
+    rules: Vec<Option<Actuator>>,
 }
 
 impl<'m, const N: usize> MujocoPlant<'m, N> {
@@ -75,6 +77,7 @@ impl<'m, const N: usize> MujocoPlant<'m, N> {
             coms,
             sensor: None,
             plane: chain.plane,
+            rules: chain.actuators.clone(),
         })
     }
 
@@ -127,12 +130,15 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
     }
 
     fn applied_torque(&mut self) -> Result<VecN<N>, PlantError> {
-        // MuJoCo's own actuation stage for the controls just written: ctrl clamped to
-        // ctrlrange, force to forcerange, times the gear, into qfrc_actuator. mj_step repeats
-        // it from the same ctrl at every stage, so this is the torque the step applies.
-        self.data.actuation()?;
-        let qfrc = self.data.qfrc_actuator();
-        Ok(VecN::<N>::from_fn(|l, _| qfrc[self.dofs[l]]))
+        // What MuJoCo's actuation stage makes of the controls just written (ctrl clamped to
+        // ctrlrange, force to forcerange, times the gear): qfrc_actuator, bit for bit
+        // (tests/actuators.rs); mj_step applies it from the same ctrl at every stage.
+        let ctrl = self.data.ctrl();
+        Ok(VecN::<N>::from_fn(|l, _| {
+            self.rules[l]
+                .as_ref()
+                .map_or(0.0, |a| a.joint_torque(ctrl[self.actuators[l].0]))
+        }))
     }
 
     fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {
