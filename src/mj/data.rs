@@ -89,8 +89,11 @@ data_arrays! {
     qfrc_bias, qfrc_bias_mut: f64, nv;
     /// Passive forces (damping, springs) (N m).
     qfrc_passive, qfrc_passive_mut: f64, nv;
-    /// Actuator forces (N m).
+    /// Actuator forces in joint space (N m): what the actuators apply, after MuJoCo clamps
+    /// `ctrl` to `ctrlrange` and the force to `forcerange`.
     qfrc_actuator, qfrc_actuator_mut: f64, nv;
+    /// Actuator forces in actuation space (before the gear), after clamping.
+    actuator_force, actuator_force_mut: f64, nu;
     /// Net unconstrained force: passive − bias + applied + actuator + Jᵀ xfrc (N m).
     qfrc_smooth, qfrc_smooth_mut: f64, nv;
     /// Constraint forces (contacts, friction loss, limits) (N m).

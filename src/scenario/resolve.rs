@@ -66,10 +66,20 @@ pub struct Resolved {
     pub ticks: usize,
     /// Forces, resolved against the model.
     pub forces: Vec<ResolvedForce>,
-    /// Torque limit per joint (N m), if any.
+    /// Torque limit per joint (N m), if any: the largest |τ| the plant lets through, from the
+    /// scenario's `torque_limit` and the motors' `ctrlrange` / `forcerange`.
     pub torque_limit: Option<Vec<f64>>,
+    /// The torque range [lo, hi] per joint (N m) the plant lets through (the scenario's
+    /// `torque_limit` intersected with the motors' own range), if any joint is limited.
+    pub torque_range: Option<Vec<[f64; 2]>>,
+    /// The range the actuation stage clamps to: `torque_range` when the scenario's
+    /// `actuator_limits_known`, otherwise only the scenario's `torque_limit`.
+    pub actuation_range: Option<Vec<[f64; 2]>>,
     /// The force sensor, for `measurement: sensor`.
     pub sensor: Option<ForceSensor>,
+    /// What the controller does not know about the plant (the pre-run report; empty for a
+    /// plant the controller's model represents exactly).
+    pub unknowns: Vec<crate::mjcf::Unknown>,
 }
 
 impl Resolved {
@@ -191,28 +201,59 @@ impl Scenario {
             ));
         }
         let n = plant_chain.params.n();
-        for (l, a) in plant_chain.actuators.iter().enumerate() {
-            match a {
-                Some((_, g)) if *g != 0.0 => {}
-                _ => {
-                    return Err(model_err(&format!(
-                        "joint '{}' has no <motor> actuator with a non-zero gear; the controller drives every joint through one",
-                        plant_chain.joints[l]
-                    )));
-                }
-            }
+        if !plant_chain.actuator_problems.is_empty() {
+            return Err(model_err(&plant_chain.actuator_problems.join("; ")));
         }
 
         let controller_params = self.controller_params(path, base_dir, &nominal, n, &model_path)?;
-        let torque_limit = self.torque_limit(path, n)?;
+        let scenario_limit = self.torque_limit(path, n)?;
+        let scenario_range: Option<Vec<[f64; 2]>> = scenario_limit
+            .as_ref()
+            .map(|l| l.iter().map(|&x| [-x, x]).collect());
+        let torque_range = intersect_ranges(
+            scenario_range.clone(),
+            plant_chain
+                .actuators
+                .iter()
+                .map(|a| a.as_ref().and_then(|a| a.torque_range()))
+                .collect(),
+        );
+        let torque_limit = torque_range
+            .as_ref()
+            .map(|r| r.iter().map(|[lo, hi]| lo.abs().max(hi.abs())).collect());
+        let actuation_range = if self.actuator_limits_known {
+            torque_range.clone()
+        } else {
+            scenario_range
+        };
         self.criteria
             .check()
             .map_err(|e| invalid(path, "criteria", e.0))?;
         self.check_noise_and_probe(path)?;
         let sensor = self.force_sensor(path, &model)?;
         let (q0, qd0) = self.initial_state(path, &plant_chain)?;
+        self.check_joint_limits(path, &model, &plant_chain, &q0)?;
         self.check_target(path, &plant_chain)?;
         let forces = self.resolve_forces(path, &model, &plant_chain)?;
+        let unknowns = super::unknowns::controller_unknowns(
+            &model,
+            &plant_chain,
+            &controller_params,
+            self.actuator_limits_known,
+        );
+        if self.strict && !unknowns.is_empty() {
+            let list: Vec<String> = unknowns.iter().map(ToString::to_string).collect();
+            return Err(invalid(
+                path,
+                "strict",
+                format!(
+                    "the plant has {} feature(s) the controller's model lacks: {}; expected none with strict (remove them from the model, give the controller a model \
+                     that has them, or run without --strict / \"strict\": true)",
+                    unknowns.len(),
+                    list.join("; ")
+                ),
+            ));
+        }
         Ok(Resolved {
             scenario: self,
             path: path.to_path_buf(),
@@ -227,7 +268,10 @@ impl Scenario {
             ticks,
             forces,
             torque_limit,
+            torque_range,
+            actuation_range,
             sensor,
+            unknowns,
         })
     }
 
@@ -552,6 +596,47 @@ impl Scenario {
         Ok((q0, qd0))
     }
 
+    /// The initial posture must lie within the plant's joint limits (MuJoCo would push the
+    /// joint back with a limit force at the first step).
+    fn check_joint_limits(
+        &self,
+        path: &Path,
+        model: &Model,
+        plant_chain: &MjcfChain,
+        q0: &[f64],
+    ) -> Result<(), ScenarioError> {
+        if !model.enabled("limit") {
+            return Ok(());
+        }
+        let field = if self.initial.q.is_some() {
+            "initial.q"
+        } else {
+            "initial.tip"
+        };
+        let mut bad = Vec::new();
+        for (l, &j) in plant_chain.joint_ids.iter().enumerate() {
+            let [lo, hi] = model.jnt_range()[j];
+            if model.jnt_limited()[j] != 0 && !(lo..=hi).contains(&q0[l]) {
+                bad.push(format!(
+                    "joint '{}' starts at q[{l}] = {} rad, outside its range [{lo}, {hi}] rad",
+                    plant_chain.joints[l], q0[l]
+                ));
+            }
+        }
+        if bad.is_empty() {
+            Ok(())
+        } else {
+            Err(invalid(
+                path,
+                field,
+                format!(
+                    "{}; expected an initial posture within the joint limits",
+                    bad.join("; ")
+                ),
+            ))
+        }
+    }
+
     /// The task target x0 must be finite and strictly inside the arm's reach.
     fn check_target(&self, path: &Path, plant_chain: &MjcfChain) -> Result<(), ScenarioError> {
         let x0 = self.controller.x0;
@@ -629,6 +714,29 @@ impl Scenario {
 
         Ok(forces)
     }
+}
+
+/// The per-joint intersection of the scenario's symmetric limits and the motors' own ranges;
+/// `None` when neither limits any joint.
+fn intersect_ranges(
+    scenario: Option<Vec<[f64; 2]>>,
+    model: Vec<Option<[f64; 2]>>,
+) -> Option<Vec<[f64; 2]>> {
+    if scenario.is_none() && model.iter().all(Option::is_none) {
+        return None;
+    }
+    let unlimited = [f64::NEG_INFINITY, f64::INFINITY];
+    Some(
+        model
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let s = scenario.as_ref().map_or(unlimited, |s| s[i]);
+                let m = m.unwrap_or(unlimited);
+                [s[0].max(m[0]), s[1].min(m[1])]
+            })
+            .collect(),
+    )
 }
 
 /// Why a force's `at` does not name a point of the arm.

@@ -76,6 +76,17 @@ pub struct Scenario {
     /// ([`super::criteria`]); a `--criteria` file overrides them field by field.
     #[serde(default, skip_serializing_if = "super::criteria::Criteria::is_empty")]
     pub criteria: super::criteria::Criteria,
+    /// Whether the harness knows the actuators' own limits (`ctrlrange` / `forcerange` of the
+    /// plant's motors, default true): the actuation stage then clamps to them, so the torque
+    /// the controller's observer is told was applied is the one MuJoCo applies. With false,
+    /// only MuJoCo clamps: the controller believes its command was applied (the log's
+    /// `tauapp` is what MuJoCo applied either way).
+    #[serde(default = "default_true")]
+    pub actuator_limits_known: bool,
+    /// Refuse to run when the plant has features the controller's model lacks (the pre-run
+    /// report of what the controller does not know; also `cosim run --strict`).
+    #[serde(default)]
+    pub strict: bool,
     /// Seeded Gaussian measurement noise on what the controller sees.
     #[serde(default, skip_serializing_if = "Noise::is_none")]
     pub noise: Noise,
@@ -276,15 +287,18 @@ pub struct InitialSpec {
     /// Joint velocities (rad/s); default zero.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub qd: Option<Vec<f64>>,
-    /// Tip position (m, world), solved by IK with the absolute angles of links 3..n fixed to
+    /// Tip position (m, in the chain's plane coordinates: world (x, y) for hinges about +z,
+    /// see `mjcf::Plane`), solved by IK with the directions of links 3..n fixed to
     /// `distal_angles` and the elbow branch `elbow`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tip: Option<[f64; 2]>,
     /// IK elbow branch (default `positive`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elbow: Option<Elbow>,
-    /// Absolute angles (rad, from +x) of the link frames 3..n for the IK; default all 0 (the
-    /// distal links along +x).
+    /// Directions (rad, from the plane's first axis, +x for the x-y plane) of links 3..n for
+    /// the IK: the direction of each link's segment from its joint to the next (for links laid
+    /// along their frame's x axis, the absolute link angle); default all 0 (the distal links
+    /// along the first axis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distal_angles: Option<Vec<f64>>,
 }

@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 
 use super::plant::{ForcePoint, Plant, PlantError, PointForce};
 use crate::mj::{Data, MjError, Model};
-use crate::mjcf::{MjcfChain, tip_marker_body};
+use crate::mjcf::{Actuator, MjcfChain, Plane, tip_marker_body};
 use crate::model::VecN;
 
 /// A MuJoCo force sensor at the tip: where its values are and the site whose frame they are in.
@@ -24,7 +24,7 @@ pub struct MujocoPlant<'m, const N: usize> {
     data: Data<'m>,
     qpos_adr: [usize; N],
     dofs: [usize; N],
-    /// (actuator, 1 / gear) per joint.
+    /// (actuator, 1 / (gear · gain)) per joint.
     actuators: [(usize, f64); N],
     /// The jointless body whose centre of mass is the tip, if the model has one.
     tip_marker: Option<usize>,
@@ -32,6 +32,10 @@ pub struct MujocoPlant<'m, const N: usize> {
     /// mass go to `xfrc_applied`, which MuJoCo applies there.
     coms: Vec<(usize, [f64; 2], usize)>,
     sensor: Option<ForceSensor>,
+    /// The chain's plane: forces come in its coordinates and go to MuJoCo in the world's.
+    plane: Plane,
+    /// Each joint's actuator, for the torque MuJoCo applies from a control.
+    rules: Vec<Option<Actuator>>,
 }
 
 impl<'m, const N: usize> MujocoPlant<'m, N> {
@@ -48,8 +52,8 @@ impl<'m, const N: usize> MujocoPlant<'m, N> {
         let mut data = Data::new(model)?;
         let qpos_adr = std::array::from_fn(|l| model.jnt_qposadr()[chain.joint_ids[l]] as usize);
         let dofs = std::array::from_fn(|l| chain.dofs[l]);
-        let actuators = std::array::from_fn(|l| match chain.actuators[l] {
-            Some((a, gear)) => (a, 1.0 / gear),
+        let actuators = std::array::from_fn(|l| match &chain.actuators[l] {
+            Some(a) => (a.id, 1.0 / a.torque_per_ctrl()),
             // Scenario resolution refuses such models; keep the type total anyway.
             None => (0, 0.0),
         });
@@ -72,6 +76,8 @@ impl<'m, const N: usize> MujocoPlant<'m, N> {
             tip_marker: tip_marker_body(model, chain),
             coms,
             sensor: None,
+            plane: chain.plane,
+            rules: chain.actuators.clone(),
         })
     }
 
@@ -123,6 +129,18 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
         }
     }
 
+    fn applied_torque(&mut self) -> Result<VecN<N>, PlantError> {
+        // What MuJoCo's actuation stage makes of the controls just written (ctrl clamped to
+        // ctrlrange, force to forcerange, times the gear): qfrc_actuator, bit for bit
+        // (tests/actuators.rs); mj_step applies it from the same ctrl at every stage.
+        let ctrl = self.data.ctrl();
+        Ok(VecN::<N>::from_fn(|l, _| {
+            self.rules[l]
+                .as_ref()
+                .map_or(0.0, |a| a.joint_torque(ctrl[self.actuators[l].0]))
+        }))
+    }
+
     fn set_forces(&mut self, forces: &[PointForce]) -> Result<(), PlantError> {
         // xfrc_applied persists across steps; this plant owns it, so clear every body it may
         // have written. Every force goes through xfrc_applied, which MuJoCo applies at the
@@ -141,9 +159,11 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
             let b = self
                 .body_at(&f.at)
                 .ok_or(PlantError::NoBodyAt { at: f.at })?;
+            let w = self.plane.to_world(f.force);
             let row = &mut self.data.xfrc_applied_mut()[b];
-            row[0] += f.force.x;
-            row[1] += f.force.y;
+            row[0] += w[0];
+            row[1] += w[1];
+            row[2] += w[2];
         }
         Ok(())
     }
@@ -161,10 +181,13 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
         let s = &self.data.sensordata()[sensor.adr..sensor.adr + 3];
         let r = self.data.site_xmat()[sensor.site];
         // Force of the parent on the sensor body, in the site frame (row-major R: world ← site).
-        let fx = r[0] * s[0] + r[1] * s[1] + r[2] * s[2];
-        let fy = r[3] * s[0] + r[4] * s[1] + r[5] * s[2];
+        let world = [
+            r[0] * s[0] + r[1] * s[1] + r[2] * s[2],
+            r[3] * s[0] + r[4] * s[1] + r[5] * s[2],
+            r[6] * s[0] + r[7] * s[1] + r[8] * s[2],
+        ];
         // The sensor body is a massless marker in static balance, so the contact force on the
         // robot is the opposite of what its parent holds it with.
-        Ok(-Vector2::new(fx, fy))
+        Ok(-self.plane.to_plane(world))
     }
 }
