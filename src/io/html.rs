@@ -84,11 +84,11 @@ fn model_gaps(summary: &Summary) -> Vec<String> {
     let r = &summary.reproduce;
     let mut gaps = Vec::new();
     compare_params(&r.controller_params, &r.plant_params, &mut gaps);
-    for u in &r.unmodelled {
-        gaps.push(format!(
-            "joint {}: {} = {} in the MJCF; the analytic model has none",
-            u.joint, u.property, u.value
-        ));
+    // The pre-run report, less what the parameter comparison above already lists.
+    for u in &summary.unknown_to_controller {
+        if !matches!(u.feature, "damping" | "armature" | "gravity") {
+            gaps.push(u.to_string());
+        }
     }
     gaps
 }
@@ -282,7 +282,7 @@ fn run_page(dir: &Path, summary: &Summary, command: &str) -> String {
     if gaps.is_empty() {
         h.push_str(
             "<p>Nothing: the controller's analytic model has the plant's parameters exactly \
-             (within 1e-12), and the MJCF has no joint friction, stiffness or limits.</p>\n",
+             (within 1e-12), and the plant has nothing its model lacks (no joint limits, friction, stiffness, constraints, tendons, fluid, contacts or actuator limits).</p>\n",
         );
     } else {
         h.push_str("<ul>\n");
