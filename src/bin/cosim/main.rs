@@ -81,11 +81,46 @@ struct Cli {
     command: Option<Command>,
 }
 
+const RUN_EXAMPLES: &str = "Examples:
+  cosim                                              # = cosim run --scenario scenarios/paper.json --out out/paper
+  cosim run --scenario scenarios/elbow-push.json     # writes out/elbow-push/
+  cosim run --controller paper,jt-impedance --out out/laws    # two laws side by side
+  cosim run --model models/planar4.xml --scenario scenarios/planar4-elbow-push.json --strict
+  cosim run --plant analytic --no-animation         # the analytic plant instead of MuJoCo
+  cosim run --probe-logs                             # also probe-*.csv: the analysis runs' time series
+
+Paths on the command line are relative to the current directory; paths inside a scenario
+(plant.model, a controller_model file) to the scenario file. Exit codes: 0 completed, 1 stopped
+early (outputs written, marked aborted), 2 bad input (nothing simulated), 3 simulated but the
+outputs could not be written.";
+
+const MERGE_EXAMPLES: &str = "Examples:
+  cosim sweep --vary payload=0:2:9 --shard 1/2 --out out/s1
+  cosim sweep --vary payload=0:2:9 --shard 2/2 --out out/s2
+  cosim merge out/s1 out/s2 --out out/sweep-merged
+
+The shards must come from the same scenario content, grid (or draws) and controller; --out may
+not be one of them.";
+
+const VERIFY_EXAMPLES: &str = "Examples:
+  cosim verify                                       # models/planar3.xml, 200 random states
+  cosim verify --model models/planar4.xml --states 1000 --seed 7
+  cosim verify --model models/planar4.xml --controller-model models/planar4.json --json";
+
+const INSPECT_EXAMPLES: &str = "Examples:
+  cosim inspect --q 1.022148,1.609267,-2.631415 --qd 0,0,0
+  cosim inspect --model models/planar4.xml --q 0.3,0.5,-0.4,0.2 --qd 0.1,0,0,0 --force 10,-5 --json";
+
+const BENCH_EXAMPLES: &str = "Examples:
+  cosim bench
+  cosim bench --json > bench.json";
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run a scenario: a controller (the paper's by default) against MuJoCo or the analytic
     /// plant, writing report.html, the time series, summary.json, the figures and the
     /// animation. Plain `cosim` runs scenarios/paper.json.
+    #[command(after_help = RUN_EXAMPLES)]
     Run {
         /// Scenario JSON file.
         #[arg(long, default_value = "scenarios/paper.json")]
@@ -141,6 +176,7 @@ enum Command {
     #[command(after_help = study::COMPARE_EXAMPLES)]
     Compare(study::CompareArgs),
     /// Join the output directories of a sharded sweep into the table the unsharded sweep writes.
+    #[command(after_help = MERGE_EXAMPLES)]
     Merge {
         /// Shard output directories.
         #[arg(required = true)]
@@ -151,6 +187,7 @@ enum Command {
     },
     /// Compare the analytic model read from an MJCF chain with MuJoCo on random states and an
     /// open-loop trajectory; exits non-zero if anything disagrees.
+    #[command(after_help = VERIFY_EXAMPLES)]
     Verify {
         /// MJCF model of a planar chain.
         #[arg(long, default_value = "models/planar3.xml")]
@@ -172,6 +209,7 @@ enum Command {
         json: bool,
     },
     /// Print every verified quantity at one state, from MuJoCo and the analytic model.
+    #[command(after_help = INSPECT_EXAMPLES)]
     Inspect {
         /// MJCF model of a planar chain.
         #[arg(long, default_value = "models/planar3.xml")]
@@ -206,6 +244,7 @@ enum Command {
     },
     /// Measure the harness against bare `mj_step` (Euler and RK4), the analytic model, the
     /// controller tick, a parallel sweep, set-up and output costs; prints a table with units.
+    #[command(after_help = BENCH_EXAMPLES)]
     Bench {
         /// Print one JSON object instead (keys name the quantity and its unit).
         #[arg(long)]
