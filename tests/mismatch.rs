@@ -477,4 +477,22 @@ fn wall_contact_settles_at_the_force_balance_of_the_target_impedance() {
         "{fx} vs {predicted}"
     );
     assert!((fx + 10.0).abs() < 0.05, "{fx}");
+
+    // The true contact force is logged as MuJoCo's sensor measures it (before the low-pass),
+    // and the ideal response x_imp is driven by it: once settled, e = x − x_imp is the ideal
+    // filter's own lag behind a force that no longer changes, and the summary's steady state is
+    // measured against Gd⁻¹ f with f the force acting.
+    let fs = *out.log.column("fs_x").unwrap().last().unwrap();
+    assert!((fs - fx).abs() < 1e-3 * fx.abs(), "{fs} vs filtered {fx}");
+    let ex = out.log.column("e_x").unwrap();
+    let late = ex[ex.len() - 1000..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // Measured 2.8e-9 m over the last second (x_imp − x settles with the contact's 1e-6 m/N compliance
+    // and the 10 Hz low-pass; before, e was the whole 5 cm the wall stops the tip short by).
+    println!("wall: max |e_x| over the last second {late:.3e} m");
+    assert!(late < 1e-5, "{late}");
+    let s = cosim::io::report::summarize(&r, &out, PlantKind::Mujoco).unwrap();
+    let ss = s.metrics.steady_state.unwrap();
+    assert_eq!(ss.force_source, "sensor");
+    // Measured 2.8e-5 (it was 5.0e-2 against the zero applied force).
+    assert!(ss.relative_error < 1e-3, "{}", ss.relative_error);
 }

@@ -120,12 +120,20 @@ pub fn summarize_metrics(
     let dtc = resolved.control_dt();
     let x0 = Vector2::from(resolved.scenario.controller.x0);
     let target = &resolved.scenario.controller.target;
-    let f_final: Option<Vector2<f64>> = resolved
-        .forces
-        .iter()
-        .filter(|f| f.at_tip || resolved.scenario.filter_force == crate::scenario::FilterForce::All)
-        .map(|f| f.spec.profile.final_value())
-        .try_fold(Vector2::zeros(), |acc, v| v.map(|v| acc + v));
+    // With a force sensor the target impedance is measured against the force actually acting
+    // at the tip (a wall's contact force included), as the loop's x_imp is.
+    let tip_only = resolved.scenario.filter_force == crate::scenario::FilterForce::Tip;
+    let acting = acc.final_tip_force_acting().filter(|_| tip_only);
+    let f_final: Option<Vector2<f64>> = acting.or_else(|| {
+        resolved
+            .forces
+            .iter()
+            .filter(|f| {
+                f.at_tip || resolved.scenario.filter_force == crate::scenario::FilterForce::All
+            })
+            .map(|f| f.spec.profile.final_value())
+            .try_fold(Vector2::zeros(), |acc, v| v.map(|v| acc + v))
+    });
     let steady_state = match (f_final, acc.final_tip(), abort) {
         (Some(f), Some(xe), None) => target.gd.try_inverse().map(|gi| {
             let pred = gi * f;
@@ -133,6 +141,11 @@ pub fn summarize_metrics(
             let err = (meas - pred).norm();
             SteadyState {
                 force: [f.x, f.y],
+                force_source: if acting.is_some() {
+                    "sensor"
+                } else {
+                    "applied"
+                },
                 predicted_displacement: [pred.x, pred.y],
                 measured_displacement: [meas.x, meas.y],
                 relative_error: if pred.norm() > 0.0 {

@@ -73,6 +73,16 @@ pub static F_FILTER: Channel = Channel::pair(
     "N",
     "measured force driving the impedance (the paper's ξ-filter input)",
 );
+/// The force acting on the tip as MuJoCo's force sensor measures it (the wall's contact
+/// force, and anything else on the sensor body), before noise and low-pass, N. Only runs with
+/// a force sensor record it.
+pub static F_SENSOR: Channel = Channel::pair(
+    "fs",
+    "fs_x",
+    "fs_y",
+    "N",
+    "force acting on the tip as MuJoCo's force sensor measures it (contact included), before noise and low-pass",
+);
 /// Joint angles as the controller measured them (with noise), rad.
 pub static Q_MEASURED: Channel = Channel::indexed(
     "qm",

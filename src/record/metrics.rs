@@ -24,6 +24,10 @@ use super::{Channel, Layout, Slot, TimeSeries};
 pub struct SteadyState {
     /// Final value of the force driving the impedance (N).
     pub force: [f64; 2],
+    /// Where that force comes from: `applied` (the scenario's tip forces) or `sensor` (the
+    /// force acting at the tip as MuJoCo's force sensor measures it, contact included; x_imp
+    /// and e are then measured against it too).
+    pub force_source: &'static str,
     /// Gd⁻¹ f (m): what the target impedance (12) predicts.
     pub predicted_displacement: [f64; 2],
     /// x(end) − x0 (m).
@@ -103,6 +107,7 @@ pub const METRIC_UNITS: &[(&str, &str)] = &[
     ("final_w", "N"),
     ("max_z_after_transient", "m/s"),
     ("steady_state.force", "N"),
+    ("steady_state.force_source", "-"),
     ("steady_state.predicted_displacement", "m"),
     ("steady_state.measured_displacement", "m"),
     ("steady_state.relative_error", "1"),
@@ -148,6 +153,7 @@ struct Slots {
     tau_x: Option<usize>,
     tau_n: Option<Slot>,
     cond: Option<usize>,
+    f_sensor: Option<usize>,
 }
 
 /// Accumulates [`Metrics`] from rows.
@@ -234,6 +240,15 @@ impl MetricsSink {
     /// The tip position at the last row.
     pub fn final_tip(&self) -> Option<Vector2<f64>> {
         self.settle.last().map(|p| Vector2::new(p[1], p[2]))
+    }
+
+    /// The force acting on the tip at the last row as the force sensor measured it (`None`
+    /// for a run without a sensor, or before any row).
+    pub fn final_tip_force_acting(&self) -> Option<Vector2<f64>> {
+        match self.slots {
+            Some(s) if self.rows > 0 => s.f_sensor.map(|o| pair(&self.last, o)),
+            _ => None,
+        }
     }
 
     /// The joint angles at the last row (empty before any row).
@@ -330,6 +345,7 @@ impl RecordSink for MetricsSink {
             tau_x: layout.find(&TASK_FORCE).map(|s| s.offset),
             tau_n: layout.find(&NULL_TORQUE),
             cond: layout.find(&CONDITION).map(|s| s.offset),
+            f_sensor: layout.find(&super::channels::F_SENSOR).map(|s| s.offset),
         };
         self.peak_tau = vec![0.0; tau.width];
         self.peak_tau_applied = vec![0.0; tau_applied.width];

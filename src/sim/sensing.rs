@@ -95,6 +95,9 @@ pub struct Sensing<const N: usize> {
     started: bool,
     /// The last tick's tip-force reading: (raw, after the low-pass), N.
     reading: (Vector2<f64>, Vector2<f64>),
+    /// With a force sensor: its last reading before noise, the force acting on the tip as
+    /// MuJoCo measures it (contact included), N.
+    acting: Option<Vector2<f64>>,
 }
 
 impl<const N: usize> Sensing<N> {
@@ -105,6 +108,7 @@ impl<const N: usize> Sensing<N> {
         filter: FilterForce,
         model: PlanarChain<N>,
     ) -> Self {
+        let acting = matches!(source, ForceSource::Sensor { .. }).then(Vector2::zeros);
         Sensing {
             rng: ChaCha8Rng::seed_from_u64(noise.seed),
             noise,
@@ -114,7 +118,15 @@ impl<const N: usize> Sensing<N> {
             low_passed: None,
             started: false,
             reading: (Vector2::zeros(), Vector2::zeros()),
+            acting,
         }
+    }
+
+    /// With a force sensor, the force acting on the tip at the last tick as MuJoCo measures it
+    /// (contact and anything else on the sensor body; before noise and low-pass), N; `None`
+    /// without one. Zero before the first tick.
+    pub fn tip_force_acting(&self) -> Option<Vector2<f64>> {
+        self.acting
     }
 
     /// Which force drives the target impedance.
@@ -158,7 +170,9 @@ impl<const N: usize> Sensing<N> {
         }
         let (raw, f_tip, tau_e) = match &mut self.source {
             ForceSource::Sensor { alpha } => {
-                let raw = plant.tip_force_sensor().map_err(SenseError::Sensor)? + n_f;
+                let acting = plant.tip_force_sensor().map_err(SenseError::Sensor)?;
+                self.acting = Some(acting);
+                let raw = acting + n_f;
                 let f = match self.low_passed {
                     Some(prev) => prev + (raw - prev) * *alpha,
                     None => raw,

@@ -20,8 +20,8 @@ use crate::control::{Controller, IdealImpedance, ImpedanceTarget, TargetFactoris
 use crate::forces::ForceProfile;
 use crate::model::{PlanarChain, VecN};
 use crate::record::channels::{
-    F_FILTER, F_MEASURED, F_OTHER, F_RAW, F_TIP, IDEAL, IMPEDANCE_ERROR, Q, Q_MEASURED, QD,
-    QD_MEASURED, T, TAU, TAU_APPLIED, TAU_EXTERNAL, TAU_EXTERNAL_MEASURED, TIP, TIP_VELOCITY,
+    F_FILTER, F_MEASURED, F_OTHER, F_RAW, F_SENSOR, F_TIP, IDEAL, IMPEDANCE_ERROR, Q, Q_MEASURED,
+    QD, QD_MEASURED, T, TAU, TAU_APPLIED, TAU_EXTERNAL, TAU_EXTERNAL_MEASURED, TIP, TIP_VELOCITY,
     TRACKING_ERROR,
 };
 use crate::record::{Declare, Fill, Layout, RecordError, RecordSink, Recorder, SinkError};
@@ -143,6 +143,8 @@ struct HarnessRow<const N: usize> {
     qd_measured: VecN<N>,
     f_measured: Vector2<f64>,
     f_raw: Vector2<f64>,
+    /// With a force sensor: the force acting on the tip (fixed for the run: declared or not).
+    f_sensor: Option<Vector2<f64>>,
 }
 
 impl<const N: usize> HarnessRow<N> {
@@ -168,6 +170,9 @@ impl<const N: usize> HarnessRow<N> {
         w.vector(&QD_MEASURED, &self.qd_measured);
         w.vector(&F_MEASURED, &self.f_measured);
         w.vector(&F_RAW, &self.f_raw);
+        if let Some(f) = &self.f_sensor {
+            w.vector(&F_SENSOR, f);
+        }
     }
 }
 
@@ -318,6 +323,7 @@ where
         qd_measured: qd0,
         f_measured: Vector2::zeros(),
         f_raw: Vector2::zeros(),
+        f_sensor: stages.sensing.tip_force_acting(),
     };
     let mut declare = Declare::new();
     row_values.record(&mut declare);
@@ -435,6 +441,7 @@ where
             qd_measured: sensed.qd,
             f_measured: stages.sensing.reading().1,
             f_raw: stages.sensing.reading().0,
+            f_sensor: stages.sensing.tip_force_acting(),
         };
         let mut fill = Fill::new(&layout, 0, &mut row);
         row_values.record(&mut fill);
@@ -457,13 +464,17 @@ where
                 abort = Some(Abort::at(ts, format!("plant: {e}"), &q, &qd));
                 break 'ticks;
             }
-            let f_ideal = match stages.sensing.filter() {
-                FilterForce::Tip => values
+            // The ideal response is driven by the force actually acting at the tip: with a force
+            // sensor that is what it measures (a wall's contact force included), held over the
+            // control period like the sensor's reading; otherwise the applied tip forces.
+            let f_ideal = match (stages.sensing.filter(), stages.sensing.tip_force_acting()) {
+                (FilterForce::Tip, Some(acting)) => acting,
+                (FilterForce::Tip, None) => values
                     .iter()
                     .filter(|v| v.at == ForcePoint::Tip)
                     .map(|v| v.force)
                     .sum(),
-                FilterForce::All => sensed.f,
+                (FilterForce::All, _) => sensed.f,
             };
             if let Err(e) = ideal.step(&f_ideal, dt) {
                 abort = Some(Abort::at(ts, format!("ideal impedance: {e}"), &q, &qd));

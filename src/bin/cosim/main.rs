@@ -673,7 +673,12 @@ fn print_runs(set: &RunSet) {
                 "steady-state displacement x(end) − x0 (m)",
                 v2(ss.measured_displacement, 6),
             );
-            row("target Gd⁻¹ f (m)", v2(ss.predicted_displacement, 6));
+            let label = if ss.force_source == "sensor" {
+                "target Gd⁻¹ f, f acting (sensor) (m)"
+            } else {
+                "target Gd⁻¹ f (m)"
+            };
+            row(label, v2(ss.predicted_displacement, 6));
             row("relative error", format!("{:.3e}", ss.relative_error));
         }
         row("RMS |e| = |x − x_imp| (m)", format!("{:.3e}", m.rms_e));
