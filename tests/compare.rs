@@ -127,8 +127,29 @@ fn paper_payload_margin_matches_cosim_margin_the_theory_and_the_monte_carlo() {
     // The table: one row per law, parameter and margin kind, and the paper's row carries the
     // same bracket.
     let out = dir.join("out");
+    // An earlier comparison's page is removed (its report.md is about to change), and no
+    // temporary file is left.
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("report.html"), "stale").unwrap();
     let files = compare::report::write(&l, &out).unwrap();
     assert_eq!(files.len(), 4);
+    assert!(!out.join("report.html").exists());
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(!names.iter().any(|n| n.contains("partial")), "{names:?}");
+    // A directory another live process holds (pid 1 always exists) is refused, naming it.
+    std::fs::write(out.join(".cosim.lock"), "sweep 1\n").unwrap();
+    let e = compare::report::write(&l, &out).unwrap_err().to_string();
+    assert!(e.contains("another cosim"), "{e}");
+    let dir_name = out.display().to_string();
+    assert_eq!(
+        e.matches(dir_name.as_str()).count(),
+        2,
+        "the directory, then the lock file: {e}"
+    );
+    std::fs::remove_file(out.join(".cosim.lock")).unwrap();
     let mut rdr = csv::Reader::from_path(out.join("leaderboard.csv")).unwrap();
     let h = rdr.headers().unwrap().clone();
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();

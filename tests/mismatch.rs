@@ -485,7 +485,9 @@ fn wall_contact_settles_at_the_force_balance_of_the_target_impedance() {
     let fs = *out.log.column("fs_x").unwrap().last().unwrap();
     assert!((fs - fx).abs() < 1e-3 * fx.abs(), "{fs} vs filtered {fx}");
     let ex = out.log.column("e_x").unwrap();
-    let late = ex[ex.len() - 1000..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let late = ex[ex.len() - 1000..]
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
     // Measured 2.8e-9 m over the last second (x_imp − x settles with the contact's 1e-6 m/N compliance
     // and the 10 Hz low-pass; before, e was the whole 5 cm the wall stops the tip short by).
     println!("wall: max |e_x| over the last second {late:.3e} m");

@@ -274,6 +274,13 @@ fn rows(l: &Leaderboard) -> Vec<Vec<String>> {
     out
 }
 
+/// [`io`] for an error whose message already starts with `path`: it is named once.
+fn io_once(path: &Path, e: impl std::fmt::Display) -> CompareError {
+    let m = e.to_string();
+    let own = format!("{}: ", path.display());
+    io(path, m.strip_prefix(&own).unwrap_or(&m))
+}
+
 fn io(path: &Path, e: impl std::fmt::Display) -> CompareError {
     CompareError::Io {
         path: path.to_path_buf(),
@@ -281,27 +288,53 @@ fn io(path: &Path, e: impl std::fmt::Display) -> CompareError {
     }
 }
 
+/// Every file a comparison writes into its directory: what [`write`] removes first, so no
+/// file of an earlier comparison sits beside the new ones.
+pub const COMPARE_FILES: [&str; 5] = [
+    "leaderboard.csv",
+    "leaderboard.json",
+    "report.md",
+    "leaderboard.png",
+    "report.html",
+];
+
 /// Writes `leaderboard.csv`, `leaderboard.json`, `report.md` and `leaderboard.png` into `out`
-/// (created if missing); returns the files written.
+/// (created if missing), under the directory's lock, after removing an earlier comparison's
+/// files, each under a temporary name renamed when complete; returns the files written.
 ///
 /// # Errors
-/// The directory or a file cannot be written, or the figure cannot be drawn.
+/// The directory is locked by another process, or cannot be written; the figure cannot be
+/// drawn.
 pub fn write(l: &Leaderboard, out: &Path) -> Result<Vec<PathBuf>, CompareError> {
+    use crate::io::output::{DirLock, draw_atomically, write_atomically};
     std::fs::create_dir_all(out).map_err(|e| io(out, e))?;
+    let _lock = DirLock::acquire(out, "compare").map_err(|e| io_once(out, e))?;
+    for name in COMPARE_FILES {
+        let p = out.join(name);
+        match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&p, e)),
+            _ => {}
+        }
+    }
     let csv_path = out.join("leaderboard.csv");
-    let mut w = csv::Writer::from_path(&csv_path).map_err(|e| io(&csv_path, e))?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(HEADER).map_err(|e| io(&csv_path, e))?;
     for r in rows(l) {
         w.write_record(&r).map_err(|e| io(&csv_path, e))?;
     }
-    w.flush().map_err(|e| io(&csv_path, e))?;
+    let bytes = w.into_inner().map_err(|e| io(&csv_path, e))?;
+    write_atomically(&csv_path, &bytes).map_err(|e| io(&csv_path, e))?;
     let json_path = out.join("leaderboard.json");
     let json = serde_json::to_string_pretty(l).map_err(|e| io(&json_path, e))?;
-    std::fs::write(&json_path, json).map_err(|e| io(&json_path, e))?;
+    write_atomically(&json_path, json.as_bytes()).map_err(|e| io(&json_path, e))?;
     let md_path = out.join("report.md");
-    std::fs::write(&md_path, markdown(l)).map_err(|e| io(&md_path, e))?;
+    write_atomically(&md_path, markdown(l).as_bytes()).map_err(|e| io(&md_path, e))?;
     let png = out.join("leaderboard.png");
-    crate::io::figures::leaderboard_figure(l, &png)?;
+    draw_atomically(&png, |tmp| {
+        crate::io::figures::leaderboard_figure(l, tmp)
+            .map_err(|e| crate::io::output::OutputError::Plot(e.to_string()))
+    })
+    .map_err(|e| io_once(&png, e))?;
     Ok(vec![csv_path, json_path, md_path, png])
 }
 
