@@ -233,7 +233,7 @@ enum Command {
         )]
         qd: Vec<f64>,
         /// Tip force for the Jᵀ f row (N), comma-separated.
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_values_t = [10.0, -5.0], value_parser = finite)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_value = "10,-5", value_parser = finite)]
         force: Vec<f64>,
         /// End-effector site name.
         #[arg(long, default_value = "tip")]

@@ -51,7 +51,7 @@ pub struct SweepArgs {
     /// Run only the K-th of N interleaved slices of the cases, K/N.
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
-    /// Output directory (default: out/sweep).
+    /// Output directory.
     #[arg(long, default_value = "out/sweep")]
     out: PathBuf,
     /// Skip the cases already finished in --out and run the rest.
