@@ -187,3 +187,50 @@ fn a_criterion_failing_at_nominal_or_holding_to_the_range_end_says_so() {
         "{e}"
     );
 }
+
+#[test]
+fn margin_out_writes_the_report_its_json_and_a_page() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("cosim-margin-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args([
+            "margin",
+            "--param",
+            "payload",
+            "--criterion",
+            "steady-state",
+        ])
+        .args(["--tolerance", "1e-3", "--scenario"])
+        .arg(root.join("scenarios/paper.json"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("margin.json")).unwrap()).unwrap();
+    let b = &json["margins"][0]["sides"][0]["outcome"];
+    let estimate = b["estimate"].as_f64().unwrap_or_else(|| panic!("{b}"));
+    // The number: 1e-3 Kp_ctrl Υ / g = 0.738 kg, to 1 %.
+    assert!((estimate - 0.738).abs() < 0.01 * 0.738, "{estimate}");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let printed = String::from_utf8_lossy(&run.stdout);
+    let line = printed
+        .lines()
+        .find(|l| l.contains("margin 0.7"))
+        .unwrap()
+        .trim();
+    // The page holds it HTML-escaped.
+    let escaped = line
+        .replace('&', "&amp;")
+        .replace('>', "&gt;")
+        .replace('<', "&lt;");
+    assert!(md.contains(line) && page.contains(&escaped), "{line}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -32,6 +32,9 @@ pub enum OutputError {
     /// A figure could not be drawn.
     #[error("{0}")]
     Plot(String),
+    /// Another process writes to the directory.
+    #[error(transparent)]
+    Lock(#[from] LockError),
 }
 
 /// What was written and how long each part took.

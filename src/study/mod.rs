@@ -10,6 +10,7 @@
 pub mod analysis;
 pub mod compare;
 pub mod margin;
+pub mod margin_report;
 pub mod perturb;
 pub mod sweep;
 pub mod verify;

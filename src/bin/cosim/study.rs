@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 
 use cosim::study::compare::{self, CompareRequest};
-use cosim::study::margin::{self, Criterion, MarginReport, MarginRequest, SideOutcome};
+use cosim::study::margin::{self, Criterion, MarginRequest};
 use cosim::study::sweep::{self, DistSpec, Sampling, Shard, SweepOutcome, SweepRequest, Vary};
 
 use crate::ControllerArg;
@@ -216,6 +216,9 @@ pub struct MarginArgs {
     /// Print the report as one JSON object.
     #[arg(long)]
     json: bool,
+    /// Also write margin.json, report.md and report.html into this directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
 }
 
 fn parse_range(s: &str) -> Result<(f64, f64)> {
@@ -281,83 +284,24 @@ pub fn margin(a: MarginArgs) -> Result<ExitCode> {
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        print_margins(&r);
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-fn print_margins(r: &MarginReport) {
-    outln!(
-        "{} — controller {}, criterion {}{}, {} s per run",
-        r.scenario,
-        r.controller,
-        r.criterion.name(),
-        r.tolerance
-            .map_or_else(String::new, |t| format!(" (tolerance {t} m)")),
-        r.duration
-    );
-    outln!(
-        "nominal: {} ({})",
-        if r.nominal.holds { "holds" } else { "FAILS" },
-        r.nominal.why
-    );
-    for n in &r.notes {
-        outln!("note: {n}");
-    }
-    if !r.nominal.holds {
-        outln!(
-            "the criterion already fails at the nominal value of {}: there is no margin to search",
-            r.margins
-                .iter()
-                .map(|m| format!("{} = {}", m.param, m.nominal))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    let n = |v: f64| {
-        if v.fract() == 0.0 {
-            format!("{v}")
-        } else {
-            format!("{v:.6}")
+        for l in cosim::study::margin_report::lines(&r) {
+            outln!("{l}");
         }
-    };
-    for m in r.margins.iter().filter(|_| r.nominal.holds) {
-        let u = if m.unit.is_empty() {
-            String::new()
-        } else {
-            format!(" {}", m.unit)
-        };
-        outln!(
-            "{} (nominal {}{u}, range {}..{}{u}):",
-            m.param,
-            m.nominal,
-            m.range[0],
-            m.range[1]
-        );
-        for s in &m.sides {
-            match &s.outcome {
-                SideOutcome::Boundary {
-                    holds_at,
-                    fails_at,
-                    estimate,
-                    fails_because,
-                } => outln!(
-                    "  {:<4} margin {}{u}: holds at {}, fails at {} ({fails_because}); {} runs",
-                    s.direction,
-                    n(*estimate),
-                    n(*holds_at),
-                    n(*fails_at),
-                    s.runs
-                ),
-                SideOutcome::HoldsToRangeEnd { reached } => outln!(
-                    "  {:<4} holds up to the range end {reached}{u} (no boundary inside the range); {} runs",
-                    s.direction,
-                    s.runs
-                ),
+    }
+    if let Some(out) = &a.out {
+        // The search has run: files that cannot be written are exit code 3.
+        let not_written =
+            |e: String| sweep::SweepError::NotWritten(Box::new(sweep::SweepError::Output(e)));
+        let mut files =
+            cosim::study::margin_report::write(&r, out).map_err(|e| not_written(e.to_string()))?;
+        study_page(out, "margin search", &mut files)?;
+        for f in files {
+            if !a.json {
+                outln!("  wrote {}", f.display());
             }
         }
     }
-    outln!("{} runs in all", r.runs);
+    Ok(ExitCode::SUCCESS)
 }
 
 /// The margin search's spinner on stderr (indicatif).
