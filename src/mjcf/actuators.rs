@@ -89,7 +89,10 @@ impl Actuator {
 }
 
 /// Reads actuator `a` of `model`, or says why the harness cannot drive a joint through it.
-pub fn read_actuator(model: &Model, a: usize) -> Result<Actuator, String> {
+///
+/// # Errors
+/// [`Invalid`](crate::invalid::Invalid) naming the actuator and what would be expected.
+pub fn read_actuator(model: &Model, a: usize) -> Result<Actuator, crate::invalid::Invalid> {
     let name = model
         .name(ObjKind::Actuator, a)
         .unwrap_or_else(|| format!("#{a}"));
@@ -97,37 +100,37 @@ pub fn read_actuator(model: &Model, a: usize) -> Result<Actuator, String> {
     let gain = model.actuator_gainprm()[a][0];
     let dyn_type = model.actuator_dyntype()[a];
     if dyn_type != Model::DYN_NONE {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "actuator '{name}' has activation dynamics (dyntype {dyn_type}: integrator, filter or \
              muscle); the controller's torque would reach the joint through a filter the \
              analytic model does not have; expected dyntype=\"none\" (a <motor>)"
-        ));
+        )));
     }
     if model.actuator_gaintype()[a] != Model::GAIN_FIXED {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "actuator '{name}' has a gain that depends on length or velocity (gaintype {}); \
              expected gaintype=\"fixed\" (a <motor>)",
             model.actuator_gaintype()[a]
-        ));
+        )));
     }
     let bias = model.actuator_biasprm()[a];
     if model.actuator_biastype()[a] != Model::BIAS_NONE && bias.iter().any(|&b| b != 0.0) {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "actuator '{name}' has a bias (biasprm [{}, {}, {}]: a <position> or <velocity> \
              servo, or a <general> with bias); MuJoCo would add its own feedback to the \
              controller's torque; expected a <motor> (no bias)",
             bias[0], bias[1], bias[2]
-        ));
+        )));
     }
     if !(gear.is_finite() && gear != 0.0) {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "actuator '{name}' has gear {gear}; expected a finite non-zero gear"
-        ));
+        )));
     }
     if !(gain.is_finite() && gain != 0.0) {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "actuator '{name}' has gain {gain}; expected a finite non-zero gain"
-        ));
+        )));
     }
     let range = |limited: u8, r: [f64; 2]| (limited != 0).then_some(r);
     let act = Actuator {
@@ -147,11 +150,11 @@ pub fn read_actuator(model: &Model, a: usize) -> Result<Actuator, String> {
     if let Some([lo, hi]) = act.torque_range()
         && lo >= hi
     {
-        return Err(format!(
+        return Err(crate::invalid::Invalid(format!(
             "actuator '{name}' lets no torque range through ({}); expected ranges that overlap \
              with lo < hi",
             act.limit_source()
-        ));
+        )));
     }
     Ok(act)
 }
@@ -191,7 +194,7 @@ pub fn chain_actuators(
             )),
             [a] => match read_actuator(model, *a) {
                 Ok(act) => actuators[l] = Some(act),
-                Err(why) => problems.push(format!("joint '{}': {why}", joints[l])),
+                Err(why) => problems.push(format!("joint '{}': {}", joints[l], why.0)),
             },
             many => problems.push(format!(
                 "joint '{}' is driven by {} actuators ({}); expected exactly one",
