@@ -1,7 +1,8 @@
 //! `cosim run --probe-logs`: the realized-impedance and null-space-audit probe runs written as
 //! time series of their own, and the summary's numbers re-derived from them.
 
-use std::path::Path;
+mod common;
+
 use std::process::Command;
 
 fn column(csv: &str, name: &str) -> Vec<f64> {
@@ -28,16 +29,9 @@ fn mean_over(t: &[f64], v: &[f64], from: f64, to: f64) -> f64 {
 
 #[test]
 fn probe_runs_are_written_and_give_the_summary_numbers() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("cosim-probe-logs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(root.join("scenarios/paper.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["duration"] = serde_json::json!(0.5);
-    v["plant"]["model"] = serde_json::json!(root.join("models/planar3.xml"));
-    let scenario = dir.join("paper-short.json");
-    std::fs::write(&scenario, v.to_string()).unwrap();
+    let scenario = common::short_paper(&dir, "paper-short.json", 0.5, |_| {});
     let out = dir.join("out");
     let run = Command::new(env!("CARGO_BIN_EXE_cosim"))
         .args(["run", "--no-figures", "--probe-logs", "--scenario"])

@@ -6,6 +6,8 @@
 //! Skipped, with a message, where no Chromium is installed (`.ci/run` installs Debian's
 //! `chromium` through `scripts/install-deps.sh --browser`).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -68,17 +70,10 @@ fn the_run_report_renders_with_every_picture_and_no_console_error() {
         eprintln!("skipped: no chromium on PATH (install Debian's chromium to run this test)");
         return;
     };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("cosim-report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
     // The paper scenario, shortened to 1 s so the test is quick; its outputs are the same kind.
-    let text = std::fs::read_to_string(root.join("scenarios/paper.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["duration"] = serde_json::json!(1.0);
-    v["plant"]["model"] = serde_json::json!(root.join("models/planar3.xml"));
-    let scenario = dir.join("paper-1s.json");
-    std::fs::write(&scenario, v.to_string()).unwrap();
+    let scenario = common::short_paper(&dir, "paper-1s.json", 1.0, |_| {});
     let out = dir.join("out");
     let run = Command::new(env!("CARGO_BIN_EXE_cosim"))
         .args(["run", "--scenario"])
@@ -149,17 +144,11 @@ fn a_sweep_report_renders_its_table_and_figure_with_no_console_error() {
         eprintln!("skipped: no chromium on PATH (install Debian's chromium to run this test)");
         return;
     };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("cosim-study-report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(root.join("scenarios/paper.json")).unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v["duration"] = serde_json::json!(1.0);
-    v["plant"]["model"] = serde_json::json!(root.join("models/planar3.xml"));
-    v["analysis"] = serde_json::json!({"realized_impedance": false, "null_space_audit": false});
-    let scenario = dir.join("paper-1s.json");
-    std::fs::write(&scenario, v.to_string()).unwrap();
+    let scenario = common::short_paper(&dir, "paper-1s.json", 1.0, |v| {
+        v["analysis"] = serde_json::json!({"realized_impedance": false, "null_space_audit": false});
+    });
     let out = dir.join("sweep out");
     let run = Command::new(env!("CARGO_BIN_EXE_cosim"))
         .args([

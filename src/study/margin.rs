@@ -506,21 +506,43 @@ fn check_request(req: &MarginRequest) -> Result<f64, MarginError> {
             return arg(format!("--param {n} is given twice"));
         }
     }
-    if !(req.precision.is_finite() && req.precision > 0.0 && req.precision < 1.0) {
+    check_search(
+        req.criterion,
+        req.tolerance,
+        req.precision,
+        req.duration,
+        req.threads,
+    )
+    .map_err(|e| MarginError::Argument(e.0))
+}
+
+/// The arguments every margin search takes (`cosim margin`, `cosim compare`): the bracket's
+/// relative precision, the run length, the worker threads and the criterion's tolerance.
+/// Returns the tolerance in force before the scenario is read (`--tolerance` or the default;
+/// infinite for `stable`, see [`tolerance_for`]).
+///
+/// # Errors
+/// The first bad argument, naming the flag and its value.
+pub(crate) fn check_search(
+    criterion: Criterion,
+    tolerance: Option<f64>,
+    precision: f64,
+    duration: Option<f64>,
+    threads: Option<usize>,
+) -> Result<f64, crate::invalid::Invalid> {
+    let arg = |m: String| Err(crate::invalid::Invalid(m));
+    if !(precision.is_finite() && precision > 0.0 && precision < 1.0) {
         return arg(format!(
-            "--precision {}: expected a relative bracket width between 0 and 1 (e.g. 1e-3)",
-            req.precision
+            "--precision {precision}: expected a relative bracket width between 0 and 1 (e.g. 1e-3)"
         ));
     }
-    if let Some(d) = req.duration
+    if let Some(d) = duration
         && !(d.is_finite() && d > 0.0)
     {
         return arg(format!("--duration {d}: expected a finite time > 0 s"));
     }
-    if let Err(e) = crate::study::check_threads(req.threads) {
-        return arg(e.0);
-    }
-    match (req.criterion, req.tolerance) {
+    crate::study::check_threads(threads)?;
+    match (criterion, tolerance) {
         (Criterion::Stable, Some(t)) => arg(format!(
             "--tolerance {t}: the criterion 'stable' has no tolerance (it asks only that the run does not diverge)"
         )),

@@ -1,7 +1,8 @@
 //! What the input corpora (`tests/bad_inputs.rs`, `tests/hostile_inputs.rs`) share: a
 //! temporary working directory per case ([`Case`]) that writes inputs into it and runs the real
 //! `cosim` binary there, and [`Run::rejects`], which asserts everything a refused input must
-//! give (see `tests/bad_inputs.rs`'s module docs).
+//! give (see `tests/bad_inputs.rs`'s module docs); and [`short_paper`], the paper scenario
+//! shortened for tests that run the binary on it.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -10,6 +11,25 @@ use std::process::{Command, Output};
 use serde_json::{Value, json};
 
 pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Writes `scenarios/paper.json` shortened to `duration` s into `dir/name` (the model path made
+/// absolute so the copy runs from anywhere), with `edit` applied to its JSON; returns its path.
+pub fn short_paper(
+    dir: &Path,
+    name: &str,
+    duration: f64,
+    edit: impl FnOnce(&mut Value),
+) -> PathBuf {
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["duration"] = json!(duration);
+    v["plant"]["model"] = json!(Path::new(ROOT).join("models/planar3.xml"));
+    edit(&mut v);
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, v.to_string()).unwrap();
+    p
+}
 
 pub fn planar3_text() -> String {
     std::fs::read_to_string(Path::new(ROOT).join("models/planar3.xml")).expect("planar3.xml")

@@ -139,6 +139,12 @@ pub fn sweep(a: SweepArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A study that has run but whose files could not be written: `main` exits with code 3 for it
+/// (not 2, which means nothing was simulated).
+fn not_written(e: impl std::fmt::Display) -> sweep::SweepError {
+    sweep::SweepError::NotWritten(Box::new(sweep::SweepError::Output(e.to_string())))
+}
+
 /// The command line as typed, quoted for a POSIX shell: what a study page says reproduces it.
 fn invocation() -> String {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -149,10 +155,8 @@ fn invocation() -> String {
 /// comes with the merge).
 fn study_page(dir: &Path, title: &str, files: &mut Vec<PathBuf>) -> Result<()> {
     if files.iter().any(|f| f.ends_with("report.md")) {
-        // The study has run: a page that cannot be written is exit code 3, not bad input.
-        let page = cosim::io::study_report::write_study_report(dir, title, &invocation()).map_err(
-            |e| sweep::SweepError::NotWritten(Box::new(sweep::SweepError::Output(e.to_string()))),
-        )?;
+        let page = cosim::io::study_report::write_study_report(dir, title, &invocation())
+            .map_err(not_written)?;
         files.push(page);
     }
     Ok(())
@@ -178,6 +182,16 @@ pub enum CriterionArg {
     Transient,
     /// The run does not diverge (stop early).
     Stable,
+}
+
+impl From<CriterionArg> for Criterion {
+    fn from(c: CriterionArg) -> Self {
+        match c {
+            CriterionArg::SteadyState => Criterion::SteadyState,
+            CriterionArg::Transient => Criterion::Transient,
+            CriterionArg::Stable => Criterion::Stable,
+        }
+    }
 }
 
 /// `cosim margin`.
@@ -266,11 +280,7 @@ pub fn margin(a: MarginArgs) -> Result<ExitCode> {
     let req = MarginRequest {
         scenario: a.scenario,
         params,
-        criterion: match a.criterion {
-            CriterionArg::SteadyState => Criterion::SteadyState,
-            CriterionArg::Transient => Criterion::Transient,
-            CriterionArg::Stable => Criterion::Stable,
-        },
+        criterion: a.criterion.into(),
         tolerance: a.tolerance,
         precision: a.precision,
         controller: a.controller.map(Into::into),
@@ -289,11 +299,7 @@ pub fn margin(a: MarginArgs) -> Result<ExitCode> {
         }
     }
     if let Some(out) = &a.out {
-        // The search has run: files that cannot be written are exit code 3.
-        let not_written =
-            |e: String| sweep::SweepError::NotWritten(Box::new(sweep::SweepError::Output(e)));
-        let mut files =
-            cosim::study::margin_report::write(&r, out).map_err(|e| not_written(e.to_string()))?;
+        let mut files = cosim::study::margin_report::write(&r, out).map_err(not_written)?;
         study_page(out, "margin search", &mut files)?;
         for f in files {
             if !a.json {
@@ -492,11 +498,7 @@ pub fn compare(a: CompareArgs) -> Result<ExitCode> {
         scenario: a.scenario,
         controllers,
         params,
-        criterion: match a.criterion {
-            CriterionArg::SteadyState => Criterion::SteadyState,
-            CriterionArg::Transient => Criterion::Transient,
-            CriterionArg::Stable => Criterion::Stable,
-        },
+        criterion: a.criterion.into(),
         tolerance: a.tolerance,
         precision: a.precision,
         samples: a.samples,
@@ -509,13 +511,7 @@ pub fn compare(a: CompareArgs) -> Result<ExitCode> {
     let l = compare::compare(&req, &bar);
     bar.0.finish_and_clear();
     let l = l?;
-    let mut files = match compare::report::write(&l, &a.out) {
-        Ok(f) => f,
-        Err(e) => {
-            eprintln!("error: simulated, but the outputs could not be written: {e}");
-            return Ok(ExitCode::from(crate::EXIT_NOT_WRITTEN));
-        }
-    };
+    let mut files = compare::report::write(&l, &a.out).map_err(not_written)?;
     study_page(&a.out, "controller leaderboard", &mut files)?;
     for line in compare::report::lines(&l) {
         outln!("{line}");

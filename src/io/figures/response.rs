@@ -39,6 +39,7 @@ pub struct ResponseSpec {
     pub zoom: Option<(f64, f64)>,
 }
 
+/// [`super::run::curve`] in the `k`-th palette colour.
 fn curve(
     t: &[f64],
     v: impl IntoIterator<Item = f64>,
@@ -46,12 +47,7 @@ fn curve(
     k: usize,
     dashed: bool,
 ) -> Curve {
-    Curve {
-        label: label.into(),
-        color: PALETTE[k % PALETTE.len()],
-        dashed,
-        points: t.iter().copied().zip(v).collect(),
-    }
+    super::run::curve(t, v, label, PALETTE[k % PALETTE.len()], dashed)
 }
 
 /// Writes the response figure (1600 px wide, 260 px per panel).

@@ -53,7 +53,7 @@ fn time_column(ts: &TimeSeries) -> Result<Vec<f64>, Fail> {
 }
 
 /// The curve of `values` against `t`.
-fn curve(
+pub(super) fn curve(
     t: &[f64],
     values: impl IntoIterator<Item = f64>,
     label: &str,

@@ -319,34 +319,14 @@ fn check(req: &CompareRequest) -> Result<f64, CompareError> {
             super::sweep::sample::MAX_SAMPLES
         ));
     }
-    if !(req.precision.is_finite() && req.precision > 0.0 && req.precision < 1.0) {
-        return arg(format!(
-            "--precision {}: expected a relative bracket width between 0 and 1 (e.g. 1e-2)",
-            req.precision
-        ));
-    }
-    if let Some(d) = req.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return arg(format!("--duration {d}: expected a finite time > 0 s"));
-    }
-    if let Err(e) = crate::study::check_threads(req.threads) {
-        return arg(e.0);
-    }
-    match (req.criterion, req.tolerance) {
-        (Criterion::Stable, Some(t)) => arg(format!(
-            "--tolerance {t}: the criterion 'stable' has no tolerance"
-        )),
-        (Criterion::Stable, None) => Ok(f64::INFINITY),
-        (_, t) => {
-            let t = t.unwrap_or(margin::DEFAULT_TOLERANCE);
-            if t.is_finite() && t > 0.0 {
-                Ok(t)
-            } else {
-                arg(format!("--tolerance {t}: expected a finite error > 0 m"))
-            }
-        }
-    }
+    margin::check_search(
+        req.criterion,
+        req.tolerance,
+        req.precision,
+        req.duration,
+        req.threads,
+    )
+    .map_err(|e| CompareError::Argument(e.0))
 }
 
 fn names() -> String {
