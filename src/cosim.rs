@@ -359,7 +359,8 @@ pub fn run_with<const N: usize, C: Controller<N>, S: RecordSink>(
     let mut stages = Stages {
         sensing: Sensing::new(noise, source, sc.filter_force, ctrl_chain),
         actuation: Actuation::new(sc.delay_ticks, resolved.ticks, None)
-            .with_range(resolved.actuation_range.as_deref()),
+            .with_range(resolved.actuation_range.as_deref())
+            .with_motor_error(sc.motor_error.gain, sc.motor_error.noise, sc.noise.seed),
     };
     let record = |e: &dyn std::fmt::Display| SetupError::Record {
         path: path.clone(),

@@ -22,6 +22,7 @@ macro_rules! outln {
         }
     }};
 }
+mod benchmark;
 mod checks;
 mod study;
 
@@ -208,6 +209,9 @@ enum Command {
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
     },
+    /// The versioned robustness benchmark: run a suite, check committed results, merge folders.
+    #[command(subcommand, after_help = benchmark::BENCHMARK_EXAMPLES)]
+    Benchmark(benchmark::BenchmarkCommand),
     /// Compare the analytic model read from an MJCF chain with MuJoCo on random states and an
     /// open-loop trajectory; exits non-zero if anything disagrees.
     #[command(after_help = VERIFY_EXAMPLES)]
@@ -390,6 +394,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Some(Command::Margin(args)) => study::margin(args),
         Some(Command::Compare(args)) => study::compare(args),
         Some(Command::Merge { dirs, out }) => study::merge(&dirs, &out),
+        Some(Command::Benchmark(cmd)) => benchmark::benchmark(cmd, &study::invocation()),
         Some(Command::Verify {
             model,
             states,

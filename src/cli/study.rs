@@ -145,7 +145,7 @@ fn not_written(e: impl std::fmt::Display) -> sweep::SweepError {
 /// The command line as typed, from the raw argument bytes, quoted for a POSIX shell without
 /// loss (`$'…'` escapes for bytes that are not UTF-8 and for bidi controls): what a study page
 /// says reproduces it. Never panics, whatever the bytes.
-fn invocation() -> String {
+pub(crate) fn invocation() -> String {
     crate::io::display::command_line(
         std::iter::once(std::ffi::OsString::from("cosim")).chain(std::env::args_os().skip(1)),
     )

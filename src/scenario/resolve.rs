@@ -436,6 +436,26 @@ impl Scenario {
                 ));
             }
         }
+        if !(self.motor_error.gain.is_finite() && self.motor_error.gain > 0.0) {
+            return Err(invalid(
+                path,
+                "motor_error.gain",
+                format!(
+                    "{}: expected a finite torque gain > 0 (delivered over commanded torque)",
+                    self.motor_error.gain
+                ),
+            ));
+        }
+        if !(self.motor_error.noise.is_finite() && self.motor_error.noise >= 0.0) {
+            return Err(invalid(
+                path,
+                "motor_error.noise",
+                format!(
+                    "{}: expected a finite standard deviation >= 0 (N m)",
+                    self.motor_error.noise
+                ),
+            ));
+        }
         if self.noise.force != 0.0 && matches!(self.measurement, Measurement::Observer { .. }) {
             return Err(invalid(
                 path,

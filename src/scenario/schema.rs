@@ -91,6 +91,11 @@ pub struct Scenario {
     /// Seeded Gaussian measurement noise on what the controller sees.
     #[serde(default, skip_serializing_if = "Noise::is_none")]
     pub noise: Noise,
+    /// Errors of the plant's motors that the controller does not know (a torque-constant error
+    /// and torque ripple): the plant gets `gain` × the torque the actuation stage lets through,
+    /// plus seeded Gaussian noise, clamped again to the actuation range.
+    #[serde(default, skip_serializing_if = "MotorError::is_none")]
+    pub motor_error: MotorError,
     /// Where the controller's force measurement comes from.
     #[serde(default)]
     pub measurement: Measurement,
@@ -155,6 +160,40 @@ impl Noise {
     /// Whether no noise is added.
     pub fn is_none(&self) -> bool {
         self.q == 0.0 && self.qd == 0.0 && self.force == 0.0
+    }
+}
+
+/// Errors of the plant's motors (`motor_error`): applied = clamp(gain · τ + n), n ~ N(0, noise²)
+/// per joint and tick, drawn from the noise seed's own stream (so adding motor noise does not
+/// change the measurement noise's draws).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorError {
+    /// Delivered torque over commanded torque (1: exact; > 0).
+    #[serde(default = "one")]
+    pub gain: f64,
+    /// Standard deviation of the torque noise on each joint (N m, >= 0).
+    #[serde(default)]
+    pub noise: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for MotorError {
+    fn default() -> Self {
+        MotorError {
+            gain: 1.0,
+            noise: 0.0,
+        }
+    }
+}
+
+impl MotorError {
+    /// Whether the motors deliver exactly what they are told.
+    pub fn is_none(&self) -> bool {
+        self.gain == 1.0 && self.noise == 0.0
     }
 }
 

@@ -1,6 +1,11 @@
 //! Actuation: from the torque a controller commands to the torque the plant gets. Owns the
 //! transport delay (whole control ticks; the first command is held until the delayed one
-//! arrives) and the per-joint saturation.
+//! arrives), the per-joint saturation, and the motors' own errors the controller does not know
+//! (a torque gain and seeded torque noise: [`Motor`]).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 
 use crate::model::VecN;
 
@@ -13,6 +18,15 @@ pub struct Actuation<const N: usize> {
     line: Vec<VecN<N>>,
     lo: VecN<N>,
     hi: VecN<N>,
+    motor: Option<Motor>,
+}
+
+/// The motors' errors: the plant gets clamp(gain · τ + n), n ~ N(0, noise²) per joint.
+#[derive(Debug, Clone)]
+struct Motor {
+    gain: f64,
+    noise: f64,
+    rng: ChaCha8Rng,
 }
 
 impl<const N: usize> Actuation<N> {
@@ -30,7 +44,22 @@ impl<const N: usize> Actuation<N> {
             line: vec![VecN::<N>::zeros(); delay + 1],
             lo: -limit,
             hi: limit,
+            motor: None,
         }
+    }
+
+    /// The same stage with motor errors: the plant gets `gain` × the torque the stage lets
+    /// through plus Gaussian noise of standard deviation `noise` (N m) per joint, clamped again
+    /// to the range. The noise is drawn from stream 1 of ChaCha8 seeded with `seed` (the
+    /// measurement noise uses stream 0), so either noise can be added without changing the
+    /// other's draws. No error (gain 1, noise 0) leaves [`Actuation::deliver`] the identity.
+    pub fn with_motor_error(mut self, gain: f64, noise: f64, seed: u64) -> Self {
+        self.motor = (gain != 1.0 || noise != 0.0).then(|| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(1);
+            Motor { gain, noise, rng }
+        });
+        self
     }
 
     /// The same stage clamping joint i to `range[i]` = [lo, hi] (N m; the actuators' own
@@ -68,6 +97,26 @@ impl<const N: usize> Actuation<N> {
         }
         applied
     }
+
+    /// What the plant's motors deliver when told `applied` (the output of
+    /// [`Actuation::actuate`], which is what the controller's side believes was applied).
+    #[inline]
+    pub fn deliver(&mut self, applied: &VecN<N>) -> VecN<N> {
+        let Some(m) = &mut self.motor else {
+            return *applied;
+        };
+        let mut out = *applied * m.gain;
+        if m.noise > 0.0 {
+            for i in 0..N {
+                let z: f64 = m.rng.sample(StandardNormal);
+                out[i] += m.noise * z;
+            }
+        }
+        for i in 0..N {
+            out[i] = out[i].clamp(self.lo[i], self.hi[i]);
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -88,6 +137,34 @@ mod tests {
         let mut c = Actuation::<3>::new(0, 10, None).with_range(Some(&[[-1.0, 2.0]; 3]));
         assert_eq!(c.actuate(0, &tau(-9.0)), tau(-1.0));
         assert_eq!(c.actuate(1, &tau(9.0)), tau(2.0));
+    }
+
+    #[test]
+    fn motor_error_scales_adds_seeded_noise_and_clamps_again() {
+        let tau = VecN::<3>::new(1.0, -2.0, 40.0);
+        // No error: the identity, bit for bit.
+        let mut exact = Actuation::<3>::new(0, 10, None).with_motor_error(1.0, 0.0, 7);
+        assert_eq!(exact.deliver(&tau), tau);
+        // A gain alone scales (and the range clamps the scaled torque).
+        let mut g = Actuation::<3>::new(0, 10, Some(&[50.0; 3])).with_motor_error(1.5, 0.0, 7);
+        assert_eq!(g.deliver(&tau), VecN::<3>::new(1.5, -3.0, 50.0));
+        // Noise: the same seed gives the same draws, another seed others; the sample standard
+        // deviation of 30 000 draws is within 3 % of the requested 0.5 N m (its standard error
+        // is 0.5/sqrt(2·30 000) = 0.4 %, so 3 % cannot fail by chance).
+        let draws = |seed: u64| {
+            let mut a = Actuation::<3>::new(0, 10, None).with_motor_error(1.0, 0.5, seed);
+            (0..10_000)
+                .flat_map(|_| {
+                    let d = a.deliver(&VecN::<3>::zeros());
+                    [d[0], d[1], d[2]]
+                })
+                .collect::<Vec<f64>>()
+        };
+        let (a, b) = (draws(3), draws(3));
+        assert_eq!(a, b);
+        assert_ne!(a, draws(4));
+        let var = a.iter().map(|x| x * x).sum::<f64>() / a.len() as f64;
+        assert!((var.sqrt() / 0.5 - 1.0).abs() < 0.03, "std {}", var.sqrt());
     }
 
     #[test]

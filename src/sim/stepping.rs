@@ -411,7 +411,7 @@ where
             break;
         }
         let applied = stages.actuation.actuate(k, &tau);
-        plant.set_torque(&applied);
+        plant.set_torque(&stages.actuation.deliver(&applied));
         // What the controller's side believes it applied (the observer's input) is the
         // actuation stage's output; the log records what the plant's actuators let through.
         tau_applied = applied;

@@ -7,9 +7,11 @@
 //! - [`sweep`]: a grid of variations run in parallel, journaled, merged and reported.
 //! - [`margin`]: how far one parameter can move before a criterion stops holding.
 //! - [`compare`]: the leaderboard of control laws (margins and Monte-Carlo success).
+//! - [`benchmark`]: the versioned robustness suite and its leaderboard.
 //! - [`parameters`]: the registry of what a study can vary.
 
 pub mod analysis;
+pub mod benchmark;
 pub mod compare;
 pub mod margin;
 pub mod margin_report;

@@ -281,6 +281,45 @@ pub const PARAMETERS: &[StudyParam] = &[
         |s, v| s.noise.force = v,
         |s| Ok(s.noise.force),
     ),
+    plant(
+        "torque_gain",
+        "",
+        "the plant's motors deliver this × the commanded torque",
+        Domain::Positive,
+        (0.01, 100.0),
+        Some(0.1),
+        |s, v| s.motor_error.gain = v,
+        |s| Ok(s.motor_error.gain),
+    ),
+    run(
+        "torque_noise",
+        "N m",
+        "motor torque noise std on each joint (plant)",
+        (0.0, 1e4),
+        Some(0.5),
+        |s, v| s.motor_error.noise = v,
+        |s| Ok(s.motor_error.noise),
+    ),
+    StudyParam {
+        domain: Domain::Positive,
+        ..run(
+            "torque_limit",
+            "N m",
+            "actuator saturation |τ_i| <= this on every joint",
+            (0.1, 1e5),
+            None,
+            |s, v| s.torque_limit = Some(vec![v]),
+            |s| match s.torque_limit.as_deref() {
+                Some([v]) => Ok(*v),
+                Some(_) => Err(Invalid(
+                    "the scenario's torque_limit has one value per joint; give --range".into(),
+                )),
+                None => Err(Invalid(
+                    "the scenario has no torque_limit (unlimited); give --range".into(),
+                )),
+            },
+        )
+    },
     StudyParam {
         name: "seed",
         unit: "",

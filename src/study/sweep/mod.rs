@@ -190,6 +190,19 @@ pub(crate) fn run_case(
             return row;
         }
     }
+    run_prepared(s, path, row, cache, speed_bound)
+}
+
+/// Runs one case on a scenario already varied (`row` names the case and its parameters; its
+/// status and metrics are filled in): what [`run_case`] does after applying the parameters,
+/// for a study that varies a scenario in other ways (the benchmark's pulses and oracle).
+pub(crate) fn run_prepared(
+    s: Scenario,
+    path: &Path,
+    mut row: CaseRow,
+    cache: &PlantCache,
+    speed_bound: f64,
+) -> CaseRow {
     let r = match s.resolve_cached(path, None, Some(cache)) {
         Ok(r) => r,
         Err(e) => {
