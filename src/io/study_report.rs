@@ -19,6 +19,10 @@ const PICTURES: &[(&str, &str)] = &[
         "leaderboard.png",
         "Margin of each law on each parameter and its Monte-Carlo success.",
     ),
+    (
+        "benchmark.png",
+        "Success fraction of each row in each category of the benchmark, with its interval.",
+    ),
 ];
 
 /// The data files a study page links to when they are in the directory.
@@ -39,6 +43,15 @@ const DATA: &[(&str, &str)] = &[
         "the leaderboard with its brackets and intervals",
     ),
     ("report.md", "this report as Markdown"),
+    ("leaderboard.md", "this report as Markdown"),
+    (
+        "results.jsonl",
+        "every unit of the benchmark (case or margin search, by row) in suite order",
+    ),
+    (
+        "benchmark-meta.json",
+        "the suite's name, version and hashes, the rows, the provenance",
+    ),
 ];
 
 /// Writes `dir/report.html` from `dir/report.md` and the study's figures. `title` heads the

@@ -17,6 +17,7 @@
 //! curve instead of poisoning its axis range); a figure with nothing finite to show is an error.
 
 mod animation;
+mod benchmark;
 mod colour_scale;
 mod heatmap;
 mod leaderboard;
@@ -27,6 +28,7 @@ mod run;
 mod sweep;
 
 pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
+pub use benchmark::benchmark_figure;
 pub use colour_scale::Resolution;
 pub use heatmap::{HeatCell, HeatFacet, HeatMap, MAX_FACETS, heatmap_figure};
 pub use leaderboard::leaderboard_figure;

@@ -5,7 +5,8 @@
 //!   provenance (cosim, the repository's commit, MuJoCo and its library's SHA-256);
 //! - `journal.jsonl` / `shard-K-of-N.jsonl`: one unit per line as it finished (completion order);
 //! - `results.jsonl`: every unit of the run in suite order (what `check` and `merge` read);
-//! - `leaderboard.csv`, `leaderboard.json`, `leaderboard.md`, `report.html`: the table.
+//! - `leaderboard.csv`, `leaderboard.json`, `leaderboard.md`, `benchmark.png` (categories ×
+//!   rows), `report.html`: the table.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -16,13 +17,14 @@ use super::{BenchmarkError, ResultsMeta, UnitRow, io_err};
 use crate::io::output::write_atomically;
 
 /// Every file name a benchmark owns in its folder (with the journals `shard-K-of-N.jsonl`).
-pub const BENCHMARK_FILES: [&str; 7] = [
+pub const BENCHMARK_FILES: [&str; 8] = [
     "benchmark-meta.json",
     "journal.jsonl",
     "results.jsonl",
     "leaderboard.csv",
     "leaderboard.json",
     "leaderboard.md",
+    "benchmark.png",
     "report.html",
 ];
 
@@ -77,6 +79,13 @@ pub fn write_results(
     let p = out.join("leaderboard.md");
     write_atomically(&p, md.as_bytes()).map_err(|e| io_err(&p, e))?;
     files.push(p);
+    let png = out.join("benchmark.png");
+    crate::io::output::draw_atomically(&png, |tmp| {
+        crate::io::figures::benchmark_figure(&l, tmp)
+            .map_err(|e| crate::io::output::OutputError::Plot(e.to_string()))
+    })
+    .map_err(|e| io_err(&png, e))?;
+    files.push(png);
     // The study page renders `report.md`; the benchmark's Markdown is `leaderboard.md`, so the
     // page is made from a copy that is removed again.
     let rp = out.join("report.md");

@@ -2,7 +2,8 @@
 //! category's cases (every scenario, parameter, level and draw) with its 95 % Wilson interval,
 //! the margins the category searches, and an overall score.
 //!
-//! **The overall score is the unweighted mean of the category fractions** (each category counts
+//! **The overall score is the unweighted mean of the category fractions** (of the categories with
+//! cases: an `--only` run leaves some empty; each category counts
 //! the same whatever its number of cases, as the RealAIGym robustness leaderboard averages its
 //! categories); the per-category fractions are printed beside it so nobody has to trust the
 //! combination. Rows are ranked by it, laws that do not realise the target impedance (for which
@@ -209,9 +210,10 @@ fn entry(
             margins,
         });
     }
+    // A category without cases (an `--only` run) is left out of the mean, not counted as 0.
     let fractions: Vec<f64> = scores
         .iter()
-        .map(|s| s.success.map_or(0.0, |f| f.value))
+        .filter_map(|s| s.success.map(|f| f.value))
         .collect();
     let overall = if fractions.is_empty() {
         0.0

@@ -231,8 +231,7 @@ impl Suite {
         let criteria = check_categories(&file).map_err(err)?;
         let c = file.criteria;
         let tolerance = |v: f64| v > 0.0 && v.is_finite();
-        if !(tolerance(c.steady_state) && tolerance(c.transient))
-        {
+        if !(tolerance(c.steady_state) && tolerance(c.transient)) {
             return Err(err(
                 "criteria: expected steady_state and transient as finite tolerances > 0 (m)".into(),
             ));
