@@ -118,6 +118,9 @@ pub fn run(
         .cloned()
         .collect();
     let journal = Journal::open(&jpath)?;
+    // Recorded now, not at the end: a run killed mid-way leaves a journal that `--resume`
+    // continues and a fresh run may replace.
+    crate::io::output::record_written(&jpath);
     let failed: Mutex<Option<BenchmarkError>> = Mutex::new(None);
     let count = std::sync::atomic::AtomicUsize::new(done.len());
     let total = full.len();
@@ -130,7 +133,6 @@ pub fn run(
         let n = count.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         progress(n, total);
     })?;
-    crate::io::output::record_written(&jpath);
     files.push(jpath);
     if let Some(e) = failed.into_inner().ok().flatten() {
         return Err(e);
