@@ -192,3 +192,51 @@ fn servos_filters_and_missing_motors_are_refused_together_with_their_reasons() {
         assert!(e.contains(part), "missing «{part}» in: {e}");
     }
 }
+
+/// `motor_error.gain` k: the plant gets k τ, so at the steady state the motors fall short by
+/// (k − 1) τ_final, an unmeasured joint torque on the robot. The paper's law answers an
+/// unmeasured static load with its compliance (Kp_ctrl Υ)⁻¹ to the load's tip equivalent
+/// J#ᵀ τ (`docs/equations.md` §3.4, the registry entry's `compliance`), so the tip must settle
+/// at x0 + Gd⁻¹ f + (Kp_ctrl Υ)⁻¹ J#ᵀ (k − 1) τ_final.
+#[test]
+fn a_torque_gain_error_sags_the_tip_by_the_laws_compliance_to_the_missing_torque() {
+    use cosim::model::{PlanarChain, VecN};
+    use cosim::record::channels::{Q, TAU, TIP};
+    use nalgebra::Vector2;
+    let p = root().join("scenarios/paper.json");
+    let mut s = Scenario::from_file(&p).unwrap();
+    let k = 0.98;
+    s.motor_error.gain = k;
+    s.analysis.realized_impedance = false;
+    s.analysis.null_space_audit = false;
+    let r = s.resolve(&p, None).unwrap();
+    let out = run(&r, PlantKind::Mujoco).unwrap();
+    assert!(out.abort.is_none(), "{:?}", out.abort);
+    let last = out.log.len() - 1;
+    let col = |c, i| out.log.component(c, i).unwrap()[last];
+    let q = VecN::<3>::from_fn(|i, _| col(&Q, i));
+    let tau = VecN::<3>::from_fn(|i, _| col(&TAU, i));
+    let ctrl = PlanarChain::<3>::new(&r.controller_params).unwrap();
+    let f_u = cosim::control::task::tip_force_equivalent(&ctrl, &q, &(tau * (k - 1.0))).unwrap();
+    let d = ctrl.dynamics(&q, &VecN::zeros());
+    let j = d.kin.jacobian;
+    let lambda_inv = j * d.mass_matrix.try_inverse().unwrap() * j.transpose();
+    let compliance = cosim::control::laws::find("paper")
+        .unwrap()
+        .compliance
+        .unwrap();
+    let predicted = compliance(&r.scenario.controller, &lambda_inv).unwrap() * f_u;
+    let x0 = Vector2::from(r.scenario.controller.x0);
+    let tip = *out.log.pair(&TIP).unwrap().last().unwrap();
+    let sag = tip - x0 - Vector2::new(20.0, 10.0) / 200.0;
+    let rel = (sag - predicted).norm() / predicted.norm();
+    println!("torque gain {k}: sag {sag:?} m, predicted {predicted:?} m, relative {rel:.2e}");
+    // The prediction is the law's exact statics at the final state; what is left is the 12 s
+    // run's settling against a sag of 2.4e-4 m: measured 1.6e-7 relative. 1e-4 still fails for
+    // a gain applied to the wrong torque (the clamped or the delayed one differ by far more
+    // here: none) or a compliance off by any factor.
+    assert!(
+        rel < 1e-4,
+        "sag {sag:?}, predicted {predicted:?} (relative {rel:e})"
+    );
+}
