@@ -232,9 +232,8 @@ fn a_torque_gain_error_sags_the_tip_by_the_laws_compliance_to_the_missing_torque
     let rel = (sag - predicted).norm() / predicted.norm();
     println!("torque gain {k}: sag {sag:?} m, predicted {predicted:?} m, relative {rel:.2e}");
     // The prediction is the law's exact statics at the final state; what is left is the 12 s
-    // run's settling against a sag of 2.4e-4 m: measured 1.6e-7 relative. 1e-4 still fails for
-    // a gain applied to the wrong torque (the clamped or the delayed one differ by far more
-    // here: none) or a compliance off by any factor.
+    // run's settling against a sag of 2.4e-4 m: measured 1.6e-7 relative. 1e-4 leaves room and
+    // still fails for a compliance off by any factor or a gain the controller's side saw.
     assert!(
         rel < 1e-4,
         "sag {sag:?}, predicted {predicted:?} (relative {rel:e})"

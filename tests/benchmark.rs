@@ -177,12 +177,12 @@ fn threads_shards_and_a_resume_give_the_same_results_byte_for_byte() {
     for f in files {
         assert_eq!(read(&one, f), read(&two, f), "{f}: 1 vs 2 threads");
     }
-    // Two shards, merged.
+    // Four shards, merged.
     let mut shards = Vec::new();
-    for k in 1..=2 {
+    for k in 1..=4 {
         let d = tmp(&format!("shard{k}"));
         let mut r = request(&d, only);
-        r.shard = Some(Shard { k, n: 2 });
+        r.shard = Some(Shard { k, n: 4 });
         let o = run(&r, &quiet, "test").expect("shard");
         assert!(o.leaderboard.is_none(), "a shard writes no leaderboard");
         shards.push(d);
@@ -308,6 +308,46 @@ fn copy_dir(from: &Path, to: &Path) {
             std::fs::copy(&p, to.join(&name)).expect("copy");
         }
     }
+}
+
+#[test]
+fn the_command_line_refuses_an_unknown_row_and_an_empty_subset_with_exit_2() {
+    let out_dir = tmp("cli");
+    let cosim = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cosim"))
+            .args(args)
+            .output()
+            .expect("cosim runs")
+    };
+    let s = suite().display().to_string();
+    let o = out_dir.display().to_string();
+    let r = cosim(&[
+        "benchmark",
+        "run",
+        &s,
+        "--controllers",
+        "paper,nope",
+        "--out",
+        &o,
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--controllers") && err.contains("nope") && err.contains("osc-impedance"),
+        "{err}"
+    );
+    let r = cosim(&["benchmark", "run", &s, "--only", "planar9/", "--out", &o]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--only planar9/: no unit of the suite matches"),
+        "{err}"
+    );
+    let r = cosim(&["benchmark", "check", &s, "--results", &o]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("benchmark-meta.json"), "{err}");
+    let _ = std::fs::remove_dir_all(out_dir);
 }
 
 #[test]
