@@ -200,3 +200,51 @@ fn spatial_chain_evaluation_allocates_nothing() {
         "{n} allocations in {CALLS} evaluations of the spatial chain"
     );
 }
+
+#[test]
+fn the_spatial_analytic_plant_steps_without_allocating() {
+    use cosim::sim::{Plant, SpatialAnalyticPlant, SpatialLoad, SpatialPoint};
+    const STEPS: usize = 5_000;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/panda7.xml");
+    let model = cosim::mj::Model::from_xml(&path).expect("panda7 loads");
+    let arm = cosim::mjcf::spatial_from_mjcf(&model, "panda7.xml", "flange", None)
+        .expect("panda7 is a serial chain");
+    let chain = cosim::model::spatial::SpatialChain::<7>::new(&arm.params).expect("valid");
+    let q0 = VecN::<7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
+    let loads = [
+        SpatialLoad {
+            at: SpatialPoint::Tip,
+            force: nalgebra::Vector3::new(1.0, -2.0, 3.0),
+            torque: nalgebra::Vector3::new(0.1, 0.0, -0.1),
+        },
+        SpatialLoad {
+            at: SpatialPoint::Link {
+                link: 3,
+                point: nalgebra::Vector3::new(0.0, 0.05, 0.0),
+            },
+            force: nalgebra::Vector3::new(0.0, 5.0, 0.0),
+            torque: nalgebra::Vector3::zeros(),
+        },
+    ];
+    for scheme in [
+        cosim::model::Scheme::Rk4,
+        cosim::model::Scheme::SemiImplicitEuler,
+        cosim::model::Scheme::ImplicitVelocity,
+    ] {
+        let mut plant =
+            SpatialAnalyticPlant::new(chain.clone(), &q0, &VecN::zeros(), 1e-3).with_scheme(scheme);
+        let (n, q) = allocations(|| {
+            for i in 0..STEPS {
+                plant.set_loads(&loads[..1 + i % 2]).expect("links exist");
+                plant.set_torque(&chain.gravity_torque(&plant.q()));
+                plant.step().expect("step");
+            }
+            plant.q()
+        });
+        assert!(q.iter().all(|v| v.is_finite()));
+        assert_eq!(
+            n, 0,
+            "{n} allocations in {STEPS} steps of the spatial plant ({scheme:?})"
+        );
+    }
+}

@@ -12,6 +12,8 @@
 //!
 //! - [`plant`]: the [`Plant`] trait, force points, and [`AnalyticPlant`].
 //! - [`mujoco_plant`]: [`MujocoPlant`], the only plant that knows MuJoCo ids.
+//! - [`spatial_plant`]: [`SpatialAnalyticPlant`], the analytic spatial chain as a plant, with
+//!   3-D loads.
 //! - [`sensing`], [`actuation`], [`safety`]: one stage each.
 //! - [`stepping`]: the loop, [`simulate`].
 //! - [`snapshots`]: the arm and its forces at chosen moments, for pictures and the animation.
@@ -22,6 +24,7 @@ pub mod plant;
 pub mod safety;
 pub mod sensing;
 pub mod snapshots;
+pub mod spatial_plant;
 pub mod stepping;
 
 pub use actuation::Actuation;
@@ -30,6 +33,7 @@ pub use plant::{AnalyticPlant, ForcePoint, Plant, PlantError, PointForce};
 pub use safety::Workspace;
 pub use sensing::{FilterForce, ForceSource, NoiseLevels, Sensing};
 pub use snapshots::{Snapshot, Snapshots, snapshot_times};
+pub use spatial_plant::{SpatialAnalyticPlant, SpatialLoad, SpatialPoint};
 pub use stepping::{
     Abort, AppliedForce, LoopError, LoopSetup, MAX_FORCES, Outcome, Reference, Stages, simulate,
 };

@@ -54,6 +54,23 @@ pub enum PlantError {
     /// The plant has no tip force sensor to read.
     #[error("the plant has no force sensor at the tip")]
     NoSensor,
+    /// A spatial plant was given a planar force (`at`) or asked for a planar sensor reading
+    /// (`None`): a spatial arm has no plane; its loads are 3-D (`SpatialAnalyticPlant::set_loads`).
+    #[error(
+        "the plant is a spatial arm: planar forces and sensor readings ({at:?}) have no plane on it; expected 3-D loads (SpatialAnalyticPlant::set_loads)"
+    )]
+    NotPlanar {
+        /// The planar force's point, or `None` for the planar force sensor.
+        at: Option<ForcePoint>,
+    },
+    /// A load names a link the arm does not have.
+    #[error("a load acts on link {link} but the arm has links 0 to {}", .links - 1)]
+    NoLink {
+        /// The link named.
+        link: usize,
+        /// Links on the arm.
+        links: usize,
+    },
 }
 
 /// A simulated arm the loop can drive: joint torques and external forces in, joint state and

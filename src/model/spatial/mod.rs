@@ -17,7 +17,7 @@ pub mod integrate;
 pub mod params;
 
 pub use chain::{Mat6N, Pose, SpatialChain, SpatialDynamics};
-pub use integrate::step;
+pub use integrate::{step, step_with_forces};
 pub use params::{
     DEFAULT_SPATIAL_GRAVITY, SiteParams, SpatialLink, SpatialParamError, SpatialParams,
 };
