@@ -87,3 +87,42 @@ macro_rules! with_chain_size {
         }
     };
 }
+
+/// Runs `$body` with the const generic `$N` set to the runtime hinge count `$n` of a spatial
+/// arm (1 to 7); anything else evaluates `$other`.
+#[macro_export]
+macro_rules! with_spatial_size {
+    ($n:expr, $N:ident => $body:expr, _ => $other:expr) => {
+        match $n {
+            1 => {
+                const $N: usize = 1;
+                $body
+            }
+            2 => {
+                const $N: usize = 2;
+                $body
+            }
+            3 => {
+                const $N: usize = 3;
+                $body
+            }
+            4 => {
+                const $N: usize = 4;
+                $body
+            }
+            5 => {
+                const $N: usize = 5;
+                $body
+            }
+            6 => {
+                const $N: usize = 6;
+                $body
+            }
+            7 => {
+                const $N: usize = 7;
+                $body
+            }
+            _ => $other,
+        }
+    };
+}

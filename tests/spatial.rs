@@ -627,3 +627,86 @@ fn cosim_verify_spatial_checks_the_shipped_7_dof_arm() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--controller-model"));
 }
+
+/// `cosim inspect --spatial --json`: every quantity MuJoCo computes agrees with the analytic
+/// side within 1e-12 relative (the per-state bound above; measured ≤ 8.9e-15 N m on panda7 at
+/// the state below), C is the chain's own Christoffel matrix (MuJoCo has none), and bad
+/// state vectors and forces are refused with the field named (exit 2).
+#[test]
+fn cosim_inspect_spatial_prints_every_quantity_beside_mujoco() {
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_cosim"))
+            .args(args)
+            .current_dir(ROOT)
+            .output()
+            .unwrap()
+    };
+    let q = [0.1, -0.6, 0.2, -2.0, 0.3, 1.4, 0.5];
+    let qd = [0.1, -0.2, 0.3, 0.1, 0.2, -0.1, 0.4];
+    let list = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    let (qs, qds) = (list(&q), list(&qd));
+    let base = [
+        "inspect",
+        "--spatial",
+        "--model",
+        "models/panda7.xml",
+        "--tip-site",
+        "flange",
+    ];
+    let with = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    let o = with(&[
+        "--q",
+        &qs,
+        "--qd",
+        &qds,
+        "--force",
+        "1,2,3,0.1,0.2,0.3",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = r["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 10, "{r}");
+    let (_model, read) = load(PANDA);
+    let chain = SpatialChain::<7>::new(&read.params).expect("valid");
+    let c = chain.coriolis_matrix(&SVector::from(q), &SVector::from(qd));
+    for row in rows {
+        let name = row["quantity"].as_str().unwrap_or_default();
+        let analytic: Vec<f64> = serde_json::from_value(row["analytic"].clone()).unwrap();
+        match row["mujoco"].as_array() {
+            Some(m) => {
+                let mag = m
+                    .iter()
+                    .filter_map(serde_json::Value::as_f64)
+                    .fold(1.0f64, |a, b| a.max(b.abs()));
+                let diff = row["max_abs_diff"].as_f64().expect("diff");
+                println!("inspect {name}: max |Δ| {diff:.2e}");
+                assert!(diff <= 1e-12 * mag, "{name}: {diff}");
+                assert_eq!(m.len(), analytic.len(), "{name}");
+            }
+            None => {
+                assert!(name.starts_with("C(q,q̇) (N m s"), "{name}");
+                // Row-major: entry (r, c) at r·7 + c.
+                for (k, v) in analytic.iter().enumerate() {
+                    assert_eq!(*v, c[(k / 7, k % 7)], "C[{k}]");
+                }
+            }
+        }
+    }
+    let o = with(&["--q", "0,1,2", "--qd", &qds]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("--q: expected 7") && e.contains("got 3") && e.contains("joint7"),
+        "{e}"
+    );
+    let o = with(&["--q", &qs, "--qd", "0,0"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--qd: expected 7"));
+    let o = with(&["--q", &qs, "--qd", &qds, "--force", "1,2"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force: expected 3"));
+}

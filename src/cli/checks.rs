@@ -167,3 +167,54 @@ fn print_verify(r: &VerifyReport) {
         }
     );
 }
+
+/// `cosim inspect --spatial`: the spatial inspect report, printed or as JSON.
+pub(super) fn run_spatial_inspect(
+    model: &std::path::Path,
+    tip_site: String,
+    base_body: Option<String>,
+    q: &[f64],
+    qd: &[f64],
+    force: Option<Vec<f64>>,
+    json: bool,
+) -> Result<ExitCode> {
+    let force = force.unwrap_or_else(|| vec![10.0, -5.0, 0.0]);
+    let wrench = match force.len() {
+        3 => [force[0], force[1], force[2], 0.0, 0.0, 0.0],
+        6 => [force[0], force[1], force[2], force[3], force[4], force[5]],
+        n => anyhow::bail!(
+            "--force: expected 3 comma-separated values (fx,fy,fz in N) or 6 (fx,fy,fz,mx,my,mz in N and N m) on a spatial arm, got {n}"
+        ),
+    };
+    let opts = crate::study::spatial_verify::SpatialVerifyOptions {
+        tip_site,
+        base_body,
+        ..Default::default()
+    };
+    let r = crate::study::spatial_inspect::inspect_spatial(model, &opts, q, qd, wrench)?;
+    if json {
+        outln!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    outln!(
+        "{} (spatial, {} hinges: {}; tip site '{}'): q = {:?} rad, q̇ = {:?} rad/s, w = {:?} (N, N m)",
+        r.model,
+        r.joints.len(),
+        r.joints.join(", "),
+        r.tip_site,
+        r.q,
+        r.qd,
+        r.wrench
+    );
+    for row in &r.rows {
+        match (&row.mujoco, row.max_abs_diff) {
+            (Some(m), Some(d)) => {
+                outln!("\n{}   (max |Δ| = {d:.2e})", row.quantity);
+                outln!("  mujoco   {}", fmt_vec(m));
+            }
+            _ => outln!("\n{}", row.quantity),
+        }
+        outln!("  analytic {}", fmt_vec(&row.analytic));
+    }
+    Ok(ExitCode::SUCCESS)
+}

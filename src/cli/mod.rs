@@ -86,7 +86,7 @@ impl From<PlantArg> for PlantKind {
         }
     }
 }
-use self::checks::{fmt_vec, run_spatial_verify, run_verify};
+use self::checks::{fmt_vec, run_spatial_inspect, run_spatial_verify, run_verify};
 use crate::io::report::Summary;
 use crate::runner::{self, RunRequest, RunSet};
 use crate::study::verify::{self, VerifyOptions};
@@ -128,7 +128,8 @@ const VERIFY_EXAMPLES: &str = "Examples:
 
 const INSPECT_EXAMPLES: &str = "Examples:
   cosim inspect --q 1.022148,1.609267,-2.631415 --qd 0,0,0
-  cosim inspect --model models/planar4.xml --q 0.3,0.5,-0.4,0.2 --qd 0.1,0,0,0 --force 10,-5 --json";
+  cosim inspect --model models/planar4.xml --q 0.3,0.5,-0.4,0.2 --qd 0.1,0,0,0 --force 10,-5 --json
+  cosim inspect --spatial --model models/panda7.xml --tip-site flange --q 0,-0.785,0,-2.356,0,1.571,0.785 --qd 0.1,0,0,0,0,0,0 --json";
 
 const BENCH_EXAMPLES: &str = "Examples:
   cosim bench
@@ -262,12 +263,21 @@ enum Command {
             value_parser = finite
         )]
         qd: Vec<f64>,
-        /// Tip force for the Jᵀ f row (N), comma-separated.
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, default_value = "10,-5", value_parser = finite)]
-        force: Vec<f64>,
+        /// Tip force for the Jᵀ f row, comma-separated: fx,fy (N) on a planar chain [default:
+        /// 10,-5]; with --spatial fx,fy,fz (N) or a wrench fx,fy,fz,mx,my,mz (N, N m), world
+        /// frame [default: 10,-5,0].
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = finite)]
+        force: Option<Vec<f64>>,
         /// End-effector site name.
         #[arg(long, default_value = "tip")]
         tip_site: String,
+        /// The arm is a spatial serial chain (a 6- or 7-DOF arm, any hinge axes), read out of
+        /// the scene from the base (the world, or --base-body) to --tip-site, as for verify.
+        #[arg(long)]
+        spatial: bool,
+        /// With --spatial: the fixed body the arm starts from.
+        #[arg(long, requires = "spatial")]
+        base_body: Option<String>,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -437,8 +447,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
             qd,
             force,
             tip_site,
+            spatial,
+            base_body,
             json,
         }) => {
+            if spatial {
+                return run_spatial_inspect(&model, tip_site, base_body, &q, &qd, force, json);
+            }
+            let force = force.unwrap_or_else(|| vec![10.0, -5.0]);
             if force.len() != 2 {
                 anyhow::bail!(
                     "--force: expected 2 comma-separated values (fx,fy in N), got {}",

@@ -1,7 +1,8 @@
 //! Studies: runs of one scenario arranged to answer a question.
 //!
 //! - [`verify`]: the analytic model against MuJoCo, term by term and open-loop.
-//! - [`spatial_verify`]: the same for spatial arms (the spatial chain of `model::spatial`).
+//! - [`spatial_verify`]: the same for spatial arms (the spatial chain of `model::spatial`);
+//!   [`spatial_inspect`]: every quantity at one state.
 //! - [`perturb`]: in-memory changes of the plant or of the controller's model (the mismatch).
 //! - [`analysis`]: the realized impedance and the null-space audit (extra probe runs).
 //! - [`sweep`]: a grid of variations run in parallel, journaled, merged and reported.
@@ -15,6 +16,7 @@ pub mod margin;
 pub mod margin_report;
 pub mod parameters;
 pub mod perturb;
+pub mod spatial_inspect;
 pub mod spatial_verify;
 pub mod sweep;
 pub mod verify;

@@ -4,8 +4,7 @@
 //! dynamics), its own identities (Ṁ − 2C skew by central differences of M), and 2 s open-loop
 //! trajectories per integrator (MuJoCo's three) against the analytic step of the same scheme.
 //!
-//! The library entry point for `cosim verify` on spatial arms (the command line does not call
-//! it yet). Rows are the planar verify's [`Check`]s, tolerances relative to max(|MuJoCo|, 1).
+//! The library entry point for `cosim verify --spatial`. Rows are the planar verify's [`Check`]s, tolerances relative to max(|MuJoCo|, 1).
 
 use std::path::Path;
 
@@ -75,6 +74,28 @@ pub enum SpatialVerifyError {
         model: String,
         /// Hinges on the arm.
         n: usize,
+    },
+    /// A state vector (`--q`, `--qd`) does not have one value per hinge.
+    #[error(
+        "{field}: expected {expected} comma-separated values (one per hinge of the arm in {model}: {joints}), got {got}"
+    )]
+    StateLength {
+        /// The field (`--q`, `--qd`).
+        field: &'static str,
+        /// Model file.
+        model: String,
+        /// Hinges on the arm.
+        expected: usize,
+        /// The hinges' names, base to tip.
+        joints: String,
+        /// Values given.
+        got: usize,
+    },
+    /// An input or a computed quantity is not finite.
+    #[error("inspect: {what} is not finite")]
+    NotFinite {
+        /// What, and where.
+        what: String,
     },
 }
 
@@ -147,16 +168,9 @@ pub fn verify_spatial(
     let shown = path.display().to_string();
     let arm =
         crate::mjcf::spatial_from_mjcf(&model, &shown, &opts.tip_site, opts.base_body.as_deref())?;
-    let checks = match arm.params.n() {
-        1 => checks::<1>(&mut model, &arm, &shown, opts),
-        2 => checks::<2>(&mut model, &arm, &shown, opts),
-        3 => checks::<3>(&mut model, &arm, &shown, opts),
-        4 => checks::<4>(&mut model, &arm, &shown, opts),
-        5 => checks::<5>(&mut model, &arm, &shown, opts),
-        6 => checks::<6>(&mut model, &arm, &shown, opts),
-        7 => checks::<7>(&mut model, &arm, &shown, opts),
-        n => return Err(SpatialVerifyError::Size { model: shown, n }),
-    }?;
+    let n = arm.params.n();
+    let checks = crate::with_spatial_size!(n, N => checks::<N>(&mut model, &arm, &shown, opts),
+        _ => Err(SpatialVerifyError::Size { model: shown.clone(), n }))?;
     Ok(SpatialVerifyReport {
         model: shown,
         mujoco_version: crate::mj::version_string(),
