@@ -10,11 +10,14 @@
 //! - [`ik`]: inverse kinematics of the tip with fixed distal angles and an elbow branch.
 //! - [`spatial`]: the spatial (3-D) serial chain of hinges about any axes, its parameters and
 //!   integrators.
+//! - [`arm`]: [`ArmModel`], one trait over both chains for what a model-based law asks of the
+//!   controller's model, with the task dimension as a parameter (2 planar, 3 spatial position).
 //! - [`spd`]: a fixed-size Cholesky factorisation for M and the controller's small SPD matrices.
 //!
 //! Units are SI, angles in rad; `N` (the number of joints) is a compile-time constant so every
 //! evaluation uses stack-allocated nalgebra types.
 
+pub mod arm;
 pub mod chain;
 pub mod ik;
 pub mod integrate;
@@ -22,6 +25,7 @@ pub mod params;
 pub mod spatial;
 pub mod spd;
 
+pub use arm::{ArmModel, ArmTerms};
 pub use chain::{Dynamics, Kinematics, Mat2N, MatN, PlanarChain, VecN};
 pub use ik::{Elbow, IkError, inverse_kinematics};
 pub use integrate::{Scheme, State, rk4_step, step};

@@ -277,6 +277,21 @@ impl<const N: usize> SpatialChain<N> {
         Vector6::new(lin.x, lin.y, lin.z, alpha.x, alpha.y, alpha.z)
     }
 
+    /// J̇ of the world point `x` moving with `link` (columns j ≤ link
+    /// `[żⱼ × (x − aⱼ) + zⱼ × (ẋ − ȧⱼ); żⱼ]`, see the module docs); `J̇ q̇` is the classical
+    /// acceleration of [`Self::jdot_qd_at`].
+    fn jacobian_dot_at(f: &Frames<N>, m: &Motion<N>, link: usize, x: &Vec3) -> Mat6N<N> {
+        let mut jd = Mat6N::<N>::zeros();
+        let xdot = m.point_vel(f, link, x);
+        for c in 0..=link.min(N - 1) {
+            let lin = m.axis_dot[c].cross(&(x - f.anchor[c]))
+                + f.axis[c].cross(&(xdot - m.anchor_vel[c]));
+            jd.fixed_view_mut::<3, 1>(0, c).copy_from(&lin);
+            jd.fixed_view_mut::<3, 1>(3, c).copy_from(&m.axis_dot[c]);
+        }
+        jd
+    }
+
     /// M and (if `WITH_C`) C; see the module docs for how the sums are organised.
     fn mass_coriolis<const WITH_C: bool>(
         &self,
@@ -383,6 +398,37 @@ impl<const N: usize> SpatialChain<N> {
             gravity: self.gravity_from(&f),
             damping: self.damping,
         }
+    }
+
+    /// [`Self::dynamics`] and the tip Jacobian's time derivative J̇ (6 × N, world-aligned,
+    /// along q̇) from the same pass: what the task-space terms Cx and Cv of the paper's (21)
+    /// and (26) need beyond J̇ q̇.
+    pub fn dynamics_with_jacobian_dot(
+        &self,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+    ) -> (SpatialDynamics<N>, Mat6N<N>) {
+        let f = self.frames(q);
+        let mo = Self::motion(&f, qd);
+        let (mass_matrix, coriolis) = self.mass_coriolis::<true>(&f, &mo);
+        let tip = self.tip_world(&f);
+        let d = SpatialDynamics {
+            tip,
+            jacobian: Self::jacobian_at(&f, N - 1, &tip.position),
+            jacobian_dot_qd: Self::jdot_qd_at(&f, &mo, N - 1, &tip.position, qd),
+            mass_matrix,
+            coriolis,
+            gravity: self.gravity_from(&f),
+            damping: self.damping,
+        };
+        (d, Self::jacobian_dot_at(&f, &mo, N - 1, &tip.position))
+    }
+
+    /// J̇ of the tip site (6 × N, world-aligned, along q̇).
+    pub fn tip_jacobian_dot(&self, q: &VecN<N>, qd: &VecN<N>) -> Mat6N<N> {
+        let f = self.frames(q);
+        let mo = Self::motion(&f, qd);
+        Self::jacobian_dot_at(&f, &mo, N - 1, &self.tip_world(&f).position)
     }
 
     /// Pose of the tip site.
