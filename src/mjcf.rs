@@ -27,9 +27,9 @@ mod tip_body;
 mod unknowns;
 
 pub use actuators::{Actuator, chain_actuators, read_actuator};
-pub use spatial::{OffChain, SpatialArm, SpatialMjcfError, spatial_from_mjcf};
+pub use spatial::{ArmBody, OffChain, SpatialArm, SpatialMjcfError, spatial_from_mjcf};
 pub use tip_body::{PlantModel, TIP_BODY_NAME, TipBodyError, add_tip_body, load_with_tip_body};
-pub use unknowns::{Unknown, plant_features};
+pub use unknowns::{Unknown, plant_features, spatial_plant_features};
 
 use crate::mj::{Integrator, JointKind, MjError, Model, ObjKind};
 use crate::model::{ChainParams, LinkParams, Scheme};

@@ -709,4 +709,45 @@ fn cosim_inspect_spatial_prints_every_quantity_beside_mujoco() {
     let o = with(&["--q", &qs, "--qd", &qds, "--force", "1,2"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--force: expected 3"));
+    // The report of what the controller's model does not know, and --strict refusing it.
+    let scene = [
+        "inspect",
+        "--spatial",
+        "--model",
+        "tests/models/oblique6.xml",
+        "--base-body",
+        "pedestal",
+        "--q",
+        "0.2,0.1,-0.3,0.4,0.2,-0.1",
+        "--qd",
+        "0,0,0,0,0,0",
+    ];
+    let o = run(&[&scene[..], &["--json"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["controller_model"], "from-mjcf");
+    let features: Vec<&str> = r["unknowns"]
+        .as_array()
+        .expect("unknowns")
+        .iter()
+        .filter_map(|u| u["feature"].as_str())
+        .collect();
+    assert!(
+        features.contains(&"off-arm joint") && features.contains(&"off-arm body"),
+        "{features:?}"
+    );
+    let o = run(&[&scene[..], &["--strict"]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("strict: the plant has") && e.contains("off-arm joint (target_x)"),
+        "{e}"
+    );
+    let o = run(&[&scene[..], &["--controller-model", "models/planar4.json"]].concat());
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("controller_model: models/planar4.json") && e.contains("gravity"),
+        "{e}"
+    );
 }

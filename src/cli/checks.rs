@@ -171,10 +171,9 @@ fn print_verify(r: &VerifyReport) {
 /// `cosim inspect --spatial`: the spatial inspect report, printed or as JSON.
 pub(super) fn run_spatial_inspect(
     model: &std::path::Path,
-    tip_site: String,
-    base_body: Option<String>,
-    q: &[f64],
-    qd: &[f64],
+    (tip_site, base_body): (String, Option<String>),
+    controller: &crate::study::spatial_inspect::ControllerSide,
+    (q, qd): (&[f64], &[f64]),
     force: Option<Vec<f64>>,
     json: bool,
 ) -> Result<ExitCode> {
@@ -191,7 +190,8 @@ pub(super) fn run_spatial_inspect(
         base_body,
         ..Default::default()
     };
-    let r = crate::study::spatial_inspect::inspect_spatial(model, &opts, q, qd, wrench)?;
+    let r =
+        crate::study::spatial_inspect::inspect_spatial(model, &opts, controller, q, qd, wrench)?;
     if json {
         outln!("{}", serde_json::to_string_pretty(&r)?);
         return Ok(ExitCode::SUCCESS);
@@ -206,6 +206,13 @@ pub(super) fn run_spatial_inspect(
         r.qd,
         r.wrench
     );
+    outln!("controller's model (analytic side): {}", r.controller_model);
+    if !r.unknowns.is_empty() {
+        outln!("MuJoCo simulates what the controller's model does not know:");
+        for u in &r.unknowns {
+            outln!("  - {u}");
+        }
+    }
     for row in &r.rows {
         match (&row.mujoco, row.max_abs_diff) {
             (Some(m), Some(d)) => {

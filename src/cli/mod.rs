@@ -129,7 +129,8 @@ const VERIFY_EXAMPLES: &str = "Examples:
 const INSPECT_EXAMPLES: &str = "Examples:
   cosim inspect --q 1.022148,1.609267,-2.631415 --qd 0,0,0
   cosim inspect --model models/planar4.xml --q 0.3,0.5,-0.4,0.2 --qd 0.1,0,0,0 --force 10,-5 --json
-  cosim inspect --spatial --model models/panda7.xml --tip-site flange --q 0,-0.785,0,-2.356,0,1.571,0.785 --qd 0.1,0,0,0,0,0,0 --json";
+  cosim inspect --spatial --model models/panda7.xml --tip-site flange --q 0,-0.785,0,-2.356,0,1.571,0.785 --qd 0.1,0,0,0,0,0,0 --json
+  cosim inspect --spatial --model tests/models/oblique6.xml --base-body pedestal --q 0.2,0.1,-0.3,0.4,0.2,-0.1 --qd 0,0,0,0,0,0 --strict";
 
 const BENCH_EXAMPLES: &str = "Examples:
   cosim bench
@@ -278,6 +279,14 @@ enum Command {
         /// With --spatial: the fixed body the arm starts from.
         #[arg(long, requires = "spatial")]
         base_body: Option<String>,
+        /// With --spatial: the controller's model on the analytic side, `from-mjcf` (default:
+        /// the arm read out of --model) or a spatial parameter JSON file.
+        #[arg(long, requires = "spatial")]
+        controller_model: Option<String>,
+        /// With --spatial: refuse (exit 2) when the plant has features the controller's model
+        /// lacks (the report's list), as `run --strict` does.
+        #[arg(long, requires = "spatial")]
+        strict: bool,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -449,10 +458,24 @@ fn run(cli: Cli) -> Result<ExitCode> {
             tip_site,
             spatial,
             base_body,
+            controller_model,
+            strict,
             json,
         }) => {
             if spatial {
-                return run_spatial_inspect(&model, tip_site, base_body, &q, &qd, force, json);
+                let controller = crate::study::spatial_inspect::ControllerSide {
+                    model: controller_model,
+                    strict,
+                    ..Default::default()
+                };
+                return run_spatial_inspect(
+                    &model,
+                    (tip_site, base_body),
+                    &controller,
+                    (&q, &qd),
+                    force,
+                    json,
+                );
             }
             let force = force.unwrap_or_else(|| vec![10.0, -5.0]);
             if force.len() != 2 {

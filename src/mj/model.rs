@@ -723,6 +723,8 @@ model_arrays_mut! {
     body_inertia_mut => body_inertia: [f64; 3], nbody;
     /// COM positions, for in-memory perturbation (m, body frame).
     body_ipos_mut => body_ipos: [f64; 3], nbody;
+    /// Principal-axes orientations, for in-memory perturbation (w, x, y, z; body frame).
+    body_iquat_mut => body_iquat: [f64; 4], nbody;
     /// Dof damping, for in-memory perturbation (N m s/rad).
     dof_damping_mut => dof_damping: f64, nv;
     /// Dof dry friction, for in-memory perturbation (N m).

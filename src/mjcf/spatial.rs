@@ -99,6 +99,22 @@ pub struct SpatialArm {
     /// Every problem with the actuators (a hinge without one, with two, one on no hinge of
     /// the arm, ...); empty when every hinge has one usable actuator.
     pub actuator_problems: Vec<String>,
+    /// Every body the arm's links are made of (the jointed bodies and the bodies welded to
+    /// them), with where each sits in its link.
+    pub bodies: Vec<ArmBody>,
+}
+
+/// A body of the arm: one of the bodies a link is merged from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmBody {
+    /// Body id.
+    pub body: usize,
+    /// The link (0-based, base to tip) it belongs to.
+    pub link: usize,
+    /// Rotation of the body frame in the link frame (identity for the jointed body).
+    pub rot_in_link: Matrix3<f64>,
+    /// Origin of the body frame in the link frame, m.
+    pub pos_in_link: Vector3<f64>,
 }
 
 fn rot(q: [f64; 4]) -> Matrix3<f64> {
@@ -315,7 +331,19 @@ pub fn spatial_from_mjcf(
         });
     }
 
-    let params = read_params(model, &path, base, &link_bodies, &joint_ids, &link_of, site);
+    let (params, in_link) =
+        read_params(model, &path, base, &link_bodies, &joint_ids, &link_of, site);
+    let bodies = (1..nbody)
+        .filter_map(|b| {
+            let (link, t) = (link_of[b]?, in_link[b]?);
+            Some(ArmBody {
+                body: b,
+                link,
+                rot_in_link: t.r,
+                pos_in_link: t.p,
+            })
+        })
+        .collect();
     params.validate().map_err(|e| SpatialMjcfError::Params {
         source_name: source_name.to_owned(),
         message: e.to_string(),
@@ -364,10 +392,12 @@ pub fn spatial_from_mjcf(
         ranges,
         tip_site: site,
         off_chain,
+        bodies,
     })
 }
 
-/// The numbers, once the structure is known to be a serial chain of hinges.
+/// The numbers, once the structure is known to be a serial chain of hinges, and each arm
+/// body's frame in its link's frame.
 fn read_params(
     model: &Model,
     path: &[usize],
@@ -376,7 +406,7 @@ fn read_params(
     joint_ids: &[usize],
     link_of: &[Option<usize>],
     site: usize,
-) -> SpatialParams {
+) -> (SpatialParams, Vec<Option<Tf>>) {
     let parent = model.body_parentid();
     let (body_pos, body_quat) = (model.body_pos(), model.body_quat());
     let nbody = model.nbody();
@@ -482,12 +512,13 @@ fn read_params(
     let site_tf = in_link[sb]
         .unwrap_or(Tf::IDENTITY)
         .then(model.site_pos()[site], model.site_quat()[site]);
-    SpatialParams {
+    let params = SpatialParams {
         gravity: model.gravity(),
         links,
         tip: SiteParams {
             pos: site_tf.p.into(),
             quat: quat_of(&site_tf.r),
         },
-    }
+    };
+    (params, in_link)
 }

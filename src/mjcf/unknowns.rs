@@ -33,9 +33,61 @@ fn named(model: &Model, kind: ObjKind, id: usize) -> String {
         .unwrap_or_else(|| format!("{} #{id}", kind.label()))
 }
 
+/// What [`features`] needs to know of the arm, planar or spatial.
+struct ArmView<'a> {
+    joint_ids: &'a [usize],
+    joints: &'a [String],
+    dofs: &'a [usize],
+    actuators: &'a [Option<super::Actuator>],
+    on_arm: &'a dyn Fn(usize) -> bool,
+}
+
 /// Every feature of `model` (read as `chain`) that the analytic model lacks, in the order
 /// joints, constraints, tendons, medium, contacts, actuators.
 pub fn plant_features(model: &Model, chain: &MjcfChain) -> Vec<Unknown> {
+    let on_arm = |b: usize| chain.body_com.get(b).is_some_and(Option::is_some);
+    features(
+        model,
+        &ArmView {
+            joint_ids: &chain.joint_ids,
+            joints: &chain.joints,
+            dofs: &chain.dofs,
+            actuators: &chain.actuators,
+            on_arm: &on_arm,
+        },
+    )
+}
+
+/// [`plant_features`] for a spatial arm, then every body and joint off the arm (MuJoCo
+/// simulates them; the controller's model has none of them): feature `off-arm body` or
+/// `off-arm joint`.
+pub fn spatial_plant_features(model: &Model, arm: &super::SpatialArm) -> Vec<Unknown> {
+    let on_arm = |b: usize| arm.bodies.iter().any(|ab| ab.body == b);
+    let mut out = features(
+        model,
+        &ArmView {
+            joint_ids: &arm.joint_ids,
+            joints: &arm.joints,
+            dofs: &arm.dofs,
+            actuators: &arm.actuators,
+            on_arm: &on_arm,
+        },
+    );
+    for o in &arm.off_chain {
+        out.push(Unknown {
+            feature: if o.kind == "joint" {
+                "off-arm joint"
+            } else {
+                "off-arm body"
+            },
+            item: o.name.clone(),
+            detail: format!("{}: MuJoCo simulates it", o.what),
+        });
+    }
+    out
+}
+
+fn features(model: &Model, chain: &ArmView<'_>) -> Vec<Unknown> {
     let mut out = Vec::new();
     let mut push = |feature, item: String, detail: String| {
         out.push(Unknown {
@@ -202,14 +254,14 @@ fn disabled_features(model: &Model, push: &mut impl FnMut(&'static str, String, 
 /// Geom pairs MuJoCo's collision filter lets through where at least one geom moves with the
 /// arm: pairs whose contype/conaffinity bits match on bodies that are
 /// not welded together, not parent and child (unless `filterparent` is off) and not excluded.
-fn contact_pairs(model: &Model, chain: &MjcfChain) -> Vec<(usize, usize)> {
+fn contact_pairs(model: &Model, chain: &ArmView<'_>) -> Vec<(usize, usize)> {
     let weld = model.body_weldid();
     let parent = model.body_parentid();
     let body = model.geom_bodyid();
     let (ct, ca) = (model.geom_contype(), model.geom_conaffinity());
     let filter_parent = model.enabled("filterparent");
     let excluded = model.exclude_signature();
-    let on_arm = |b: usize| chain.body_com.get(b).is_some_and(Option::is_some);
+    let on_arm = chain.on_arm;
     let mut pairs = Vec::new();
     let ng = model.ngeom();
     for g1 in 0..ng {

@@ -6,6 +6,8 @@
 //! - [`resolve`]: checking a scenario against its model and building a [`Resolved`] run.
 //! - [`cache`]: [`PlantCache`], plant models shared read-only between the cases of a sweep.
 //! - [`unknowns`]: the pre-run report of what the controller does not know about the plant.
+//! - [`spatial_model`]: the controller's model of a spatial arm (`from-mjcf` or a parameter
+//!   file) and its pre-run report, `strict` refusing it.
 //!
 //! Paths inside a scenario (the plant model, a controller parameter file) are relative to the
 //! scenario file's own directory, so a scenario runs the same from any working directory.
@@ -15,6 +17,7 @@ pub mod criteria;
 pub mod error;
 pub mod resolve;
 pub mod schema;
+pub mod spatial_model;
 pub mod unknowns;
 
 pub use cache::PlantCache;

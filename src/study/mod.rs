@@ -3,7 +3,8 @@
 //! - [`verify`]: the analytic model against MuJoCo, term by term and open-loop.
 //! - [`spatial_verify`]: the same for spatial arms (the spatial chain of `model::spatial`);
 //!   [`spatial_inspect`]: every quantity at one state.
-//! - [`perturb`]: in-memory changes of the plant or of the controller's model (the mismatch).
+//! - [`perturb`]: in-memory changes of the plant or of the controller's model (the mismatch);
+//!   [`spatial_perturb`]: the same in 3-D for spatial arms.
 //! - [`analysis`]: the realized impedance and the null-space audit (extra probe runs).
 //! - [`sweep`]: a grid of variations run in parallel, journaled, merged and reported.
 //! - [`margin`]: how far one parameter can move before a criterion stops holding.
@@ -17,6 +18,7 @@ pub mod margin_report;
 pub mod parameters;
 pub mod perturb;
 pub mod spatial_inspect;
+pub mod spatial_perturb;
 pub mod spatial_verify;
 pub mod sweep;
 pub mod verify;

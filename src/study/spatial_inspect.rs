@@ -4,6 +4,11 @@
 //! MuJoCo 2.2.2 computes the quantity, from MuJoCo beside it. MuJoCo has no Coriolis matrix:
 //! C is printed from the analytic side only (`cosim verify --spatial` checks it through
 //! `Ṁ − 2C` skew and C q̇).
+//!
+//! The analytic side is the controller's model: the arm read from the MJCF (`from-mjcf`, the
+//! default) or a parameter file, so the table shows what a controller with that model
+//! believes beside what MuJoCo simulates; the report lists what that model does not know
+//! (`crate::scenario::spatial_model`), and `strict` refuses to go on if there is anything.
 
 use std::path::Path;
 
@@ -43,20 +48,38 @@ pub struct SpatialInspectReport {
     pub qd: Vec<f64>,
     /// Tip wrench of the Jᵀ w row: force (N) then moment (N m), world frame.
     pub wrench: [f64; 6],
+    /// The controller's model on the analytic side: `from-mjcf` or the parameter file.
+    pub controller_model: String,
+    /// What the controller's model does not know about the plant.
+    pub unknowns: Vec<crate::mjcf::Unknown>,
     /// Side-by-side values.
     pub rows: Vec<SpatialInspectRow>,
 }
 
+/// The analytic side of a spatial `inspect`.
+#[derive(Debug, Clone, Default)]
+pub struct ControllerSide {
+    /// `from-mjcf` (`None` too) or a parameter file.
+    pub model: Option<String>,
+    /// The controller's model perturbed.
+    pub perturbation: crate::study::spatial_perturb::SpatialPerturbation,
+    /// Refuse a plant with features the controller's model lacks.
+    pub strict: bool,
+}
+
 /// Every quantity at the state (q, q̇) of the arm of `path` (from `opts.base_body` to
-/// `opts.tip_site`), and Jᵀ w of the tip wrench `wrench` (`[f; m]`, world frame).
+/// `opts.tip_site`), and Jᵀ w of the tip wrench `wrench` (`[f; m]`, world frame); the
+/// analytic side is `controller`'s model.
 ///
 /// # Errors
 /// As [`super::spatial_verify::verify_spatial`], plus [`SpatialVerifyError::StateLength`] when
 /// `q` or `qd` does not have one value per hinge and [`SpatialVerifyError::NotFinite`] when a
-/// value or a quantity is not finite.
+/// value or a quantity is not finite, [`SpatialVerifyError::ControllerModel`] for a controller
+/// model that cannot be used or, with `strict`, a plant it does not fully know.
 pub fn inspect_spatial(
     path: &Path,
     opts: &SpatialVerifyOptions,
+    controller: &ControllerSide,
     q: &[f64],
     qd: &[f64],
     wrench: [f64; 6],
@@ -82,7 +105,19 @@ pub fn inspect_spatial(
             });
         }
     }
-    let rows = crate::with_spatial_size!(n, N => rows::<N>(&model, &arm, &shown, q, qd, &wrench),
+    let spec = controller.model.as_deref().unwrap_or("from-mjcf");
+    // A parameter file is relative to the working directory, as every command-line path.
+    let params = crate::scenario::spatial_model::spatial_controller_params(
+        spec,
+        Path::new(""),
+        &arm,
+        path,
+        &controller.perturbation,
+    )?;
+    let unknowns =
+        crate::scenario::spatial_model::spatial_controller_unknowns(&model, &arm, &params);
+    crate::scenario::spatial_model::refuse_if_strict(&unknowns, controller.strict)?;
+    let rows = crate::with_spatial_size!(n, N => rows::<N>(&model, &arm, &params, &shown, q, qd, &wrench),
         _ => Err(SpatialVerifyError::Size { model: shown.clone(), n }))?;
     // Huge angles or speeds overflow a quantity: a NaN row beside "max |Δ| = 0" would read as
     // agreement.
@@ -106,6 +141,8 @@ pub fn inspect_spatial(
         q: q.to_vec(),
         qd: qd.to_vec(),
         wrench,
+        controller_model: spec.to_string(),
+        unknowns,
         rows,
     })
 }
@@ -133,12 +170,13 @@ fn row_major<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<f64>
 fn rows<const N: usize>(
     model: &Model,
     arm: &SpatialArm,
+    params: &crate::model::spatial::SpatialParams,
     shown: &str,
     q: &[f64],
     qd: &[f64],
     wrench: &[f64; 6],
 ) -> Result<Vec<SpatialInspectRow>, SpatialVerifyError> {
-    let chain = SpatialChain::<N>::new(&arm.params).map_err(|e| SpatialMjcfError::Params {
+    let chain = SpatialChain::<N>::new(params).map_err(|e| SpatialMjcfError::Params {
         source_name: shown.to_owned(),
         message: e.to_string(),
     })?;

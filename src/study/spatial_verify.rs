@@ -91,6 +91,9 @@ pub enum SpatialVerifyError {
         /// Values given.
         got: usize,
     },
+    /// The controller's model cannot be used, or `strict` refuses what it does not know.
+    #[error(transparent)]
+    ControllerModel(#[from] crate::scenario::spatial_model::SpatialModelError),
     /// An input or a computed quantity is not finite.
     #[error("inspect: {what} is not finite")]
     NotFinite {
