@@ -21,6 +21,8 @@
 //! - Micro-benchmarks of the analytic model (tip x, J, J̇, M, C, g in one
 //!   [`PlanarChain::dynamics`] call) and of one tick of each controller (the paper's directly,
 //!   and every registered law as a run builds and boxes it), n = 3 and 4.
+//! - The spatial model set of the shipped 7-DOF arm ([`spatial`]): M, C, g, J and J̇ q̇ at the
+//!   flange in one `SpatialChain::<7>::dynamics` call, wall and on-CPU time.
 //! - A sweep: the scenario's first force scaled over `sweep_cases` levels, each case resolved
 //!   before the clock starts, run on a rayon pool of 1 thread and of all cores.
 //! - Set-up cost per case, each timed right after a whole case (as a sweep worker meets it):
@@ -33,6 +35,7 @@
 
 pub mod micro;
 pub mod report;
+pub mod spatial;
 
 use micro::{law_ticks, micro_dynamics, micro_tick};
 
@@ -506,6 +509,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         calls_per_rep: calls,
     };
 
+    let spatial = spatial::spatial_row(calls, micro_reps)?;
+
     // --- Sweep.
     let Some(first) = base.forces.first() else {
         return Err(other(format!(
@@ -683,6 +688,12 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
             analytic.n3_ns_per_eval <= 300.0,
         ),
     ];
+    targets.push(target(
+        "spatial.cpu_ns_per_eval (7-DOF M, C, g, J, J̇q̇)",
+        "<= 2500",
+        spatial.cpu_ns_per_eval.unwrap_or(spatial.ns_per_eval),
+        spatial.holds,
+    ));
     if threads == 2 {
         targets.push(target(
             "sweep.speedup (2 threads)",
@@ -701,6 +712,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         rk4,
         analytic,
         controller,
+        spatial,
         sweep,
         setup,
         output,

@@ -279,6 +279,8 @@ pub struct BenchReport {
     pub analytic: AnalyticReport,
     /// Controller tick.
     pub controller: ControllerReport,
+    /// The 7-DOF spatial model set.
+    pub spatial: super::spatial::SpatialBenchReport,
     /// Sweep.
     pub sweep: SweepReport,
     /// Set-up per case.
@@ -428,6 +430,7 @@ impl BenchReport {
             Some(&a.n4_ns_per_eval_spread),
             "ns/eval",
         );
+        super::spatial::table_rows(&mut s, &self.spatial);
         let c = &self.controller;
         let _ = writeln!(s, "paper controller tick (model + task + null space + τ)");
         row(
