@@ -205,3 +205,39 @@ fn planar_forces_and_unknown_links_are_refused_by_name() {
         "a load acts on link 3 but the arm has links 0 to 2"
     );
 }
+
+/// A law written once against `model::JointModel` (`pd-gravity`: τ = g + Kp (q_d − q) − Kd q̇)
+/// runs on the 7-DOF spatial chain through the `Controller` and `Plant` traits: with the exact
+/// model it settles at q_d. Gains scaled by M's diagonal at q_d (Kp = 400 M_ii, Kd = 40 M_ii:
+/// ω ≈ 20 rad/s, ζ ≈ 1 per joint; uniform gains of 20 N m s/rad make the 5 g m² wrist's
+/// held-torque loop unstable at 1 ms, Kd dt / M_77 = 4 > 2). Bound 1e-8 rad after 5 s: the 0.1
+/// rad start offset decays like e^{−ω t}, far below it (measured: the `--nocapture` line); a
+/// model whose g were off by 1 % of the ~18 N m at joint 4 would leave ~0.18 / (400 M_44) ≈ 6e-4 rad.
+#[test]
+fn pd_gravity_written_once_holds_the_7_dof_arm_at_its_posture() {
+    use cosim::control::{Controller, PdGravity, Sensed};
+    let (_model, arm) = load("models/panda7.xml", "flange");
+    let chain = SpatialChain::<7>::new(&arm.params).expect("valid");
+    let q_d = SVector::<f64, 7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
+    let q0 = q_d + SVector::<f64, 7>::from_element(0.1);
+    let m = nalgebra::SMatrix::<f64, 7, 7>::from_diagonal(&chain.mass_matrix(&q_d).diagonal());
+    let mut law = PdGravity::new(chain.clone(), q_d, m * 400.0, m * 40.0).expect("finite");
+    let mut plant = SpatialAnalyticPlant::new(chain, &q0, &SVector::zeros(), 1e-3);
+    law.start(&plant.q(), &plant.qd()).expect("start");
+    for k in 0..5000 {
+        let sensed = Sensed {
+            t: k as f64 * 1e-3,
+            dt: 1e-3,
+            q: plant.q(),
+            qd: plant.qd(),
+            f: Vector2::zeros(),
+            tau_e: SVector::zeros(),
+        };
+        let tau = law.tick(&sensed).expect("tick");
+        plant.set_torque(&tau);
+        plant.step().expect("step");
+    }
+    let err = (plant.q() - q_d).amax();
+    println!("pd-gravity on panda7 (analytic plant): |q − q_d| = {err:.1e} rad after 5 s");
+    assert!(err < 1e-8, "{err}");
+}

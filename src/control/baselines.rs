@@ -12,7 +12,7 @@ use super::law::{Controller, Sensed};
 use super::laws::{LawContext, LawError, LawParam};
 use super::task::TaskSpace;
 use super::{ControlError, ImpedanceTarget, SingularityPolicy};
-use crate::model::{MatN, PlanarChain, VecN};
+use crate::model::{JointModel, MatN, PlanarChain, VecN};
 use crate::record::Recorder;
 use crate::record::channels::{CONDITION, TASK_FORCE};
 use nalgebra::{Matrix2, Vector2};
@@ -284,26 +284,24 @@ impl<const N: usize> Controller<N> for JtImpedance<N> {
 
 /// `pd-gravity`: `τ = g + Kp_j (q_d − q) − Kd_j q̇` toward q_d, the inverse-kinematics posture of
 /// x0. Not an impedance law: the tip's static compliance is J Kp_j⁻¹ Jᵀ at q_d.
+///
+/// Written once against [`JointModel`]: the registry builds it on the planar chain (the
+/// default `A`), and it runs as well on a [`crate::model::spatial::SpatialChain`].
 #[derive(Debug, Clone)]
-pub struct PdGravity<const N: usize> {
-    model: PlanarChain<N>,
+pub struct PdGravity<const N: usize, A: JointModel<N> = PlanarChain<N>> {
+    model: A,
     q_d: VecN<N>,
     kp: MatN<N>,
     kd: MatN<N>,
 }
 
-impl<const N: usize> PdGravity<N> {
+impl<const N: usize, A: JointModel<N>> PdGravity<N, A> {
     /// The law on `model` toward `q_d` with joint gains Kp_j (positive definite) and Kd_j
     /// (checked by the caller, e.g. [`LawContext::joint_gain`]).
     ///
     /// # Errors
     /// A non-finite `q_d`.
-    pub fn new(
-        model: PlanarChain<N>,
-        q_d: VecN<N>,
-        kp: MatN<N>,
-        kd: MatN<N>,
-    ) -> Result<Self, ControlError> {
+    pub fn new(model: A, q_d: VecN<N>, kp: MatN<N>, kd: MatN<N>) -> Result<Self, ControlError> {
         if !q_d.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "pd-gravity target posture",
@@ -319,7 +317,7 @@ impl<const N: usize> PdGravity<N> {
     }
 }
 
-impl<const N: usize> Controller<N> for PdGravity<N> {
+impl<const N: usize, A: JointModel<N>> Controller<N> for PdGravity<N, A> {
     type Error = ControlError;
 
     fn start(&mut self, _q: &VecN<N>, _qd: &VecN<N>) -> Result<(), ControlError> {

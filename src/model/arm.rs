@@ -8,8 +8,9 @@
 //! Christoffel-consistent C, g, b), the task coordinates x, their velocity ẋ = J q̇, the task
 //! Jacobian J and its time derivative J̇ (the paper's µx and Cx of (20)–(21) and Cv of (26)
 //! need J̇ itself, not only J̇ q̇), all at one state in one pass ([`ArmModel::terms`]); and
-//! the cheaper pieces alone: x(q), J(q), M(q), g(q) (initial targets, the IK posture,
-//! gravity compensation, the observer).
+//! the cheaper pieces alone: x(q), J(q), and M(q), g(q) in the joint-space supertrait
+//! [`JointModel`] (gravity compensation, the observer; `pd-gravity` is written against it and
+//! runs on both chains).
 //!
 //! The task dimension is the const parameter `M`. A 6-D pose task (m = 6) needs an orientation
 //! error whose rate is exactly the task velocity (issue 23); it is not a position, so it is not
@@ -41,19 +42,46 @@ pub struct ArmTerms<const N: usize, const M: usize> {
     pub damping: VecN<N>,
 }
 
+/// The joint-space part of the controller's model, which a law without a task (joint PD with
+/// gravity compensation) needs alone.
+pub trait JointModel<const N: usize> {
+    /// M(q).
+    fn mass_matrix(&self, q: &VecN<N>) -> MatN<N>;
+    /// g(q).
+    fn gravity_torque(&self, q: &VecN<N>) -> VecN<N>;
+}
+
 /// The controller's own model of an arm with `N` joints and an `M`-dimensional task; see the
 /// module docs.
-pub trait ArmModel<const N: usize, const M: usize> {
+pub trait ArmModel<const N: usize, const M: usize>: JointModel<N> {
     /// Every term at (q, q̇) in one pass.
     fn terms(&self, q: &VecN<N>, qd: &VecN<N>) -> ArmTerms<N, M>;
     /// Task coordinates x(q).
     fn task_position(&self, q: &VecN<N>) -> SVector<f64, M>;
     /// Task Jacobian J(q).
     fn task_jacobian(&self, q: &VecN<N>) -> SMatrix<f64, M, N>;
-    /// M(q).
-    fn mass_matrix(&self, q: &VecN<N>) -> MatN<N>;
-    /// g(q).
-    fn gravity_torque(&self, q: &VecN<N>) -> VecN<N>;
+}
+
+impl<const N: usize> JointModel<N> for PlanarChain<N> {
+    #[inline]
+    fn mass_matrix(&self, q: &VecN<N>) -> MatN<N> {
+        PlanarChain::mass_matrix(self, q)
+    }
+    #[inline]
+    fn gravity_torque(&self, q: &VecN<N>) -> VecN<N> {
+        PlanarChain::gravity_torque(self, q)
+    }
+}
+
+impl<const N: usize> JointModel<N> for SpatialChain<N> {
+    #[inline]
+    fn mass_matrix(&self, q: &VecN<N>) -> MatN<N> {
+        SpatialChain::mass_matrix(self, q)
+    }
+    #[inline]
+    fn gravity_torque(&self, q: &VecN<N>) -> VecN<N> {
+        SpatialChain::gravity_torque(self, q)
+    }
 }
 
 /// The planar chain's tip in its plane: the terms are exactly `PlanarChain::dynamics`'s.
@@ -80,14 +108,6 @@ impl<const N: usize> ArmModel<N, 2> for PlanarChain<N> {
     fn task_jacobian(&self, q: &VecN<N>) -> SMatrix<f64, 2, N> {
         self.jacobian(q)
     }
-    #[inline]
-    fn mass_matrix(&self, q: &VecN<N>) -> MatN<N> {
-        PlanarChain::mass_matrix(self, q)
-    }
-    #[inline]
-    fn gravity_torque(&self, q: &VecN<N>) -> VecN<N> {
-        PlanarChain::gravity_torque(self, q)
-    }
 }
 
 /// The spatial chain's tip-site position (m = 3): the linear rows of its 6 × N Jacobian.
@@ -111,12 +131,6 @@ impl<const N: usize> ArmModel<N, 3> for SpatialChain<N> {
     }
     fn task_jacobian(&self, q: &VecN<N>) -> SMatrix<f64, 3, N> {
         self.tip_jacobian(q).fixed_rows::<3>(0).into_owned()
-    }
-    fn mass_matrix(&self, q: &VecN<N>) -> MatN<N> {
-        SpatialChain::mass_matrix(self, q)
-    }
-    fn gravity_torque(&self, q: &VecN<N>) -> VecN<N> {
-        SpatialChain::gravity_torque(self, q)
     }
 }
 
@@ -192,11 +206,11 @@ mod tests {
             chain.jacobian(&q)
         );
         assert_eq!(
-            ArmModel::<3, 2>::mass_matrix(&chain, &q),
+            JointModel::<3>::mass_matrix(&chain, &q),
             chain.mass_matrix(&q)
         );
         assert_eq!(
-            ArmModel::<3, 2>::gravity_torque(&chain, &q),
+            JointModel::<3>::gravity_torque(&chain, &q),
             chain.gravity_torque(&q)
         );
         // The law written once gives the planar torque computed by hand.
