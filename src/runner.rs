@@ -133,7 +133,30 @@ pub fn resolve_all_with(
     strict: bool,
     tip_site: Option<&str>,
 ) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
-    let mut s = Scenario::from_file(path)?;
+    resolve_scenario(
+        Scenario::from_file(path)?,
+        path,
+        model,
+        controller_model,
+        strict,
+        tip_site,
+    )
+}
+
+/// [`resolve_all_with`] on a scenario already parsed (from `path`, which names it in errors and
+/// anchors its relative paths): what a caller that edits the scenario before running it (the
+/// Python package's `overrides`) resolves.
+///
+/// # Errors
+/// The first invalid field.
+pub fn resolve_scenario(
+    mut s: Scenario,
+    path: &Path,
+    model: Option<&Path>,
+    controller_model: Option<&str>,
+    strict: bool,
+    tip_site: Option<&str>,
+) -> Result<Vec<(Option<String>, crate::scenario::Resolved)>, ScenarioError> {
     s.strict |= strict;
     if let Some(site) = tip_site {
         s.plant.tip_site = site.to_string();
@@ -391,22 +414,13 @@ fn stream_run(
         }
     })?;
     let (_, metrics, figure_copy) = sinks;
-    let mut summary = report::summarize_metrics(r, &metrics, outcome.abort.as_ref(), req.plant);
-    if outcome.abort.is_none()
-        && (r.scenario.analysis.realized_impedance || r.scenario.analysis.null_space_audit)
-    {
-        summary.analysis = Some(crate::study::analysis::analyse_keeping_logs(
-            r,
-            req.plant,
-            None,
-            req.probe_logs,
-        ));
-    }
-    let probe_logs = summary
-        .analysis
-        .as_mut()
-        .map(|a| std::mem::take(&mut a.probe_logs))
-        .unwrap_or_default();
+    let (summary, probe_logs) = summarize(
+        r,
+        req.plant,
+        &metrics,
+        outcome.abort.as_ref(),
+        req.probe_logs,
+    );
     let out = RunOutput {
         log: figure_copy.into_series(),
         poses: outcome.poses,
@@ -434,6 +448,51 @@ fn stream_run(
     output::write_summary(&s, &summary).map_err(not_written)?;
     written.files.push(s);
     Ok((out, summary, written))
+}
+
+/// The summary of one run from its metrics (with the analysis probes of a completed run that
+/// asks for them), and the probes' own logs when `probe_logs`.
+fn summarize(
+    r: &crate::scenario::Resolved,
+    plant: PlantKind,
+    metrics: &MetricsSink,
+    abort: Option<&cosim::Abort>,
+    probe_logs: bool,
+) -> (Summary, Vec<crate::study::analysis::ProbeLog>) {
+    let mut summary = report::summarize_metrics(r, metrics, abort, plant);
+    if abort.is_none()
+        && (r.scenario.analysis.realized_impedance || r.scenario.analysis.null_space_audit)
+    {
+        summary.analysis = Some(crate::study::analysis::analyse_keeping_logs(
+            r, plant, None, probe_logs,
+        ));
+    }
+    let logs = summary
+        .analysis
+        .as_mut()
+        .map(|a| std::mem::take(&mut a.probe_logs))
+        .unwrap_or_default();
+    (summary, logs)
+}
+
+/// One run kept in memory, nothing written: the summary `cosim run` writes as `summary.json`
+/// for it and every row of `timeseries.csv`, from the same sinks (the Python package's
+/// `cosim.run` without `out`).
+///
+/// # Errors
+/// [`RunError::Setup`] when the run cannot start; a run that stops early is not an error.
+pub fn run_in_memory(
+    r: &crate::scenario::Resolved,
+    plant: PlantKind,
+) -> Result<(Summary, crate::record::TimeSeries), RunError> {
+    let mut sinks = (
+        MetricsSink::new(report::metrics_spec(r)),
+        MemorySink::full(),
+    );
+    let outcome = cosim::run_into(r, plant, &mut sinks)?;
+    let (metrics, log) = sinks;
+    let (summary, _) = summarize(r, plant, &metrics, outcome.abort.as_ref(), false);
+    Ok((summary, log.into_series()))
 }
 
 /// The controllers run on one scenario, side by side: `controllers.csv` (one row of metrics per
