@@ -248,13 +248,16 @@ impl<const N: usize> Controller<N> for PyLaw<N> {
 
     fn tick(&mut self, s: &LibSensed<N>) -> Result<VecN<N>, PyLawError> {
         Python::attach(|py| {
+            // from_slice: one copy of contiguous storage per array (the per-tick cost is
+            // printed by examples/python/benchmark.py).
+            let arr = |v: &[f64]| PyArray1::from_slice(py, v).unbind();
             let sensed = Sensed {
                 t: s.t,
                 dt: s.dt,
-                q: array1(py, &s.q).unbind(),
-                qd: array1(py, &s.qd).unbind(),
-                f: array1(py, &s.f).unbind(),
-                tau_e: array1(py, &s.tau_e).unbind(),
+                q: arr(s.q.as_slice()),
+                qd: arr(s.qd.as_slice()),
+                f: arr(s.f.as_slice()),
+                tau_e: arr(s.tau_e.as_slice()),
             };
             let tau = self
                 .obj
