@@ -293,10 +293,15 @@ def controllers() -> List[Dict[str, Any]]:
     return _cosim.controllers()
 
 
-def _names(laws: Optional[Iterable[Any]]) -> Optional[List[str]]:
-    if laws is None:
-        return None
-    return [_controller_name(c) for c in laws]
+def _study_law(controller: Any) -> Optional[str]:
+    """A study builds a fresh law per case (cases run in parallel): it takes registered names,
+    not law objects, whose state the cases would share."""
+    if controller is None or isinstance(controller, str):
+        return controller
+    raise ControllerError(
+        f"controller: {controller!r}: a study builds one law per case; register a factory "
+        "with cosim.register(name, factory) and pass its name"
+    )
 
 
 def _command(what: str, args: Dict[str, Any]) -> str:
@@ -339,7 +344,7 @@ def compare(
         kw["samples"] = samples
     doc, files = _cosim.compare(
         os.fspath(scenario),
-        controllers=None if controllers is None else list(controllers),
+        controllers=None if controllers is None else [_study_law(c) for c in controllers],
         params=None if params is None else list(params),
         criterion=criterion,
         tolerance=tolerance,
@@ -380,7 +385,7 @@ def margin(
         params=params,
         criterion=criterion,
         tolerance=tolerance,
-        controller=_controller_name(controller),
+        controller=_study_law(controller),
         duration=duration,
         threads=threads,
         out=None if out is None else os.fspath(out),
@@ -458,7 +463,7 @@ def sweep(
         samples=samples,
         seed=seed,
         dist=list(dist),
-        controller=_controller_name(controller),
+        controller=_study_law(controller),
         tolerance=tolerance,
         criteria=None if criteria is None else os.fspath(criteria),
         threads=threads,

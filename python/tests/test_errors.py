@@ -92,3 +92,17 @@ def test_study_arguments(tmp_path):
         cosim.margin("scenarios/paper.json", param="payload", criterion="fast")
     with pytest.raises(cosim.ModelError, match="nope.xml"):
         cosim.verify("nope.xml")
+
+
+def test_a_study_refuses_a_law_object():
+    class Law:
+        def start(self, q, qd):
+            pass
+
+        def tick(self, s):
+            return [0.0, 0.0, 0.0]
+
+    with pytest.raises(cosim.ControllerError, match="register a factory"):
+        cosim.margin("scenarios/paper.json", param="payload", controller=Law())
+    with pytest.raises(cosim.ControllerError, match="register a factory"):
+        cosim.compare("scenarios/paper.json", controllers=["paper", Law()])
