@@ -55,6 +55,7 @@ __all__ = [
     "sweep",
     "verify",
     "inspect",
+    "benchmark",
     "Error",
     "ScenarioError",
     "ModelError",
@@ -357,6 +358,35 @@ def compare(
         **kw,
     )
     return Study(doc, files)
+
+
+def benchmark(
+    suite: PathLike = "benchmarks/v1",
+    *,
+    controllers: Optional[Sequence[str]] = None,
+    out: PathLike = "out/benchmark",
+    threads: Optional[int] = None,
+    shard: Optional[str] = None,
+    resume: bool = False,
+    only: Sequence[str] = (),
+) -> Study:
+    """``cosim benchmark run``: the versioned robustness suite (benchmarks/README.md) for
+    ``controllers`` (registered names, Python and Rust laws mixed, and ``"oracle"``; default:
+    the suite's laws and the oracle), or for the units whose id contains one of ``only``,
+    written into ``out`` (the journal, results.jsonl and the leaderboard files, which
+    ``cosim benchmark merge`` joins with the committed results). Returns the leaderboard as a
+    dict (empty for a shard, ``"K/N"``: its merge makes the table)."""
+    doc, files = _cosim.benchmark(
+        os.fspath(suite),
+        out=os.fspath(out),
+        controllers=None if controllers is None else [_study_law(c) for c in controllers],
+        threads=threads,
+        shard=shard,
+        resume=resume,
+        only=list(only),
+        command=_command("benchmark", dict(suite=os.fspath(suite), controllers=controllers, out=os.fspath(out), only=list(only) or None)),
+    )
+    return Study(doc or {}, files)
 
 
 def margin(

@@ -47,5 +47,6 @@ fn _cosim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(studies::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(studies::verify, m)?)?;
     m.add_function(wrap_pyfunction!(studies::inspect, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::benchmark, m)?)?;
     Ok(())
 }

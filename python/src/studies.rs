@@ -312,3 +312,46 @@ pub fn inspect(
     })?;
     json_to_py(py, &text)
 }
+
+/// `cosim benchmark run`: the suite's rows (registered names, Python and Rust laws mixed; the
+/// oracle as `"oracle"`) on every unit, or on those whose id contains one of `only`, into
+/// `out`; the leaderboard's JSON document (none for a shard) and the files written.
+#[pyfunction]
+#[pyo3(signature = (suite, *, out, controllers=None, threads=None, shard=None, resume=false, only=Vec::new(), command=String::new()))]
+#[allow(clippy::too_many_arguments)]
+pub fn benchmark(
+    py: Python<'_>,
+    suite: PathBuf,
+    out: PathBuf,
+    controllers: Option<Vec<String>>,
+    threads: Option<usize>,
+    shard: Option<String>,
+    resume: bool,
+    only: Vec<String>,
+    command: String,
+) -> PyResult<(Option<Py<PyAny>>, Vec<PathBuf>)> {
+    use cosim::study::benchmark::{BenchmarkError, RunRequest, run};
+    let (text, files) = py.detach(|| -> Result<(Option<String>, Vec<PathBuf>), Failure> {
+        let shard = shard
+            .map(|s| s.parse::<swp::Shard>().map_err(|e| study(&e)))
+            .transpose()?;
+        let req = RunRequest {
+            suite,
+            controllers,
+            out,
+            threads,
+            shard,
+            resume,
+            only,
+        };
+        let o = run::run(&req, &|_, _| {}, &command).map_err(|e| match &e {
+            BenchmarkError::Scenario(s) => Failure::of(scenario_kind(s), &e),
+            BenchmarkError::Output(_) | BenchmarkError::Io { .. } => output(&e),
+            _ => study(&e),
+        })?;
+        let text = o.leaderboard.as_ref().map(to_json).transpose()?;
+        Ok((text, o.files))
+    })?;
+    let doc = text.map(|t| json_to_py(py, &t)).transpose()?;
+    Ok((doc, files))
+}

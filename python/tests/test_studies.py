@@ -72,3 +72,31 @@ def test_verify_and_inspect_return_the_cli_documents(cli):
     )
     assert p.returncode == 0, p.stderr
     assert i == json.loads(p.stdout)
+
+
+def test_a_python_law_runs_the_benchmark_and_the_paper_row_matches_the_committed_results(law, tmp_path):
+    # One margin search and five cases per row on the Table I arm: the NumPy law beside the
+    # paper's, written as `cosim benchmark run` writes them.
+    only = ["planar3/plant/payload"]
+    b = cosim.benchmark("benchmarks/v1", controllers=[law, "paper"], out=tmp_path / "b", threads=2, only=only)
+    rows = sorted(e["row"] for e in b["entries"])
+    assert rows == sorted([law, "paper"])
+    assert (tmp_path / "b" / "leaderboard.md").exists()
+    # The paper row's units equal the committed results' (benchmarks/v1/results, made by the
+    # CLI) exactly: the same runs whichever front end starts them.
+    committed = {}
+    for line in open("benchmarks/v1/results/results.jsonl"):
+        u = json.loads(line)
+        committed[(u["unit"], u["row"])] = u
+    ours = [json.loads(l) for l in open(tmp_path / "b" / "results.jsonl")]
+    paper = [u for u in ours if u["row"] == "paper"]
+    assert len(paper) == 6
+    for u in paper:
+        assert u == committed[(u["unit"], "paper")], u["unit"]
+    # The computed-torque law's payload margin: Kp⁻¹ Λ̂⁻¹ m g crosses 1 mm near 1.05 kg
+    # (test_compare_ranks_a_python_law_beside_the_shipped_ones).
+    (m,) = [u["margin"] for u in ours if u["row"] == law and u["unit"].startswith("margin:")]
+    assert m["status"] == "measured" and m["holds"] < 1.2 and m["fails"] > 0.9
+    # A law object, not a registered name, is refused as by every study.
+    with pytest.raises(cosim.ControllerError):
+        cosim.benchmark("benchmarks/v1", controllers=[computed_torque.ComputedTorque], out=tmp_path / "c", only=only)
