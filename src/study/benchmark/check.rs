@@ -203,30 +203,23 @@ pub fn check(
     })
 }
 
-/// Joins result folders of `suite` (shards of one run, runs of other rows such as a user's
-/// law) into one leaderboard in `out`.
-///
-/// # Errors
-/// A folder of another suite or with edited files (naming what differs), two folders that
-/// disagree on a unit, a row with units missing, or an I/O error.
-pub fn merge(
-    suite_path: &Path,
-    dirs: &[PathBuf],
-    out: &Path,
-    command: &str,
-) -> Result<(Leaderboard, Vec<PathBuf>), BenchmarkError> {
-    let suite = Suite::load(suite_path)?;
-    if dirs.is_empty() {
-        return Err(BenchmarkError::Argument(
-            "benchmark merge: expected at least one results folder".into(),
-        ));
-    }
+/// The units of result folders of one suite, with where each came from, their rows and their
+/// common `--only`.
+type Gathered = (
+    Vec<Row>,
+    BTreeMap<(String, String), (UnitRow, PathBuf)>,
+    Vec<String>,
+);
+
+/// Reads `dirs`, refusing a folder of another suite, another `--only`, a row that runs another
+/// law, or a unit that differs from the same unit in another folder.
+fn gather(suite: &Suite, dirs: &[PathBuf]) -> Result<Gathered, BenchmarkError> {
     let mut rows: Vec<Row> = Vec::new();
     let mut units: BTreeMap<(String, String), (UnitRow, PathBuf)> = BTreeMap::new();
     let mut only: Option<Vec<String>> = None;
     for d in dirs {
         let meta = read_meta(d)?;
-        same_suite(d, &suite, &meta)?;
+        same_suite(d, suite, &meta)?;
         match &only {
             None => only = Some(meta.only.clone()),
             Some(o) if *o != meta.only => {
@@ -274,7 +267,28 @@ pub fn merge(
             units.insert(key, (u, d.clone()));
         }
     }
-    let only = only.unwrap_or_default();
+    Ok((rows, units, only.unwrap_or_default()))
+}
+
+/// Joins result folders of `suite` (shards of one run, runs of other rows such as a user's
+/// law) into one leaderboard in `out`.
+///
+/// # Errors
+/// A folder of another suite or with edited files (naming what differs), two folders that
+/// disagree on a unit, a row with units missing, or an I/O error.
+pub fn merge(
+    suite_path: &Path,
+    dirs: &[PathBuf],
+    out: &Path,
+    command: &str,
+) -> Result<(Leaderboard, Vec<PathBuf>), BenchmarkError> {
+    let suite = Suite::load(suite_path)?;
+    if dirs.is_empty() {
+        return Err(BenchmarkError::Argument(
+            "benchmark merge: expected at least one results folder".into(),
+        ));
+    }
+    let (rows, mut units, only) = gather(&suite, dirs)?;
     let full = plan(&suite, &rows, &only, None);
     let mut ordered = Vec::new();
     let mut missing = BTreeMap::<String, usize>::new();

@@ -136,6 +136,68 @@ fn num(x: f64) -> String {
     crate::study::compare::report::num(x)
 }
 
+/// A margin in words: `planar3: holds to 0.7324, fails at 0.7385`.
+fn margin_text(scenario: &str, m: &super::MarginResult) -> String {
+    use crate::io::markdown::text;
+    match m.status.as_str() {
+        "measured" => format!(
+            "{}: holds to {}, fails at {}",
+            text(scenario),
+            m.holds.map_or("—".into(), num),
+            m.fails.map_or("—".into(), num)
+        ),
+        "beyond-range" => format!("{}: holds to the range end {}", text(scenario), num(m.end)),
+        other => format!("{}: {}", text(scenario), text(other)),
+    }
+}
+
+/// One row's section: its nominal cases, and per parameter the last level passed and the
+/// margins.
+fn entry_md(s: &mut String, e: &super::score::Entry) {
+    use crate::io::markdown::text;
+    let _ = writeln!(s, "### {}. {}\n", e.rank, text(&e.row));
+    let nominal: Vec<String> = e
+        .nominal
+        .iter()
+        .map(|(k, v)| {
+            let verdict = match v {
+                Some(true) => "passes",
+                Some(false) => "fails",
+                None => "could not run",
+            };
+            format!("{} {verdict}", text(k))
+        })
+        .collect();
+    let _ = writeln!(s, "Nominal: {}.\n", nominal.join(", "));
+    let _ = writeln!(
+        s,
+        "| category | parameter | last level passed | margins |\n|---|---|---|---|"
+    );
+    for c in &e.scores {
+        for (p, best) in &c.levels_passed {
+            let margins: Vec<String> = c
+                .margins
+                .iter()
+                .filter(|(k, _)| k.split('/').nth(1) == Some(p.as_str()))
+                .map(|(k, m)| margin_text(k.split('/').next().unwrap_or(""), m))
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                text(&c.category),
+                text(p),
+                best.map_or("none".into(), num),
+                if margins.is_empty() {
+                    "—".into()
+                } else {
+                    margins.join("; ")
+                }
+            );
+        }
+    }
+    s.push('\n');
+}
+
 /// `leaderboard.md`.
 pub fn markdown(l: &Leaderboard) -> String {
     use crate::io::markdown::text;
@@ -221,64 +283,7 @@ pub fn markdown(l: &Leaderboard) -> String {
         super::MARGIN_PRECISION
     );
     for e in &l.entries {
-        let _ = writeln!(s, "### {}. {}\n", e.rank, text(&e.row));
-        let nominal: Vec<String> = e
-            .nominal
-            .iter()
-            .map(|(k, v)| {
-                format!(
-                    "{} {}",
-                    text(k),
-                    match v {
-                        Some(true) => "passes",
-                        Some(false) => "fails",
-                        None => "could not run",
-                    }
-                )
-            })
-            .collect();
-        let _ = writeln!(s, "Nominal: {}.\n", nominal.join(", "));
-        let _ = writeln!(
-            s,
-            "| category | parameter | last level passed | margins |\n|---|---|---|---|"
-        );
-        for c in &e.scores {
-            for (p, best) in &c.levels_passed {
-                let margins: Vec<String> = c
-                    .margins
-                    .iter()
-                    .filter(|(k, _)| k.split('/').nth(1) == Some(p.as_str()))
-                    .map(|(k, m)| {
-                        let scen = k.split('/').next().unwrap_or("");
-                        match m.status.as_str() {
-                            "measured" => format!(
-                                "{}: holds to {}, fails at {}",
-                                text(scen),
-                                m.holds.map_or("—".into(), num),
-                                m.fails.map_or("—".into(), num)
-                            ),
-                            "beyond-range" => {
-                                format!("{}: holds to the range end {}", text(scen), num(m.end))
-                            }
-                            other => format!("{}: {}", text(scen), text(other)),
-                        }
-                    })
-                    .collect();
-                let _ = writeln!(
-                    s,
-                    "| {} | {} | {} | {} |",
-                    text(&c.category),
-                    text(p),
-                    best.map_or("none".into(), num),
-                    if margins.is_empty() {
-                        "—".into()
-                    } else {
-                        margins.join("; ")
-                    }
-                );
-            }
-        }
-        s.push('\n');
+        entry_md(&mut s, e);
     }
     if !l.errors.is_empty() {
         let _ = writeln!(s, "## Units that could not run (not counted)\n");

@@ -56,6 +56,40 @@ fn inputs(suite: &Suite) -> Vec<PathBuf> {
     v
 }
 
+/// The units already done: with `--resume` the journal of the same run (refused when the
+/// folder holds another suite, rows, `--only` or `--shard`); otherwise none, after removing
+/// an earlier benchmark's files (the folder was claimed: cosim wrote them).
+fn journal_so_far(
+    req: &RunRequest,
+    meta: &ResultsMeta,
+    jpath: &Path,
+) -> Result<Vec<UnitRow>, BenchmarkError> {
+    if req.resume {
+        let old = read_meta(&req.out)?;
+        let same = old.suite_sha256 == meta.suite_sha256
+            && old.rows == meta.rows
+            && old.only == meta.only
+            && old.shard == meta.shard;
+        if !same {
+            return Err(BenchmarkError::Results {
+                path: req.out.join("benchmark-meta.json"),
+                message: "--resume: the folder holds a run of another suite, rows, --only or --shard; run without --resume into another --out".into(),
+            });
+        }
+        return read_journal(jpath);
+    }
+    for e in std::fs::read_dir(&req.out)
+        .map_err(|e| io_err(&req.out, e))?
+        .flatten()
+    {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if owns(&name) {
+            std::fs::remove_file(e.path()).map_err(|err| io_err(&e.path(), err))?;
+        }
+    }
+    Ok(Vec::new())
+}
+
 /// Runs the request; `progress(done, total)` is called as units finish.
 ///
 /// # Errors
@@ -82,31 +116,7 @@ pub fn run(
     let _lock = crate::io::output::prepare(&req.out, "benchmark", &owns, &in_refs)?;
     let meta = meta(&suite, &rows, &req.only, req.shard);
     let jpath = req.out.join(journal_name(req.shard));
-    let mut done: Vec<UnitRow> = Vec::new();
-    if req.resume {
-        let old = read_meta(&req.out)?;
-        let same = old.suite_sha256 == meta.suite_sha256
-            && old.rows == meta.rows
-            && old.only == meta.only
-            && old.shard == meta.shard;
-        if !same {
-            return Err(BenchmarkError::Results {
-                path: req.out.join("benchmark-meta.json"),
-                message: "--resume: the folder holds a run of another suite, rows, --only or --shard; run without --resume into another --out".into(),
-            });
-        }
-        done = read_journal(&jpath)?;
-    } else {
-        for e in std::fs::read_dir(&req.out)
-            .map_err(|e| io_err(&req.out, e))?
-            .flatten()
-        {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if owns(&name) {
-                std::fs::remove_file(e.path()).map_err(|err| io_err(&e.path(), err))?;
-            }
-        }
-    }
+    let done = journal_so_far(req, &meta, &jpath)?;
     let mut files = vec![output::write_meta(&req.out, &meta)?];
     let have: std::collections::BTreeSet<(String, String)> = done
         .iter()

@@ -148,68 +148,9 @@ fn entry(
             get(&format!("case:{}", c.id)).and_then(|u| u.pass),
         );
     }
-    let mut scores = Vec::new();
-    for (ci, cat) in suite.file.categories.iter().enumerate() {
-        let (mut k, mut n, mut errs) = (0, 0, 0);
-        let mut levels_passed = BTreeMap::new();
-        for p in &cat.params {
-            // Levels sorted by their distance from the first level's side: the suite lists
-            // them from mild to severe.
-            let mut best: Option<f64> = None;
-            let mut broken = false;
-            for (li, v) in p.levels.iter().enumerate() {
-                let mut all = true;
-                for c in cases.iter().filter(|c| {
-                    c.category == Some(ci)
-                        && c.param.as_ref().is_some_and(|(name, _)| name == &p.name)
-                        && c.id.split('/').nth(3) == Some(li.to_string().as_str())
-                }) {
-                    match get(&format!("case:{}", c.id)) {
-                        Some(u) => match u.pass {
-                            Some(pass) => {
-                                n += 1;
-                                k += usize::from(pass);
-                                all &= pass;
-                            }
-                            None => {
-                                errs += 1;
-                                all = false;
-                                errors.push(format!(
-                                    "{} {}: {}",
-                                    row.label,
-                                    c.id,
-                                    u.why.clone().unwrap_or_default()
-                                ));
-                            }
-                        },
-                        None => all = false,
-                    }
-                }
-                if all && !broken {
-                    best = Some(*v);
-                } else {
-                    broken = true;
-                }
-            }
-            levels_passed.insert(p.name.clone(), best);
-        }
-        let mut margins = BTreeMap::new();
-        for s in &suite.file.scenarios {
-            for p in cat.params.iter().filter(|p| p.margin) {
-                let key = format!("margin:{}/{}/{}", s.id, cat.id, p.name);
-                if let Some(m) = get(&key).and_then(|u| u.margin.clone()) {
-                    margins.insert(format!("{}/{}", s.id, p.name), m);
-                }
-            }
-        }
-        scores.push(CategoryScore {
-            category: cat.id.clone(),
-            success: Fraction::new(k, n),
-            errors: errs,
-            levels_passed,
-            margins,
-        });
-    }
+    let scores: Vec<CategoryScore> = (0..suite.file.categories.len())
+        .map(|ci| category_score(suite, ci, cases, &get, &row.label, errors))
+        .collect();
     // A category without cases (an `--only` run) is left out of the mean, not counted as 0.
     let fractions: Vec<f64> = scores
         .iter()
@@ -230,5 +171,78 @@ fn entry(
         overall,
         nominal,
         scores,
+    }
+}
+
+/// One row's score in category `ci`: its success fraction, the last level passed per
+/// parameter and its margins; cases that could not run are counted apart and listed in
+/// `errors`.
+fn category_score<'a>(
+    suite: &Suite,
+    ci: usize,
+    cases: &[super::suite::Case],
+    get: &dyn Fn(&str) -> Option<&'a UnitRow>,
+    label: &str,
+    errors: &mut Vec<String>,
+) -> CategoryScore {
+    let cat = &suite.file.categories[ci];
+    let (mut k, mut n, mut errs) = (0, 0, 0);
+    let mut levels_passed = BTreeMap::new();
+    for p in &cat.params {
+        // Levels sorted by their distance from the first level's side: the suite lists
+        // them from mild to severe.
+        let mut best: Option<f64> = None;
+        let mut broken = false;
+        for (li, v) in p.levels.iter().enumerate() {
+            let mut all = true;
+            for c in cases.iter().filter(|c| {
+                c.category == Some(ci)
+                    && c.param.as_ref().is_some_and(|(name, _)| name == &p.name)
+                    && c.id.split('/').nth(3) == Some(li.to_string().as_str())
+            }) {
+                match get(&format!("case:{}", c.id)) {
+                    Some(u) => match u.pass {
+                        Some(pass) => {
+                            n += 1;
+                            k += usize::from(pass);
+                            all &= pass;
+                        }
+                        None => {
+                            errs += 1;
+                            all = false;
+                            errors.push(format!(
+                                "{} {}: {}",
+                                label,
+                                c.id,
+                                u.why.clone().unwrap_or_default()
+                            ));
+                        }
+                    },
+                    None => all = false,
+                }
+            }
+            if all && !broken {
+                best = Some(*v);
+            } else {
+                broken = true;
+            }
+        }
+        levels_passed.insert(p.name.clone(), best);
+    }
+    let mut margins = BTreeMap::new();
+    for s in &suite.file.scenarios {
+        for p in cat.params.iter().filter(|p| p.margin) {
+            let key = format!("margin:{}/{}/{}", s.id, cat.id, p.name);
+            if let Some(m) = get(&key).and_then(|u| u.margin.clone()) {
+                margins.insert(format!("{}/{}", s.id, p.name), m);
+            }
+        }
+    }
+    CategoryScore {
+        category: cat.id.clone(),
+        success: Fraction::new(k, n),
+        errors: errs,
+        levels_passed,
+        margins,
     }
 }
