@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::BenchmarkError;
+use crate::invalid::Invalid;
 use crate::study::margin::Criterion;
 use crate::study::sweep::Domain;
 
@@ -222,13 +223,13 @@ impl Suite {
                 &s.sha256,
                 &format!("scenarios[{i}].sha256"),
             )
-            .map_err(err)?;
+            .map_err(|e| err(e.0))?;
         }
         for (i, f) in file.files.iter().enumerate() {
             check_hash(&dir.join(&f.path), &f.sha256, &format!("files[{i}].sha256"))
-                .map_err(err)?;
+                .map_err(|e| err(e.0))?;
         }
-        let criteria = check_categories(&file).map_err(err)?;
+        let criteria = check_categories(&file).map_err(|e| err(e.0))?;
         let c = file.criteria;
         let tolerance = |v: f64| v > 0.0 && v.is_finite();
         if !(tolerance(c.steady_state) && tolerance(c.transient)) {
@@ -287,28 +288,28 @@ impl Suite {
     }
 }
 
-fn check_hash(path: &Path, want: &str, field: &str) -> Result<(), String> {
-    let got = file_hash(path).map_err(|e| e.to_string())?;
+fn check_hash(path: &Path, want: &str, field: &str) -> Result<(), Invalid> {
+    let got = file_hash(path).map_err(|e| Invalid(e.to_string()))?;
     if got != want {
-        return Err(format!(
+        return Err(Invalid(format!(
             "{field}: {} has SHA-256 {got}, the suite records {want}: the file changed since \
              this suite version was fixed; a changed suite is a new version (copy the folder to \
              the next version and record the new hashes)",
             path.display()
-        ));
+        )));
     }
     Ok(())
 }
 
-fn check_categories(f: &SuiteFile) -> Result<Vec<Vec<Criterion>>, String> {
+fn check_categories(f: &SuiteFile) -> Result<Vec<Vec<Criterion>>, Invalid> {
     let mut all = Vec::new();
     let mut ids = std::collections::BTreeSet::new();
     for (ci, c) in f.categories.iter().enumerate() {
         let at = format!("categories[{ci}] ({})", c.id);
         if !ids.insert(c.id.as_str()) || c.id.contains('/') || c.id == "nominal" {
-            return Err(format!(
+            return Err(Invalid(format!(
                 "{at}: id must be unique, not \"nominal\" and without '/'"
-            ));
+            )));
         }
         let mut crit = Vec::new();
         for (i, name) in c.criteria.iter().enumerate() {
@@ -317,17 +318,19 @@ fn check_categories(f: &SuiteFile) -> Result<Vec<Vec<Criterion>>, String> {
                 "steady-state" => Criterion::SteadyState,
                 "transient" => Criterion::Transient,
                 other => {
-                    return Err(format!(
+                    return Err(Invalid(format!(
                         "{at}.criteria[{i}]: '{other}'; expected stable, steady-state or transient"
-                    ));
+                    )));
                 }
             });
         }
         if crit.is_empty() {
-            return Err(format!("{at}.criteria: expected at least one criterion"));
+            return Err(Invalid(format!(
+                "{at}.criteria: expected at least one criterion"
+            )));
         }
         if c.draws == 0 {
-            return Err(format!("{at}.draws: expected at least 1"));
+            return Err(Invalid(format!("{at}.draws: expected at least 1")));
         }
         if let Some(p) = &c.pulses {
             let ok = p.count > 0
@@ -336,34 +339,40 @@ fn check_categories(f: &SuiteFile) -> Result<Vec<Vec<Criterion>>, String> {
                 && p.to - p.width >= p.from
                 && p.to.is_finite();
             if !ok {
-                return Err(format!(
+                return Err(Invalid(format!(
                     "{at}.pulses: expected count >= 1, width > 0 s and 0 <= from <= to - width"
-                ));
+                )));
             }
             if let Some(s) = f.scenarios.iter().find(|s| s.links.is_empty()) {
-                return Err(format!(
+                return Err(Invalid(format!(
                     "{at}.pulses: scenario '{}' names no links to push",
                     s.id
-                ));
+                )));
             }
         }
         for (pi, p) in c.params.iter().enumerate() {
             let at = format!("{at}.params[{pi}] ({})", p.name);
             if p.name == PULSE_FORCE {
                 if c.pulses.is_none() {
-                    return Err(format!("{at}: {PULSE_FORCE} needs the category's pulses"));
+                    return Err(Invalid(format!(
+                        "{at}: {PULSE_FORCE} needs the category's pulses"
+                    )));
                 }
                 if p.margin {
-                    return Err(format!("{at}.margin: a seeded pulse has no margin search"));
+                    return Err(Invalid(format!(
+                        "{at}.margin: a seeded pulse has no margin search"
+                    )));
                 }
             } else {
                 let sp = crate::study::parameters::find(&p.name).ok_or_else(|| {
-                    format!("{at}: not a study parameter (`cosim sweep --list` lists them)")
+                    Invalid(format!(
+                        "{at}: not a study parameter (`cosim sweep --list` lists them)"
+                    ))
                 })?;
                 if matches!(p.name.as_str(), "controller" | "seed") {
-                    return Err(format!(
+                    return Err(Invalid(format!(
                         "{at}: the benchmark sets the law and the seed of every case itself"
-                    ));
+                    )));
                 }
                 let domain = sp.domain();
                 for (li, v) in p.levels.iter().enumerate() {
@@ -373,21 +382,21 @@ fn check_categories(f: &SuiteFile) -> Result<Vec<Vec<Criterion>>, String> {
                         d => d.contains(*v),
                     };
                     if !ok {
-                        return Err(format!(
+                        return Err(Invalid(format!(
                             "{at}.levels[{li}]: {v}; expected {}",
                             domain.describe()
-                        ));
+                        )));
                     }
                 }
                 if p.margin && (sp.range().is_none() || matches!(domain, Domain::NotSampled(_))) {
-                    return Err(format!(
+                    return Err(Invalid(format!(
                         "{at}.margin: {} has no search range; list its levels only",
                         p.name
-                    ));
+                    )));
                 }
             }
             if p.levels.is_empty() || p.levels.iter().any(|v| !v.is_finite()) {
-                return Err(format!("{at}.levels: expected finite numbers"));
+                return Err(Invalid(format!("{at}.levels: expected finite numbers")));
             }
         }
         all.push(crit);

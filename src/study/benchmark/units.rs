@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use super::suite::{self, Case, PULSE_FORCE, Pulses, Suite};
 use super::{BenchmarkError, MARGIN_PRECISION, MarginResult, Row, Unit, UnitRow};
 use crate::forces::ForceProfile;
+use crate::invalid::Invalid;
 use crate::scenario::{ForceSpec, PlantCache, Scenario};
 use crate::study::margin::{self, Criterion};
 use crate::study::parameters::DefaultRange;
@@ -289,15 +290,15 @@ fn run_margin_unit(
         ),
     };
     let mut runs = 0;
-    let mut holds = |v: f64| -> Result<bool, String> {
+    let mut holds = |v: f64| -> Result<bool, Invalid> {
         runs += 1;
         let (u, _) = run_case_unit(suite, bases, &case, Some(v), row);
-        u.pass.ok_or_else(|| u.why.unwrap_or_default())
+        u.pass.ok_or_else(|| Invalid(u.why.unwrap_or_default()))
     };
     let (mut result, outcome) = bisect(&mut holds, nominal, end, whole);
     if let Err(e) = outcome {
         result.status = "error".into();
-        out.why = Some(e);
+        out.why = Some(e.0);
     }
     result.runs = runs;
     out.margin = Some(result);
@@ -308,11 +309,11 @@ fn run_margin_unit(
 /// and the first that fails, to [`MARGIN_PRECISION`] relative (to 1 for whole numbers); `Err`
 /// when a run could not be made (the status is then left as far as it got).
 fn bisect(
-    holds: &mut dyn FnMut(f64) -> Result<bool, String>,
+    holds: &mut dyn FnMut(f64) -> Result<bool, Invalid>,
     nominal: f64,
     end: f64,
     whole: bool,
-) -> (MarginResult, Result<(), String>) {
+) -> (MarginResult, Result<(), Invalid>) {
     let mut result = MarginResult {
         status: "measured".into(),
         nominal,
@@ -321,7 +322,7 @@ fn bisect(
         fails: None,
         runs: 0,
     };
-    let outcome = (|| -> Result<(), String> {
+    let outcome = (|| -> Result<(), Invalid> {
         if !holds(nominal)? {
             result.status = "fails-at-nominal".into();
             result.fails = Some(nominal);
