@@ -7,8 +7,9 @@ against the same run from the CLI.
    ticks; without the analysis probes) in memory; a Python law then replays its commanded torques tick by tick, so the plant
    takes exactly the same steps (checked: the trajectories are equal bit for bit). The
    difference of the two run times per tick, less the replay's own Python work (its tick()
-   called in a plain Python loop), is what the bridge costs: taking the GIL, building `s` with
-   four NumPy arrays, the call, reading tau back. It is a slight underestimate, by the Rust
+   called in a plain Python loop), is what the bridge costs: taking the GIL, building `s` (its
+   four NumPy arrays refilled in place when the law kept none, python/src/arrays.rs), the call,
+   reading tau back. It is a slight underestimate, by the Rust
    law's own tick (a gravity vector and two 3 x 3 products).
 2. A Rust law from Python and from the CLI: `cosim.run(..., out=DIR)` against
    `cosim run --out DIR` (a fresh process each time) on the paper scenario without figures,

@@ -16,7 +16,7 @@ use cosim::control::laws::{
 use cosim::control::{Controller, Sensed as LibSensed};
 use cosim::model::VecN;
 use cosim::record::{Channel, Recorder};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -27,8 +27,8 @@ use crate::model::{ControllerModel, IntoAny, array1};
 use crate::{Failure, json_to_py};
 
 /// What a Python law is given at a control tick (the Rust `Sensed`): `t`, `dt` in s and
-/// `q`, `qd`, `f`, `tau_e` as NumPy arrays (rad, rad/s, N, N m). Fresh arrays every tick: a
-/// law may keep them.
+/// `q`, `qd`, `f`, `tau_e` as NumPy arrays (rad, rad/s, N, N m). A law may keep them (or `s`):
+/// an array still referenced after a tick is never written again (see [`crate::arrays`]).
 #[pyclass(module = "cosim", frozen)]
 #[derive(Debug)]
 pub struct Sensed {
@@ -119,8 +119,12 @@ fn channel(key: &str, unit: &str) -> &'static Channel {
 #[derive(Debug)]
 pub struct PyLaw<const N: usize> {
     obj: Py<PyAny>,
+    /// `obj.tick`, looked up once per run at `start` (a method lookup and a bound-method object
+    /// per tick were a sixth of the bridge's cost).
+    tick: Option<Py<PyAny>>,
     channels: Vec<&'static Channel>,
     values: Vec<f64>,
+    arrays: crate::arrays::Reuse,
 }
 
 impl<const N: usize> PyLaw<N> {
@@ -172,8 +176,10 @@ impl<const N: usize> PyLaw<N> {
         let values = vec![f64::NAN; channels.len()];
         Ok(PyLaw {
             obj,
+            tick: None,
             channels,
             values,
+            arrays: crate::arrays::Reuse::default(),
         })
     }
 
@@ -219,12 +225,16 @@ fn torque<const N: usize>(py: Python<'_>, tau: &Bound<'_, PyAny>) -> Result<VecN
         ))
     };
     if let Ok(a) = tau.cast::<PyArray1<f64>>() {
-        let r: PyReadonlyArray1<'_, f64> = a.readonly();
-        let v = r.as_array();
-        if v.len() != N {
+        // Element by element: a copy without rust-numpy's borrow tracking (which cost about as
+        // much as the rest of the bridge).
+        if a.len() != N {
             return Err(fail());
         }
-        return Ok(VecN::<N>::from_iterator(v.iter().copied()));
+        let mut out = VecN::<N>::zeros();
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = a.get_owned([i]).ok_or_else(fail)?;
+        }
+        return Ok(out);
     }
     let _ = py;
     let v: Vec<f64> = tau.extract().map_err(|_| fail())?;
@@ -242,27 +252,32 @@ impl<const N: usize> Controller<N> for PyLaw<N> {
             self.obj
                 .call_method1(py, intern!(py, "start"), (array1(py, q), array1(py, qd)))
                 .map_err(|e| law_error(py, "start()", &e))?;
+            let tick = self
+                .obj
+                .getattr(py, intern!(py, "tick"))
+                .map_err(|e| law_error(py, "tick lookup", &e))?;
+            self.tick = Some(tick);
             self.pull_record(py)
         })
     }
 
     fn tick(&mut self, s: &LibSensed<N>) -> Result<VecN<N>, PyLawError> {
         Python::attach(|py| {
-            // from_slice: one copy of contiguous storage per array (the per-tick cost is
-            // printed by examples/python/benchmark.py).
-            let arr = |v: &[f64]| PyArray1::from_slice(py, v).unbind();
+            // The per-tick cost is printed by examples/python/benchmark.py.
+            let a = &mut self.arrays;
             let sensed = Sensed {
                 t: s.t,
                 dt: s.dt,
-                q: arr(s.q.as_slice()),
-                qd: arr(s.qd.as_slice()),
-                f: arr(s.f.as_slice()),
-                tau_e: arr(s.tau_e.as_slice()),
+                q: a.fill(py, 0, s.q.as_slice()),
+                qd: a.fill(py, 1, s.qd.as_slice()),
+                f: a.fill(py, 2, s.f.as_slice()),
+                tau_e: a.fill(py, 3, s.tau_e.as_slice()),
             };
-            let tau = self
-                .obj
-                .call_method1(py, intern!(py, "tick"), (sensed,))
-                .map_err(|e| law_error(py, "tick()", &e))?;
+            let tau = match &self.tick {
+                Some(tick) => tick.call1(py, (sensed,)),
+                None => self.obj.call_method1(py, intern!(py, "tick"), (sensed,)),
+            }
+            .map_err(|e| law_error(py, "tick()", &e))?;
             let tau = torque::<N>(py, tau.bind(py))?;
             self.pull_record(py)?;
             Ok(tau)

@@ -4,8 +4,11 @@
 //! and the ideal impedance for laws written in NumPy ([`model`]), and the library's typed
 //! errors as Python exceptions (this file). The Python API around it is `python/cosim/`.
 
+#![deny(unsafe_code)]
+
 use pyo3::prelude::*;
 
+mod arrays;
 mod errors;
 mod law;
 mod model;

@@ -112,6 +112,50 @@ def test_sensed_carries_the_measured_state():
     assert f.shape == (2,) and tau_e.shape == (3,)
 
 
+def test_sensed_arrays_a_law_keeps_are_never_overwritten():
+    # The bridge refills s.q, s.qd, s.f, s.tau_e in place while the law holds no reference to
+    # them (python/src/arrays.rs). Whatever a law keeps (the array, a view of it, s itself) or
+    # alters (shape, dtype, the writeable flag) must still read as its own tick's values.
+    kept, views, sensed, ids = [], [], [], []
+
+    class Keeper:
+        def start(self, q, qd):
+            self.m = cosim.controller_model("scenarios/paper.json")
+            self.k = 0
+
+        def tick(self, s):
+            ids.append(id(s.q))
+            k, self.k = self.k, self.k + 1
+            if k % 7 == 0:
+                kept.append((k, s.q))  # the array itself
+            elif k % 7 == 1:
+                views.append((k, s.qd[1:]))  # a view holds its base
+            elif k % 7 == 2:
+                sensed.append((k, s))  # s holds all four
+            elif k % 7 == 3:
+                s.q.shape = (3, 1)  # altered, not kept
+            elif k % 7 == 4:
+                s.qd.flags.writeable = False
+            elif k % 7 == 5:
+                s.q.dtype = np.int64  # reinterprets the same 8-byte numbers
+            return self.m.gravity(s.q.reshape(3).view(np.float64))
+
+    r = cosim.run("scenarios/paper.json", controller=Keeper(), plant="analytic", overrides={"duration": 0.2})
+    assert r.status == "completed"
+    q = np.column_stack([r.series[f"q{i}"] for i in (1, 2, 3)])
+    qd = np.column_stack([r.series[f"qd{i}"] for i in (1, 2, 3)])
+    # paper.json has no sensor noise: the measured state is the plant's, bit for bit.
+    for k, a in kept:
+        assert np.array_equal(a, q[k]), k
+    for k, v in views:
+        assert np.array_equal(v, qd[k, 1:]), k
+    for k, s in sensed:
+        assert np.array_equal(s.q, q[k]) and np.array_equal(s.qd, qd[k]), k
+    assert len(kept) + len(views) + len(sensed) > 80
+    # Not kept, the array is reused (the point of the scheme: one object most ticks).
+    assert len(set(ids)) < len(ids) // 2
+
+
 def test_a_law_object_without_tick_is_refused():
     class Nothing:
         pass
