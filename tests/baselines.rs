@@ -220,6 +220,7 @@ fn a_sweep_compares_controllers_as_a_categorical_parameter() {
         resume: false,
         tolerance: Some(1e-3),
         controller: None,
+        probes: None,
     };
     let o = sweep::run_sweep(&req).unwrap();
     assert_eq!(o.rows.len(), 4);

@@ -45,6 +45,7 @@ fn req(sc: PathBuf, vary: &[&str], out: PathBuf, criteria: Option<Criteria>) -> 
         resume: false,
         tolerance: Some(1e-3),
         controller: None,
+        probes: None,
     }
 }
 

@@ -199,6 +199,7 @@ fn sweep_req(
         resume: false,
         tolerance: Some(1e-3),
         controller: None,
+        probes: None,
     }
 }
 

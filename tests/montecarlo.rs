@@ -1,6 +1,6 @@
-//! Monte-Carlo sweeps (issue 13, part 1): seeded draws give the same table on 1 and 2 threads,
+//! Monte-Carlo sweeps: seeded draws give the same table on 1 and 2 threads,
 //! from merged shards and after a resume; the report gives the fractions with their Wilson
-//! intervals.
+//! intervals; its cases run the scenario's analysis probes only when asked.
 
 use std::path::{Path, PathBuf};
 
@@ -53,6 +53,7 @@ fn req(scenario: &Path, out: PathBuf, threads: usize, shard: Option<Shard>) -> S
         resume: false,
         tolerance: Some(1e-3),
         controller: None,
+        probes: None,
     }
 }
 
@@ -173,4 +174,64 @@ fn a_grid_and_draws_together_are_refused() {
     let e = sweep::run_sweep(&r).unwrap_err().to_string();
     assert!(e.contains("--vary and --dist cannot be combined"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn monte_carlo_cases_skip_the_scenarios_probes_unless_asked_and_a_resume_notices() {
+    let dir = tmp("probes");
+    std::fs::create_dir_all(&dir).unwrap();
+    // The short paper scenario with its analysis probes on (paper.json's default).
+    let mut s = Scenario::from_file(&root().join("scenarios/paper.json")).unwrap();
+    s.duration = 0.3;
+    s.plant.model = root().join("models/planar3.xml").display().to_string();
+    assert!(s.analysis.any());
+    let sc = dir.join("probes.json");
+    std::fs::write(&sc, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+    let draws = |out: &str, probes: Option<bool>| SweepRequest {
+        sampling: Some(
+            Sampling::new(3, 5, vec!["mass_scale=lognormal:0:0.1".parse().unwrap()]).unwrap(),
+        ),
+        probes,
+        ..req(&sc, dir.join(out), 2, None)
+    };
+    let skipped = sweep::run_sweep(&draws("default", None)).unwrap();
+    let run = sweep::run_sweep(&draws("asked", Some(true))).unwrap();
+    assert_eq!(skipped.rows.len(), 3);
+    for (a, b) in skipped.rows.iter().zip(&run.rows) {
+        assert_eq!(a.status, "ok");
+        // Skipped: the probe columns are empty; asked: filled (the realized stiffness of the
+        // paper law is the target's Gd = 200 N/m within the probe's accuracy, see
+        // tests/analysis.rs; here only that it was measured).
+        assert!(a.metrics.stiffness_x.is_none() && a.metrics.posture_drift.is_none());
+        assert!(
+            b.metrics.stiffness_x.is_some_and(|k| k > 100.0) && b.metrics.posture_drift.is_some()
+        );
+        // The case itself is the same run either way: every other number is equal bit for bit.
+        assert_eq!(a.metrics.rms_e, b.metrics.rms_e);
+        assert_eq!(a.metrics.steady_state_error, b.metrics.steady_state_error);
+        assert_eq!(a.metrics.peak_torque, b.metrics.peak_torque);
+    }
+    let md = std::fs::read_to_string(dir.join("default/report.md")).unwrap();
+    assert!(
+        md.contains("analysis probes (realized impedance, null-space audit) were not run"),
+        "{md}"
+    );
+    assert!(
+        !std::fs::read_to_string(dir.join("asked/report.md"))
+            .unwrap()
+            .contains("were not run")
+    );
+    // Resuming the skipped sweep with the probes asked for would mix rows without and with
+    // them: refused, naming the difference.
+    let e = sweep::run_sweep(&SweepRequest {
+        resume: true,
+        ..draws("default", Some(true))
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("analysis probes were skipped then and are run now"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

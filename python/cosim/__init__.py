@@ -479,11 +479,14 @@ def sweep(
     criteria: Optional[PathLike] = None,
     threads: Optional[int] = None,
     resume: bool = False,
+    probes: Optional[bool] = None,
     out: Optional[PathLike] = None,
 ) -> Sweep:
     """``cosim sweep``: a grid (``vary=["payload=0:2:9", "controller=paper,my-law"]``) or a
     Monte-Carlo sample (``samples=200, dist=["mass_scale=lognormal:0:0.1"]``), written into
-    ``out`` (a fresh temporary directory when not given) as the CLI writes it."""
+    ``out`` (a fresh temporary directory when not given) as the CLI writes it. ``probes``: run
+    the scenario's analysis probes in every case (default: in a grid, yes; in a Monte-Carlo
+    sample, no, as ``cosim sweep --probes`` / ``--no-probes``)."""
     if out is None:
         out = tempfile.mkdtemp(prefix="cosim-sweep-")
     rows, summary, files = _cosim.sweep(
@@ -498,6 +501,7 @@ def sweep(
         criteria=None if criteria is None else os.fspath(criteria),
         threads=threads,
         resume=resume,
+        probes=probes,
         command=_command("sweep", dict(scenario=os.fspath(scenario), vary=list(vary) or None, samples=samples, dist=list(dist) or None, controller=controller, out=os.fspath(out))),
     )
     return Sweep(rows, summary, files, os.fspath(out))

@@ -183,7 +183,7 @@ pub fn margin(
 /// `cosim sweep` (a grid with `vary`, or Monte-Carlo with `samples` and `dist`) into `out`:
 /// (rows as a list of dicts, the Monte-Carlo summary or None, the files written).
 #[pyfunction]
-#[pyo3(signature = (scenario, *, out, vary=Vec::new(), samples=None, seed=1, dist=Vec::new(), controller=None, tolerance=None, criteria=None, threads=None, resume=false, command=String::new()))]
+#[pyo3(signature = (scenario, *, out, vary=Vec::new(), samples=None, seed=1, dist=Vec::new(), controller=None, tolerance=None, criteria=None, threads=None, resume=false, probes=None, command=String::new()))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep(
     py: Python<'_>,
@@ -198,6 +198,7 @@ pub fn sweep(
     criteria: Option<PathBuf>,
     threads: Option<usize>,
     resume: bool,
+    probes: Option<bool>,
     command: String,
 ) -> PyResult<(Py<PyAny>, Py<PyAny>, Vec<PathBuf>)> {
     let (rows, summary, files) =
@@ -239,6 +240,7 @@ pub fn sweep(
                 resume,
                 tolerance,
                 controller,
+                probes,
             };
             let mut o = swp::run_sweep_with(&req, &swp::Quiet).map_err(|e| match &e {
                 swp::SweepError::Scenario(s) => Failure::of(scenario_kind(s), &e),

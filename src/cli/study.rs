@@ -56,6 +56,15 @@ pub struct SweepArgs {
     /// Skip the cases already finished in --out and run the rest.
     #[arg(long)]
     resume: bool,
+    /// Run the scenario's analysis probes (its `analysis` section: realized impedance,
+    /// null-space audit; about as long again as the case itself) in every case of a
+    /// Monte-Carlo sweep too; a grid sweep runs them by default (their columns are in its
+    /// table), a Monte-Carlo sweep does not (its summary and criteria read none of them).
+    #[arg(long, conflicts_with = "no_probes")]
+    probes: bool,
+    /// Skip the scenario's analysis probes in a grid sweep too (their columns stay empty).
+    #[arg(long)]
+    no_probes: bool,
     /// Steady-state error tolerance of the report (m) [default: the scenario's
     /// criteria.steady_state, else 1e-3].
     #[arg(long, value_parser = super::finite)]
@@ -124,6 +133,11 @@ pub fn sweep(a: SweepArgs) -> Result<ExitCode> {
         resume: a.resume,
         tolerance: a.tolerance,
         controller: a.controller,
+        probes: match (a.probes, a.no_probes) {
+            (true, _) => Some(true),
+            (_, true) => Some(false),
+            _ => None,
+        },
     };
     let mut o = sweep::run_sweep_with(&req, &ProgressBar::new("cases"))?;
     let title = if req.sampling.is_some() {

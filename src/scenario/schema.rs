@@ -253,6 +253,13 @@ pub struct Analysis {
     pub probe_force: f64,
 }
 
+impl Analysis {
+    /// Whether any probe is asked for.
+    pub fn any(&self) -> bool {
+        self.realized_impedance || self.null_space_audit
+    }
+}
+
 impl Default for Analysis {
     fn default() -> Self {
         Analysis {

@@ -104,6 +104,11 @@ pub struct SweepMeta {
     /// written before it existed; those are refused by `--resume` and `merge`.)
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub content: Option<Content>,
+    /// The scenario asks for analysis probes but the cases did not run them (a Monte-Carlo
+    /// sweep's default, or `--no-probes`): their columns are empty. Absent (false) in journals
+    /// written before it existed, which ran them as the scenario said.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub probes_skipped: bool,
 }
 
 /// The content the cases of a sweep depend on, as SHA-256 hashes.
@@ -242,6 +247,14 @@ impl SweepMeta {
                 "the Monte-Carlo draws differ ({} vs {}, or their distributions)",
                 d(&self.sampling),
                 d(&other.sampling)
+            ));
+        }
+        if self.probes_skipped != other.probes_skipped {
+            let d = |skipped: bool| if skipped { "skipped" } else { "run" };
+            return Some(format!(
+                "the scenario's analysis probes were {} then and are {} now (--probes, --no-probes)",
+                d(self.probes_skipped),
+                d(other.probes_skipped)
             ));
         }
         if self.controller != other.controller {

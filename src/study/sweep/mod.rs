@@ -118,6 +118,11 @@ pub struct SweepRequest {
     /// The control law of every case, replacing the scenario's `controller.kind` (unless
     /// `controller` is varied).
     pub controller: Option<String>,
+    /// Whether each case also runs the scenario's analysis probes (its `analysis` section:
+    /// the realized-impedance and null-space runs after the main one, about as long again).
+    /// `None`: in a grid sweep, whose table shows their columns, yes; in a Monte-Carlo sweep,
+    /// whose summary and criteria read none of them, no. `Some(b)` decides.
+    pub probes: Option<bool>,
 }
 
 /// Everything a finished sweep wrote.
@@ -378,7 +383,15 @@ pub fn run_sweep_with(
         sampling: req.sampling.clone(),
         criteria: (!criteria.is_empty()).then_some(criteria),
         content: Some(journal::Content::of(&base, &resolved_base)),
+        probes_skipped: false,
     };
+    let mut meta = meta;
+    // After the content hash (which is the user's scenario): the cases run without the probes.
+    if !req.probes.unwrap_or(req.sampling.is_none()) && base.analysis.any() {
+        base.analysis.realized_impedance = false;
+        base.analysis.null_space_audit = false;
+        meta.probes_skipped = true;
+    }
     let meta_path = req.out.join("sweep-meta.json");
     let stream_path = req.out.join(stream_name(req.shard));
     if req.resume {

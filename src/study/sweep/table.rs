@@ -169,8 +169,24 @@ fn monte_carlo_report(meta: &SweepMeta, sum: &super::montecarlo::MonteCarloSumma
             .map_or_else(String::new, |k| format!(", controller `{k}`")),
         meta.tolerance
     );
+    s.push_str(&probes_note(meta));
     s.push_str(&sum.markdown());
     s
+}
+
+/// Says when the scenario's analysis probes were skipped (their columns are then empty).
+fn probes_note(meta: &SweepMeta) -> String {
+    if !meta.probes_skipped {
+        return String::new();
+    }
+    let why = if meta.sampling.is_some() {
+        "a Monte-Carlo sweep's default: its summary and criteria read none of them; `--probes` runs them"
+    } else {
+        "`--no-probes`"
+    };
+    format!(
+        "The scenario's analysis probes (realized impedance, null-space audit) were not run ({why}): the stiffness, damping, posture-drift and null-space columns are empty.\n\n"
+    )
 }
 
 /// The short markdown report: how many cases are within tolerance, degraded, unstable; where
@@ -196,6 +212,7 @@ pub fn report_markdown(meta: &SweepMeta, rows: &[CaseRow]) -> String {
         "Tolerance: steady-state error against the ideal impedance (|x(end) − x0 − Gd⁻¹ f|) ≤ {tol} m.{}\n",
         criteria_text(&meta.criteria())
     );
+    s.push_str(&probes_note(meta));
     for c in ["within tolerance", "degraded", "unstable", "error"] {
         let n = rows.iter().filter(|r| class(r) == c).count();
         let _ = writeln!(s, "- **{c}**: {n} case(s)");
