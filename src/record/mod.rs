@@ -17,9 +17,11 @@ pub mod channels;
 pub mod metrics;
 pub mod series;
 pub mod sinks;
+pub mod stages;
 
 pub use series::TimeSeries;
 pub use sinks::{CsvSink, MemorySink, NullSink, RecordSink, SinkError};
+pub use stages::{Profiled, Stage};
 
 use nalgebra::SVector;
 

@@ -9,6 +9,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use super::stages::Stage;
 use super::{Layout, RecordError, TimeSeries};
 
 /// Why a sink could not take a row.
@@ -48,6 +49,11 @@ pub trait RecordSink {
     /// # Errors
     /// A write failure.
     fn end(&mut self) -> Result<(), SinkError>;
+
+    /// Called by the loop as each stage of a tick ends (a profiler's hook, see
+    /// [`super::stages::Profiled`]); nothing by default. Must not allocate.
+    #[inline(always)]
+    fn lap(&mut self, _stage: Stage) {}
 }
 
 impl<S: RecordSink + ?Sized> RecordSink for &mut S {
@@ -60,6 +66,10 @@ impl<S: RecordSink + ?Sized> RecordSink for &mut S {
     }
     fn end(&mut self) -> Result<(), SinkError> {
         (**self).end()
+    }
+    #[inline(always)]
+    fn lap(&mut self, stage: Stage) {
+        (**self).lap(stage)
     }
 }
 
@@ -74,6 +84,10 @@ macro_rules! tuple_sink {
             fn row(&mut self, row: &[f64]) -> Result<(), SinkError> {
                 $(self.$i.row(row)?;)+
                 Ok(())
+            }
+            #[inline(always)]
+            fn lap(&mut self, stage: Stage) {
+                $(self.$i.lap(stage);)+
             }
             fn end(&mut self) -> Result<(), SinkError> {
                 $(self.$i.end()?;)+

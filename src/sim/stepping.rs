@@ -25,7 +25,7 @@ use crate::record::channels::{
     QD, QD_MEASURED, T, TAU, TAU_APPLIED, TAU_EXTERNAL, TAU_EXTERNAL_MEASURED, TIP, TIP_VELOCITY,
     TRACKING_ERROR,
 };
-use crate::record::{Declare, Fill, Layout, RecordError, RecordSink, Recorder, SinkError};
+use crate::record::{Declare, Fill, Layout, RecordError, RecordSink, Recorder, SinkError, Stage};
 
 /// Largest number of forces a run may apply (kept on the stack in the loop).
 pub const MAX_FORCES: usize = 8;
@@ -257,6 +257,32 @@ impl ImpedanceError {
     }
 }
 
+/// The true interaction at a tick: the tip force, the sum of the other forces, and their load
+/// torque τe = −Σ J_pᵀ f_p ((7) puts τe on the load side), with the tip's Jacobian `j_tip`
+/// already at hand and the other points' computed here.
+#[inline]
+fn interaction<const N: usize>(
+    geometry: &PlanarChain<N>,
+    q: &VecN<N>,
+    j_tip: &nalgebra::SMatrix<f64, 2, N>,
+    values: &[PointForce],
+) -> (Vector2<f64>, Vector2<f64>, VecN<N>) {
+    let (mut f_tip, mut f_other, mut tau_e) =
+        (Vector2::zeros(), Vector2::zeros(), VecN::<N>::zeros());
+    for v in values {
+        let jp = match v.at {
+            ForcePoint::Tip => *j_tip,
+            ForcePoint::Link { link, point } => geometry.point_jacobian(link, point, q),
+        };
+        tau_e -= jp.transpose() * v.force;
+        match v.at {
+            ForcePoint::Tip => f_tip += v.force,
+            ForcePoint::Link { .. } => f_other += v.force,
+        }
+    }
+    (f_tip, f_other, tau_e)
+}
+
 /// The stages a run is made of besides the plant and the controller.
 #[derive(Debug, Clone)]
 pub struct Stages<const N: usize> {
@@ -362,22 +388,9 @@ where
             break;
         }
         let kin = geometry.kinematics(&q, &qd);
+        sink.lap(Stage::Kinematics);
         eval(values, t);
-        let (mut f_tip, mut f_other, mut tau_e) =
-            (Vector2::zeros(), Vector2::zeros(), VecN::<N>::zeros());
-        for v in values.iter() {
-            // The tip's Jacobian is already at hand; other points need their own.
-            let jp = match v.at {
-                ForcePoint::Tip => kin.jacobian,
-                ForcePoint::Link { link, point } => geometry.point_jacobian(link, point, &q),
-            };
-            // (7) puts τe on the load side: a force f on the robot is τe = −Jᵀ f.
-            tau_e -= jp.transpose() * v.force;
-            match v.at {
-                ForcePoint::Tip => f_tip += v.force,
-                ForcePoint::Link { .. } => f_other += v.force,
-            }
-        }
+        let (f_tip, f_other, tau_e) = interaction(geometry, &q, &kin.jacobian, values);
         let truth = Truth {
             q,
             qd,
@@ -385,6 +398,7 @@ where
             f_tip,
             tau_e,
         };
+        sink.lap(Stage::Interaction);
         let sensed = match stages.sensing.sense(t, dtc, &truth, plant, &tau_applied) {
             Ok(s) => s,
             Err(e) => {
@@ -392,6 +406,7 @@ where
                 break;
             }
         };
+        sink.lap(Stage::Sensing);
         let tau = match controller.tick(&sensed) {
             Ok(tau) => tau,
             Err(e) => {
@@ -406,10 +421,12 @@ where
                 break;
             }
         };
+        sink.lap(Stage::Law);
         if let Some(reason) = setup.workspace.check_ideal(&ideal.x) {
             abort = Some(Abort::at(t, reason, &q, &qd));
             break;
         }
+        sink.lap(Stage::Checks);
         let applied = stages.actuation.actuate(k, &tau);
         plant.set_torque(&stages.actuation.deliver(&applied));
         // What the controller's side believes it applied (the observer's input) is the
@@ -422,6 +439,7 @@ where
                 break;
             }
         };
+        sink.lap(Stage::Actuation);
 
         row_values = HarnessRow {
             t,
@@ -451,6 +469,7 @@ where
         fill.finish()?;
         lag.push(&row, sink)?;
         poses.offer(t, dtc, geometry, &q, values);
+        sink.lap(Stage::Record);
         if k == ticks {
             break;
         }
@@ -464,6 +483,7 @@ where
                 abort = Some(Abort::at(ts, format!("plant: {e}"), &q, &qd));
                 break 'ticks;
             }
+            sink.lap(Stage::Physics);
             // The ideal response is driven by the force actually acting at the tip: with a force
             // sensor that is what it measures (a wall's contact force included), held over the
             // control period like the sensor's reading; otherwise the applied tip forces.
@@ -480,6 +500,7 @@ where
                 abort = Some(Abort::at(ts, format!("ideal impedance: {e}"), &q, &qd));
                 break 'ticks;
             }
+            sink.lap(Stage::Ideal);
         }
     }
     lag.finish(sink)?;

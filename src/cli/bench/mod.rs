@@ -51,6 +51,8 @@ use crate::io::output::{self, OutputError};
 use crate::io::report as summary;
 use crate::mj::{self, Data, Integrator, MjError};
 use crate::model::{ChainParams, PlanarChain, VecN};
+use crate::record::stages::{STAGES, clock_read_ns};
+use crate::record::{Profiled, Stage};
 use crate::scenario::{Resolved, Scenario, ScenarioError};
 use report::*;
 
@@ -202,6 +204,23 @@ fn minimal_loop(r: &Resolved) -> Result<f64, BenchError> {
     Ok(s)
 }
 
+/// The minimal loop with each stage timed in place ([`Profiled`]): µs per physics step of each
+/// stage, less one clock read of `clock_ns` per lap.
+fn profiled_loop(r: &Resolved, clock_ns: f64) -> Result<[f64; STAGES], BenchError> {
+    let mut sink = Profiled::new(crate::record::NullSink);
+    let out = run_into(r, PlantKind::Mujoco, &mut sink)?;
+    if let Some(a) = out.abort {
+        return Err(other(format!(
+            "{}: the benchmark run stopped at t = {} s: {}",
+            r.path.display(),
+            a.time,
+            a.reason
+        )));
+    }
+    let steps = r.ticks * r.control_every;
+    Ok(sink.per_step_us(steps, clock_ns))
+}
+
 /// The full loop: one [`crate::run`], which must complete.
 fn full_loop(r: &Resolved) -> Result<f64, BenchError> {
     let (s, out) = seconds(|| run_scenario(r, PlantKind::Mujoco));
@@ -217,13 +236,16 @@ fn full_loop(r: &Resolved) -> Result<f64, BenchError> {
     Ok(s)
 }
 
-/// Seconds per run of the bare loop, the bare loop with forces and the full loop.
+/// Seconds per run of the bare loop, the bare loop with forces and the full loop; µs per step
+/// of each stage of the profiled loop; the clock read's cost.
 #[derive(Default)]
 struct LoopSamples {
     bare: Vec<f64>,
     bare_force: Vec<f64>,
     minimal: Vec<f64>,
     full: Vec<f64>,
+    stages: Vec<[f64; STAGES]>,
+    clock_ns: f64,
 }
 
 fn loop_report(
@@ -254,6 +276,17 @@ fn loop_report(
         Spread::of(&f),
     );
     let (rs, rfs) = (Spread::of(&ratio(&f, &b)), Spread::of(&ratio(&f, &bf)));
+    let stage_times: Vec<StageTime> = Stage::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, st)| {
+            let v: Vec<f64> = samples.stages.iter().map(|s| s[i]).collect();
+            StageTime {
+                stage: st.name(),
+                us_per_step: Spread::of(&v).median,
+            }
+        })
+        .collect();
     LoopReport {
         integrator,
         physics_dt_s: r.physics_dt,
@@ -267,8 +300,16 @@ fn loop_report(
         mujoco_force_us_per_step: diff(&bf, &b),
         rust_us_per_step: diff(&f, &bf),
         minimal_us_per_step: ms.median,
-        controller_us_per_step: diff(&mi, &bf),
-        bookkeeping_us_per_step: diff(&f, &mi),
+        stages_and_law_us_per_step: diff(&mi, &bf),
+        log_and_setup_us_per_step: diff(&f, &mi),
+        around_law_us_per_step: stage_times
+            .iter()
+            .filter(|s| s.stage != Stage::Law.name() && s.stage != Stage::Physics.name())
+            .map(|s| s.us_per_step)
+            .sum(),
+        stages: stage_times,
+        clock_read_ns: samples.clock_ns,
+        law_tick_alone_us: None,
         minimal_over_bare: Spread::of(&ratio(&mi, &b)).median,
         full_over_bare_force: rfs.median,
         bare_us_per_step_spread: bs,
@@ -438,13 +479,18 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         minimal_loop(r)?;
         full_loop(r)?;
     }
+    let clock_ns = clock_read_ns();
     for _ in 0..opts.reps {
         for (k, r) in resolved.iter().enumerate() {
             samples[k].bare.push(bare_loop(r, opts.steps, false)?);
             samples[k].bare_force.push(bare_loop(r, opts.steps, true)?);
             samples[k].minimal.push(minimal_loop(r)?);
             samples[k].full.push(full_loop(r)?);
+            samples[k].stages.push(profiled_loop(r, clock_ns)?);
         }
+    }
+    for s in &mut samples {
+        s.clock_ns = clock_ns;
     }
     let euler = loop_report(
         integrators[0],
@@ -460,6 +506,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         &samples[1],
         targets_ratio[1],
     );
+    let n = resolved[0].n();
     drop(resolved);
 
     // --- Analytic model and controller tick.
@@ -508,6 +555,20 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         n4_ns_per_tick_spread: t4,
         calls_per_rep: calls,
     };
+
+    // The scenario's law alone, beside its stage in the loop.
+    let alone = controller
+        .laws
+        .iter()
+        .find(|t| t.kind == base.controller.kind)
+        .and_then(|t| match n {
+            3 => Some(t.n3_ns_per_tick * 1e-3),
+            4 => Some(t.n4_ns_per_tick * 1e-3),
+            _ => None,
+        });
+    let (mut euler, mut rk4) = (euler, rk4);
+    euler.law_tick_alone_us = alone;
+    rk4.law_tick_alone_us = alone;
 
     let spatial = spatial::spatial_row(calls, micro_reps)?;
 

@@ -99,12 +99,25 @@ pub struct LoopReport {
     /// kinematics, sensing, the controller tick, the ideal response, checks, actuation, the
     /// channels filled), nothing kept, µs.
     pub minimal_us_per_step: f64,
-    /// Of `rust_us_per_step`, the loop itself: stages and controller (median of
+    /// Of `rust_us_per_step`, the loop itself: every stage, the law's tick included (median of
     /// minimal − bare_force), µs.
-    pub controller_us_per_step: f64,
+    pub stages_and_law_us_per_step: f64,
     /// Of `rust_us_per_step`, keeping the log in memory and the per-run set-up (median of
     /// full − minimal), µs.
-    pub bookkeeping_us_per_step: f64,
+    pub log_and_setup_us_per_step: f64,
+    /// Each stage of the real loop timed in place (the minimal loop recording through
+    /// `record::Profiled`): the median over repetitions of each stage's µs per step, less one
+    /// clock read per lap (`clock_read_ns`), in loop order.
+    pub stages: Vec<StageTime>,
+    /// The stages other than the law and the physics, summed, µs per step: what the harness
+    /// adds around the law (the target: less than the law's own tick).
+    pub around_law_us_per_step: f64,
+    /// The cost of one clock read (`Instant::now`) on this machine, ns, subtracted once per
+    /// stage and tick above.
+    pub clock_read_ns: f64,
+    /// The scenario's law's tick measured alone (the registry micro-benchmark below, on a
+    /// 3- or 4-link arm), µs, beside its `law` stage in the loop.
+    pub law_tick_alone_us: Option<f64>,
     /// Median over repetitions of minimal / bare: the loop's cost without any record kept.
     pub minimal_over_bare: f64,
     /// Median over repetitions of full / bare_force: the harness against MuJoCo doing the same
@@ -124,6 +137,15 @@ pub struct LoopReport {
     pub full_over_bare_force_spread: Spread,
     /// The target: full / bare at most this.
     pub target_full_over_bare_max: f64,
+}
+
+/// One stage of the loop, timed in place.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageTime {
+    /// `record::Stage::name`.
+    pub stage: &'static str,
+    /// Median µs per physics step.
+    pub us_per_step: f64,
 }
 
 /// The analytic model: one [`PlanarChain::dynamics`] call (tip x, ẋ, J, J̇, M, C, g, b).
@@ -373,18 +395,48 @@ impl BenchReport {
             );
             row(
                 &mut s,
-                "    ↳ stages and controller tick",
-                l.controller_us_per_step,
+                "    ↳ stages and the law's tick",
+                l.stages_and_law_us_per_step,
                 None,
                 "µs/step",
             );
             row(
                 &mut s,
                 "    ↳ keeping the log, set-up",
-                l.bookkeeping_us_per_step,
+                l.log_and_setup_us_per_step,
                 None,
                 "µs/step",
             );
+            let _ = writeln!(
+                s,
+                "  each stage in the loop (timed in place, one clock read of {:.1} ns taken off each)",
+                l.clock_read_ns
+            );
+            for st in &l.stages {
+                row(
+                    &mut s,
+                    &format!("    {}", st.stage),
+                    st.us_per_step,
+                    None,
+                    "µs/step",
+                );
+            }
+            row(
+                &mut s,
+                "    around the law (all but law, physics)",
+                l.around_law_us_per_step,
+                None,
+                "µs/step",
+            );
+            if let Some(t) = l.law_tick_alone_us {
+                row(
+                    &mut s,
+                    "    the law's tick alone (micro)",
+                    t,
+                    None,
+                    "µs/tick",
+                );
+            }
             row(
                 &mut s,
                 &format!("  full / bare (target ≤ {})", l.target_full_over_bare_max),
