@@ -338,6 +338,86 @@ fn scale_profile(p: &mut ForceProfile, k: f64) {
     }
 }
 
+/// The Monte-Carlo row: `opts.sweep_cases` draws of the link masses, each case run by the
+/// sweep's own per-case code, against as many bare loops of the same steps on the same pool.
+fn monte_carlo(
+    base: &Scenario,
+    path: &Path,
+    opts: &BenchOptions,
+    pool: &rayon::ThreadPool,
+    threads: usize,
+) -> Result<MonteCarloReport, BenchError> {
+    use crate::study::sweep::{DistSpec, Sampling};
+    let dist = "mass_scale=lognormal:0:0.1";
+    let spec: DistSpec = dist.parse().map_err(|e| other(format!("{e}")))?;
+    let draws = Sampling::new(opts.sweep_cases, 1, vec![spec])
+        .and_then(|s| s.cases())
+        .map_err(|e| other(e.0))?;
+    let nominal = resolve_with(base, path, None, opts.sweep_steps, None)?;
+    let mut s = base.clone();
+    s.duration = nominal.ticks as f64 * nominal.control_dt();
+    // As a Monte-Carlo sweep runs its cases by default.
+    let probes = false;
+    s.analysis.realized_impedance = probes;
+    s.analysis.null_space_audit = probes;
+    let speed_bound = s.criteria.joint_speed_bound();
+    let steps = nominal.ticks * nominal.control_every;
+    let sample = |cache: &crate::scenario::PlantCache| -> usize {
+        pool.install(|| {
+            draws
+                .par_iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let row = crate::study::sweep::run_case(&s, path, i, p, cache, speed_bound);
+                    usize::from(row.status != "ok")
+                })
+                .sum()
+        })
+    };
+    let bare = || -> Result<(), BenchError> {
+        pool.install(|| {
+            draws
+                .par_iter()
+                .map(|_| bare_loop(&nominal, steps, true).map(|_| ()))
+                .collect::<Result<Vec<()>, BenchError>>()
+        })?;
+        Ok(())
+    };
+    // A warm-up of each, then interleaved repetitions (each sample with a fresh plant cache, so
+    // every repetition builds its perturbed models as a sweep does).
+    sample(&Default::default());
+    bare()?;
+    let (mut mc, mut bs, mut ratio, mut failed) = (vec![], vec![], vec![], 0);
+    for _ in 0..opts.sweep_reps.max(1) {
+        let cache = crate::scenario::PlantCache::default();
+        let (a, f) = seconds(|| sample(&cache));
+        let (b, r) = seconds(bare);
+        r?;
+        failed = f;
+        mc.push(a);
+        bs.push(b);
+        ratio.push(a / b);
+    }
+    let (mc, bs, ratio) = (
+        Spread::of(&mc).median,
+        Spread::of(&bs).median,
+        Spread::of(&ratio).median,
+    );
+    Ok(MonteCarloReport {
+        cases: draws.len(),
+        steps_per_case: steps,
+        dist: dist.to_string(),
+        threads,
+        probes,
+        monte_carlo_s: mc,
+        bare_s: bs,
+        over_bare: ratio,
+        cases_per_s: draws.len() as f64 / mc,
+        not_completed: failed,
+        target_over_bare_max: 1.15,
+    })
+}
+
 /// Runs every case on `pool`; returns (seconds, aborted cases).
 fn sweep_once(pool: &rayon::ThreadPool, cases: &[Resolved]) -> Result<(f64, usize), BenchError> {
     let (s, res) = seconds(|| {
@@ -628,6 +708,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         target_speedup_min_2_threads: 1.8,
     };
 
+    let monte_carlo = monte_carlo(&base, path, opts, &pool_all, threads)?;
+
     // --- Set-up per case: shipped <size> against MuJoCo's default.
     let scratch = Scratch::new()?;
     let written = base.clone().resolve(path, None)?;
@@ -775,6 +857,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         controller,
         spatial,
         sweep,
+        monte_carlo,
         setup,
         output,
         targets,

@@ -139,6 +139,36 @@ pub struct LoopReport {
     pub target_full_over_bare_max: f64,
 }
 
+/// A Monte-Carlo sample (`cosim sweep --samples`, the cases as the study runs them: a perturbed
+/// plant built per draw, the law, metrics and classification; no journal) against bare
+/// `mj_step` loops of the same number of steps per case, both on every thread.
+#[derive(Debug, Clone, Serialize)]
+pub struct MonteCarloReport {
+    /// Cases drawn.
+    pub cases: usize,
+    /// Physics steps per case.
+    pub steps_per_case: usize,
+    /// The draws (`--dist`).
+    pub dist: String,
+    /// Threads.
+    pub threads: usize,
+    /// Whether the scenario's analysis probes ran (a Monte-Carlo sweep's default: no).
+    pub probes: bool,
+    /// Seconds for the sample (median of the repetitions).
+    pub monte_carlo_s: f64,
+    /// Seconds for as many bare loops of as many steps (with the scenario's forces held in
+    /// `xfrc_applied`), same threads.
+    pub bare_s: f64,
+    /// monte_carlo_s / bare_s (median over repetitions, each against its own bare run).
+    pub over_bare: f64,
+    /// Cases per second on every thread.
+    pub cases_per_s: f64,
+    /// Cases that did not complete (diverged or could not run).
+    pub not_completed: usize,
+    /// The target: over_bare at most this (for the 12 s paper scenario, issue 27).
+    pub target_over_bare_max: f64,
+}
+
 /// One stage of the loop, timed in place.
 #[derive(Debug, Clone, Serialize)]
 pub struct StageTime {
@@ -305,6 +335,8 @@ pub struct BenchReport {
     pub spatial: super::spatial::SpatialBenchReport,
     /// Sweep.
     pub sweep: SweepReport,
+    /// A Monte-Carlo sample through the study's own per-case code against bare MuJoCo.
+    pub monte_carlo: MonteCarloReport,
     /// Set-up per case.
     pub setup: SetupReport,
     /// CSV and figures.
@@ -508,6 +540,32 @@ impl BenchReport {
             row(&mut s, "  n = 3", b.n3_ns_per_tick, None, "ns/tick");
             row(&mut s, "  n = 4", b.n4_ns_per_tick, None, "ns/tick");
         }
+        let m = &self.monte_carlo;
+        let _ = writeln!(
+            s,
+            "Monte-Carlo ({} cases × {} steps, {}, {} threads, probes {})",
+            m.cases,
+            m.steps_per_case,
+            m.dist,
+            m.threads,
+            if m.probes { "on" } else { "off" }
+        );
+        row(&mut s, "  the sample", m.monte_carlo_s, None, "s");
+        row(
+            &mut s,
+            "  bare mj_step loops, same steps",
+            m.bare_s,
+            None,
+            "s",
+        );
+        row(
+            &mut s,
+            &format!("  sample / bare (target ≤ {})", m.target_over_bare_max),
+            m.over_bare,
+            None,
+            "×",
+        );
+        row(&mut s, "  throughput", m.cases_per_s, None, "cases/s");
         let w = &self.sweep;
         let _ = writeln!(
             s,
