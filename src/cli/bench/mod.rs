@@ -845,6 +845,12 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
             sweep.speedup >= 1.8,
         ));
     }
+    targets.push(target(
+        "monte_carlo.over_bare",
+        "<= 1.15",
+        monte_carlo.over_bare,
+        monte_carlo.over_bare <= monte_carlo.target_over_bare_max,
+    ));
     let mut machine = machine;
     machine.loadavg_1min_at_end = loadavg();
     Ok(BenchReport {
