@@ -7,7 +7,7 @@
 //! [`Controller::record`], declared and written by the same function, so the loop needs to know
 //! nothing about them.
 
-use nalgebra::Vector2;
+use nalgebra::SVector;
 
 use crate::model::VecN;
 use crate::record::Recorder;
@@ -15,8 +15,12 @@ use crate::record::Recorder;
 /// What a controller is given at a control tick. Conventions: world frame, SI units; `f` is
 /// the force the environment applies on the robot; `tau_e` is on the load side of the dynamics
 /// (7), `M q̈ + C q̇ + g + τe = τ`, so a force f at a point p gives τe = −J_pᵀ f.
+///
+/// `M` is the task dimension (default 2, the planar tip): `f` has one entry per task
+/// coordinate (3 for a spatial tip position; for a pose task the force and then the moment
+/// mapped to the task coordinates).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sensed<const N: usize> {
+pub struct Sensed<const N: usize, const M: usize = 2> {
     /// Time at the tick, s.
     pub t: f64,
     /// Control period (the torque is held this long), s.
@@ -27,18 +31,18 @@ pub struct Sensed<const N: usize> {
     pub qd: VecN<N>,
     /// The measured force the target impedance responds to (at the tip, or the tip-equivalent of
     /// every external force, as the scenario's `filter_force` says), N.
-    pub f: Vector2<f64>,
+    pub f: SVector<f64, M>,
     /// The measured external joint torque of all external forces, N m.
     pub tau_e: VecN<N>,
 }
 
-/// A control law for an N-joint planar arm.
+/// A control law for an N-joint arm with an M-dimensional task (default 2: the planar arm).
 ///
 /// The loop calls [`Controller::start`] once with the initial state, then [`Controller::tick`]
 /// every control period, and after each successful tick [`Controller::record`]. `tick` should
 /// not allocate (the loop allocates nothing per step); on error the run stops with the error's
 /// message and no torque of that tick is applied.
-pub trait Controller<const N: usize> {
+pub trait Controller<const N: usize, const M: usize = 2> {
     /// Why the controller cannot produce a torque (a singularity, a non-finite value, …).
     type Error: std::error::Error + 'static;
 
@@ -52,7 +56,7 @@ pub trait Controller<const N: usize> {
     ///
     /// # Errors
     /// See [`Controller::Error`].
-    fn tick(&mut self, sensed: &Sensed<N>) -> Result<VecN<N>, Self::Error>;
+    fn tick(&mut self, sensed: &Sensed<N, M>) -> Result<VecN<N>, Self::Error>;
 
     /// Writes this controller's own diagnostic channels of the last tick (called after `start`
     /// to declare them, then after every tick). Must write the same channels every time.

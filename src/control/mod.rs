@@ -21,6 +21,7 @@ pub mod baselines;
 pub mod gains;
 pub mod law;
 pub mod laws;
+pub(crate) mod linalg;
 pub mod null_space;
 pub mod observer;
 pub mod paper;
@@ -31,20 +32,23 @@ pub mod task;
 #[cfg(test)]
 mod test_util;
 
-pub use baselines::{JtImpedance, OscImpedance, PdGravity};
+pub use baselines::{ComputedTorque, JtImpedance, OscImpedance, PdGravity, TaskLawSettings};
 pub use gains::Gain;
 pub use law::{Controller, Sensed};
 pub use laws::{
     BoxedLaw, ControllerSection, Law, LawContext, LawError, LawFactory, LawParam, UnknownLaw,
     boxed, register,
 };
-pub use null_space::NullSpace;
+pub use null_space::{JmColumns, NullSpace};
 pub use observer::{MomentumObserver, ObserverGains};
 pub use paper::config::{ControllerConfig, Discretisation};
-pub use paper::{ControlOutput, ImpedanceController};
+pub use paper::{
+    ControlOutput, ImpedanceController, JmChoice, PaperSettings, SpatialPositionLaw6,
+    SpatialPositionLaw7,
+};
 pub use singularity::SingularityPolicy;
 pub use target::{AxisFactors, IdealImpedance, ImpedanceTarget, TargetFactorisation};
-pub use task::TaskSpace;
+pub use task::{TaskSpace, task_force_equivalent};
 
 /// Which singularity test stopped the controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,6 +59,12 @@ pub enum Singularity {
     /// `|det Jm|` fell below `singularity.min_abs_det_jm`: the null-space basis
     /// `L = [−Jm⁻¹ Jr; I]` degenerates even though J may still have full rank.
     DetJm,
+    /// `|det Jm|` fell below `singularity.min_abs_det_jm` for a Jm other than the planar
+    /// paper's first two columns (a spatial task, or an explicit column choice).
+    DetJmColumns {
+        /// The columns of J that form Jm.
+        columns: JmLabel,
+    },
     /// det Jm changed sign between two ticks: |det Jm| passed through 0 between the samples.
     DetJmSignChange {
         /// det Jm at the previous tick, m² (the error's `value` is the current one).
@@ -76,6 +86,22 @@ pub enum ControlError {
         /// Null-space dimension (const generic R).
         r: usize,
     },
+    /// The const generics do not describe a redundant arm for an m-dimensional task.
+    #[error(
+        "controller sizes: N = {n} joints, an m = {m} task and R = {r} null-space coordinates; \
+         need 1 <= m <= 8, N > m and R = N - m"
+    )]
+    TaskDimensions {
+        /// Joints (const generic N).
+        n: usize,
+        /// Task dimension (const generic M).
+        m: usize,
+        /// Null-space dimension (const generic R).
+        r: usize,
+    },
+    /// The Jm block chosen for the null-space basis is singular at the initial state.
+    #[error("{0}")]
+    JmSingularAtStart(Box<JmSingular>),
     /// A configuration field is out of range or has the wrong size.
     #[error("{field}: {message}")]
     Config {
@@ -111,10 +137,10 @@ pub enum ControlError {
         q: Vec<f64>,
     },
     /// A force given to [`IdealImpedance::step`] is not finite.
-    #[error("non-finite force f = [{}, {}] N", f[0], f[1])]
+    #[error("non-finite force f = [{}] N", join_plain(f))]
     NonFiniteForce {
-        /// The force, N.
-        f: [f64; 2],
+        /// The force, N (one entry per task coordinate).
+        f: Vec<f64>,
     },
     /// A matrix that must be symmetric positive definite is not (the model is broken).
     #[error(
@@ -151,6 +177,13 @@ fn singular_message(what: Singularity, value: f64, limit: f64, q: &[f64]) -> Str
             fmt_sig(value, 4),
             fmt_sig(limit, 4)
         ),
+        Singularity::DetJmColumns { columns } => format!(
+            "degenerate null-space basis at q = {q} rad: |det Jm| = {} is below \
+             singularity.min_abs_det_jm = {} (L = [−Jm⁻¹ Jr; I] needs Jm = columns {columns} of \
+             J invertible; Stop policy)",
+            fmt_sig(value, 4),
+            fmt_sig(limit, 4)
+        ),
         Singularity::DetJmSignChange { previous } => format!(
             "degenerate null-space basis crossed at q = {q} rad: det Jm changed sign from {} to \
              {} m² since the previous tick, so |det Jm| passed below \
@@ -159,6 +192,78 @@ fn singular_message(what: Singularity, value: f64, limit: f64, q: &[f64]) -> Str
             fmt_sig(value, 4),
             fmt_sig(limit, 4)
         ),
+    }
+}
+
+/// Up to eight column indices of J, shown as joint numbers: `(1, 2, 4)` for the 0-based
+/// columns 0, 1, 3. `Copy`, so that [`Singularity`] stays `Copy`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JmLabel {
+    columns: [u8; 8],
+    len: u8,
+}
+
+impl JmLabel {
+    /// The label of these 0-based columns (the first eight; each saturated at 255).
+    pub fn new(columns: &[usize]) -> Self {
+        let mut c = [0u8; 8];
+        let len = columns.len().min(8);
+        for (d, s) in c.iter_mut().zip(columns) {
+            *d = u8::try_from(*s).unwrap_or(u8::MAX);
+        }
+        Self {
+            columns: c,
+            len: len as u8,
+        }
+    }
+
+    /// The 0-based columns.
+    pub fn columns(&self) -> Vec<usize> {
+        self.columns[..self.len as usize]
+            .iter()
+            .map(|&c| usize::from(c))
+            .collect()
+    }
+}
+
+impl std::fmt::Display for JmLabel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let joints: Vec<String> = self.columns[..self.len as usize]
+            .iter()
+            .map(|&c| (usize::from(c) + 1).to_string())
+            .collect();
+        write!(f, "({}) (joints counted from 1)", joints.join(", "))
+    }
+}
+
+/// The details of [`ControlError::JmSingularAtStart`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "null-space basis L = [−Jm⁻¹ Jr; I] with Jm = columns {columns} of J is singular at the \
+     start q0 = {} rad: |det Jm| = {} is below singularity.min_abs_det_jm = {}{}",
+    fmt_vec(q), fmt_sig(*det, 4), fmt_sig(*limit, 4), best_hint(best)
+)]
+pub struct JmSingular {
+    /// The chosen columns.
+    pub columns: JmLabel,
+    /// |det Jm| at q0.
+    pub det: f64,
+    /// The configured limit.
+    pub limit: f64,
+    /// q0, rad.
+    pub q: Vec<f64>,
+    /// The best-conditioned selection at q0 and its |det Jm|, for the hint.
+    pub best: Option<(JmLabel, f64)>,
+}
+
+fn best_hint(best: &Option<(JmLabel, f64)>) -> String {
+    match best {
+        Some((columns, det)) => format!(
+            "; the best-conditioned choice there is columns {columns} with |det Jm| = {} \
+             (the default on spatial arms)",
+            fmt_sig(*det, 4)
+        ),
+        None => String::new(),
     }
 }
 
@@ -193,6 +298,12 @@ fn trim_zeros(s: &str) -> String {
     }
 }
 
+/// `a, b, c` with `{}` (shortest round-trip) formatting.
+fn join_plain(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+    parts.join(", ")
+}
+
 /// `[a, b, c]` with 6 significant digits each.
 pub(crate) fn fmt_vec(v: &[f64]) -> String {
     let parts: Vec<String> = v.iter().map(|&x| fmt_sig(x, 6)).collect();
@@ -206,6 +317,21 @@ pub(crate) fn check_dimensions<const N: usize, const R: usize>() -> Result<(), C
         Ok(())
     } else {
         Err(ControlError::Dimensions { n: N, r: R })
+    }
+}
+
+/// The sizes of a law with an M-dimensional task: 1 <= M <= 8, N > M and R + M = N (for
+/// M = 2 the planar error, [`check_dimensions`]).
+#[inline]
+pub(crate) fn check_task_dimensions<const N: usize, const M: usize, const R: usize>()
+-> Result<(), ControlError> {
+    if M == 2 {
+        return check_dimensions::<N, R>();
+    }
+    if (1..=8).contains(&M) && N > M && R + M == N {
+        Ok(())
+    } else {
+        Err(ControlError::TaskDimensions { n: N, m: M, r: R })
     }
 }
 

@@ -1,22 +1,162 @@
-//! The joint-space decomposition (3)–(6) and the null-space quantities of (24)–(27).
+//! The joint-space decomposition (3)–(6) and the null-space quantities of (24)–(27), for a
+//! task of any dimension `M` (default 2).
 //!
-//! The basis is the smooth choice of docs/equations.md: with `J = [Jm Jr]`, Jm the first two columns
-//! (2 × 2) and Jr the other R, `L = [−Jm⁻¹ Jr; I]` (N × R) satisfies `J L = 0` and always has
-//! full column rank thanks to its identity block, but it degenerates where `det Jm → 0` (for
-//! N = 3: the tip on the line through the base and joint 2), even if J itself has full rank.
+//! The basis is the smooth choice of docs/equations.md generalised to a column selection: with
+//! the M columns of J chosen for Jm ([`JmColumns`]) and the other R = N − M forming Jr,
+//! `L = [−Jm⁻¹ Jr; I]` in that column order, with its rows permuted back to joint order
+//! (N × R), satisfies `J L = 0` and always has full column rank thanks to its identity block,
+//! but it degenerates where `det Jm → 0` (for a planar N = 3 arm with the first two columns:
+//! the tip on the line through the base and joint 2), even if J itself has full rank. On the
+//! planar arms the selection is the paper's, the first M columns; on 7-DOF arms with a
+//! spherical shoulder the first three columns are singular at every state for a position task,
+//! so the controller picks the best-conditioned selection at the initial state
+//! ([`JmColumns::best_conditioned`]) and keeps it for the run, so that L stays continuous.
 
 use nalgebra::{Matrix2, SMatrix, SVector};
 
+use super::linalg::{det_and_inverse, from2, symmetric_eigen, to2};
 use super::task::to_vec;
-use super::{ControlError, Singularity, SingularityPolicy, check_dimensions};
-use crate::model::{Dynamics, MatN, SpdFactor, VecN};
+use super::{ControlError, JmLabel, Singularity, SingularityPolicy, check_task_dimensions};
+use crate::model::{ArmTerms, Dynamics, MatN, SpdFactor, VecN};
+
+/// Which M of the N columns of J form Jm in `L = [−Jm⁻¹ Jr; I]`: an ordering of the joints
+/// whose first M entries are Jm's columns (in that order, which fixes the sign of det Jm) and
+/// whose other R entries, ascending, are Jr's. Column indices are 0-based (column k belongs to
+/// joint k + 1); messages print the joint numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JmColumns<const N: usize, const M: usize> {
+    order: [usize; N],
+}
+
+impl<const N: usize, const M: usize> JmColumns<N, M> {
+    /// The paper's choice: Jm = the first M columns.
+    pub fn leading() -> Self {
+        Self {
+            order: std::array::from_fn(|i| i),
+        }
+    }
+
+    /// Jm = the given columns (0-based, distinct, each < N), in that order.
+    ///
+    /// # Errors
+    /// [`ControlError::Config`] (field `jm_columns`) for a repeated or out-of-range column.
+    pub fn new(columns: [usize; M]) -> Result<Self, ControlError> {
+        let err = |message: String| ControlError::Config {
+            field: "jm_columns".to_owned(),
+            message,
+        };
+        if M > N {
+            return Err(err(format!("{M} columns for Jm but J has only {N}")));
+        }
+        for (i, &c) in columns.iter().enumerate() {
+            if c >= N {
+                return Err(err(format!(
+                    "column {c} (0-based) is out of range: J has columns 0..={} for a {N}-joint arm",
+                    N - 1
+                )));
+            }
+            if columns[..i].contains(&c) {
+                return Err(err(format!(
+                    "column {c} (0-based) is named twice: Jm needs {M} distinct columns"
+                )));
+            }
+        }
+        let mut order = [0; N];
+        order[..M].copy_from_slice(&columns);
+        let mut k = M;
+        for c in 0..N {
+            if !columns.contains(&c) {
+                order[k] = c;
+                k += 1;
+            }
+        }
+        Ok(Self { order })
+    }
+
+    /// Jm's columns (0-based), in order.
+    pub fn columns(&self) -> [usize; M] {
+        std::array::from_fn(|i| self.order[i])
+    }
+
+    /// Whether this is the paper's choice, the first M columns.
+    pub fn is_leading(&self) -> bool {
+        self.order.iter().enumerate().all(|(i, &c)| i == c)
+    }
+
+    /// The columns for messages.
+    pub fn label(&self) -> JmLabel {
+        JmLabel::new(&self.order[..M])
+    }
+
+    /// The best-conditioned selection at J: over all C(N, M) sets of M columns (ascending),
+    /// the one whose Jm has the smallest condition number `σmax / σmin` (the first one on a
+    /// tie), with that condition number and its det Jm. Evaluated once, at the initial state,
+    /// and kept for the run: switching columns during a run would make L jump.
+    pub fn best_conditioned(j: &SMatrix<f64, M, N>) -> (Self, f64, f64) {
+        let leading = Self::leading();
+        let jm = leading.jm(j);
+        let mut best = (leading, jm_condition(&jm), jm_det(&jm));
+        let mut cols: [usize; M] = std::array::from_fn(|i| i);
+        loop {
+            if let Ok(sel) = Self::new(cols) {
+                let jm = sel.jm(j);
+                let cond = jm_condition(&jm);
+                if cond < best.1 {
+                    best = (sel, cond, jm_det(&jm));
+                }
+            }
+            // Next combination in lexicographic order.
+            let Some(i) = (0..M).rev().find(|&i| cols[i] < N - M + i) else {
+                break;
+            };
+            cols[i] += 1;
+            for k in i + 1..M {
+                cols[k] = cols[k - 1] + 1;
+            }
+        }
+        best
+    }
+
+    /// Jm: the chosen columns of `j`.
+    #[inline]
+    pub fn jm(&self, j: &SMatrix<f64, M, N>) -> SMatrix<f64, M, M> {
+        SMatrix::from_fn(|r, c| j[(r, self.order[c])])
+    }
+
+    /// The R columns of `j` that form Jr.
+    #[inline]
+    fn jr<const R: usize>(&self, j: &SMatrix<f64, M, N>) -> SMatrix<f64, M, R> {
+        SMatrix::from_fn(|r, c| j[(r, self.order[M + c])])
+    }
+}
+
+/// det Jm (closed form for M = 2, LU otherwise).
+#[inline]
+fn jm_det<const M: usize>(jm: &SMatrix<f64, M, M>) -> f64 {
+    if M == 2 {
+        jm[(0, 0)] * jm[(1, 1)] - jm[(0, 1)] * jm[(1, 0)]
+    } else {
+        det_and_inverse(jm).0
+    }
+}
+
+/// σmax / σmin of Jm (∞ when singular).
+fn jm_condition<const M: usize>(jm: &SMatrix<f64, M, M>) -> f64 {
+    let (values, _) = symmetric_eigen(&(jm.transpose() * jm));
+    let (max, min) = (values.max(), values.min());
+    if max > 0.0 && min > 0.0 && max.is_finite() {
+        (max / min).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
 
 /// The null-space quantities at one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NullSpace<const N: usize, const R: usize> {
-    /// L = [−Jm⁻¹ Jr; I] of (3), N × R, `J L = 0`.
+    /// L = [−Jm⁻¹ Jr; I] of (3), rows in joint order, N × R, `J L = 0`.
     pub l: SMatrix<f64, N, R>,
-    /// L̇ = [Jm⁻¹ J̇m Jm⁻¹ Jr − Jm⁻¹ J̇r; 0].
+    /// L̇ = [Jm⁻¹ J̇m Jm⁻¹ Jr − Jm⁻¹ J̇r; 0] (rows as in L).
     pub l_dot: SMatrix<f64, N, R>,
     /// Mv = Lᵀ M L of (25), R × R, kg m² (for N = 3).
     pub mv: SMatrix<f64, R, R>,
@@ -34,12 +174,13 @@ pub struct NullSpace<const N: usize, const R: usize> {
     pub theta: SVector<f64, R>,
     /// N = I − J# J of (2); with exact inverses `N = L L#`.
     pub projector: MatN<N>,
-    /// det Jm, m²: the basis degenerates as it goes to 0.
+    /// det Jm (m² for the planar tip, m^M for a position task).
     pub det_jm: f64,
 }
 
-/// `(Jm⁻¹, d/dt Jm⁻¹)`, or the damped pair `(P⁻¹ Jmᵀ, d/dt (P⁻¹ Jmᵀ))`, `P = Jmᵀ Jm + λ² I`.
-fn jm_inverse_and_rate(
+/// `(Jm⁻¹, d/dt Jm⁻¹)`, or the damped pair `(P⁻¹ Jmᵀ, d/dt (P⁻¹ Jmᵀ))`, `P = Jmᵀ Jm + λ² I`
+/// (2 × 2 closed form).
+fn jm_inverse_and_rate_2x2(
     jm: &Matrix2<f64>,
     jm_dot: &Matrix2<f64>,
     det: f64,
@@ -66,13 +207,36 @@ fn jm_inverse_and_rate(
     }
 }
 
+/// [`jm_inverse_and_rate_2x2`] for any M (LU for the exact inverse, Cholesky for P).
+fn jm_inverse_and_rate<const M: usize>(
+    jm: &SMatrix<f64, M, M>,
+    jm_dot: &SMatrix<f64, M, M>,
+    det: f64,
+    lambda_squared: f64,
+) -> Option<(SMatrix<f64, M, M>, SMatrix<f64, M, M>)> {
+    if M == 2 {
+        let (a, b) = jm_inverse_and_rate_2x2(&to2(jm), &to2(jm_dot), det, lambda_squared)?;
+        return Some((from2(&a), from2(&b)));
+    }
+    if lambda_squared == 0.0 {
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let inv = det_and_inverse(jm).1?;
+        Some((inv, -inv * jm_dot * inv))
+    } else {
+        let p = jm.transpose() * jm + SMatrix::<f64, M, M>::identity() * lambda_squared;
+        let p_inv = SpdFactor::new(&p)?.solve(&SMatrix::<f64, M, M>::identity());
+        let pinv = p_inv * jm.transpose();
+        let p_dot = jm_dot.transpose() * jm + jm.transpose() * jm_dot;
+        Some((pinv, p_inv * (jm_dot.transpose() - p_dot * pinv)))
+    }
+}
+
 impl<const N: usize, const R: usize> NullSpace<N, R> {
-    /// Evaluates L, L̇, Mv, Ṁv, L#, L̇#, Cv, ϑ and N from `d = chain.dynamics(q, q̇)` and the
-    /// task inverse `J#` (from [`super::TaskSpace`]).
-    ///
-    /// Under [`SingularityPolicy::Stop`], `|det Jm| < min_abs_det_jm` (or det Jm = 0) is
-    /// [`ControlError::Singular`]; under `Damp`, Jm⁻¹ is replaced by `(Jmᵀ Jm + λ² I)⁻¹ Jmᵀ`
-    /// (then `J L ≠ 0` by O(λ²)). `q` is only used in error messages.
+    /// Evaluates L, L̇, Mv, Ṁv, L#, L̇#, Cv, ϑ and N from `d = chain.dynamics(q, q̇)` of the
+    /// planar chain and the dynamically consistent inverse J# (from [`super::TaskSpace`]), with
+    /// the paper's Jm (the first two columns); see [`NullSpace::from_terms`].
     pub fn new(
         d: &Dynamics<N>,
         q: &VecN<N>,
@@ -80,21 +244,78 @@ impl<const N: usize, const R: usize> NullSpace<N, R> {
         j_sharp: &SMatrix<f64, N, 2>,
         policy: &SingularityPolicy,
     ) -> Result<Self, ControlError> {
-        check_dimensions::<N, R>()?;
-        let j = &d.kin.jacobian;
-        let jd = &d.kin.jacobian_dot;
-        let jm: Matrix2<f64> = j.fixed_view::<2, 2>(0, 0).into_owned();
-        let jm_dot: Matrix2<f64> = jd.fixed_view::<2, 2>(0, 0).into_owned();
-        let jr: SMatrix<f64, 2, R> = j.fixed_view::<2, R>(0, 2).into_owned();
-        let jr_dot: SMatrix<f64, 2, R> = jd.fixed_view::<2, R>(0, 2).into_owned();
-        let det_jm = jm[(0, 0)] * jm[(1, 1)] - jm[(0, 1)] * jm[(1, 0)];
+        Self::from_parts(
+            &d.kin.jacobian,
+            &d.kin.jacobian_dot,
+            &d.mass_matrix,
+            &d.coriolis,
+            q,
+            qd,
+            j_sharp,
+            policy,
+            &JmColumns::leading(),
+        )
+    }
+
+    /// Evaluates L, L̇, Mv, Ṁv, L#, L̇#, Cv, ϑ and N from the model's terms at (q, q̇), the
+    /// dynamically consistent inverse J# (from [`super::TaskSpace`]) and the Jm columns.
+    ///
+    /// Under [`SingularityPolicy::Stop`] `|det Jm| < min_abs_det_jm` (or NaN) is
+    /// [`ControlError::Singular`]; under `Damp` Jm⁻¹ is replaced by `(Jmᵀ Jm + λ² I)⁻¹ Jmᵀ` and
+    /// L̇ is its exact derivative. `q` is only used in error messages.
+    pub fn from_terms<const M: usize>(
+        t: &ArmTerms<N, M>,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+        j_sharp: &SMatrix<f64, N, M>,
+        policy: &SingularityPolicy,
+        columns: &JmColumns<N, M>,
+    ) -> Result<Self, ControlError> {
+        Self::from_parts(
+            &t.jacobian,
+            &t.jacobian_dot,
+            &t.mass_matrix,
+            &t.coriolis,
+            q,
+            qd,
+            j_sharp,
+            policy,
+            columns,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn from_parts<const M: usize>(
+        j: &SMatrix<f64, M, N>,
+        jd: &SMatrix<f64, M, N>,
+        m: &MatN<N>,
+        c: &MatN<N>,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+        j_sharp: &SMatrix<f64, N, M>,
+        policy: &SingularityPolicy,
+        columns: &JmColumns<N, M>,
+    ) -> Result<Self, ControlError> {
+        check_task_dimensions::<N, M, R>()?;
+        let jm = columns.jm(j);
+        let jm_dot = columns.jm(jd);
+        let jr: SMatrix<f64, M, R> = columns.jr(j);
+        let jr_dot: SMatrix<f64, M, R> = columns.jr(jd);
+        let det_jm = jm_det(&jm);
 
         let min_abs_det = match *policy {
             SingularityPolicy::Stop { min_abs_det_jm, .. } => min_abs_det_jm,
             SingularityPolicy::Damp { .. } => 0.0,
         };
         let singular = || ControlError::Singular {
-            what: Singularity::DetJm,
+            what: if M == 2 && columns.is_leading() {
+                Singularity::DetJm
+            } else {
+                Singularity::DetJmColumns {
+                    columns: columns.label(),
+                }
+            },
             value: det_jm.abs(),
             limit: min_abs_det,
             q: to_vec(q),
@@ -107,16 +328,21 @@ impl<const N: usize, const R: usize> NullSpace<N, R> {
             jm_inverse_and_rate(&jm, &jm_dot, det_jm, policy.lambda_squared())
                 .ok_or_else(singular)?;
 
+        // [−Jm⁻¹ Jr; I] in the selection's column order, then each row k back to joint
+        // order[k] (the identity permutation for the paper's choice).
+        let top = -jm_inv * jr;
+        let top_dot = -(jm_inv_dot * jr) - jm_inv * jr_dot;
         let mut l = SMatrix::<f64, N, R>::zeros();
-        l.fixed_view_mut::<2, R>(0, 0).copy_from(&(-jm_inv * jr));
-        l.fixed_view_mut::<R, R>(2, 0).fill_with_identity();
         let mut l_dot = SMatrix::<f64, N, R>::zeros();
-        l_dot
-            .fixed_view_mut::<2, R>(0, 0)
-            .copy_from(&(-(jm_inv_dot * jr) - jm_inv * jr_dot));
+        for k in 0..M {
+            let row = columns.order[k];
+            l.set_row(row, &top.row(k));
+            l_dot.set_row(row, &top_dot.row(k));
+        }
+        for k in 0..R {
+            l[(columns.order[M + k], k)] = 1.0;
+        }
 
-        let m = &d.mass_matrix;
-        let c = &d.coriolis;
         // Ṁ = C + Cᵀ holds for the Christoffel C of the analytic model.
         let m_dot = c + c.transpose();
         let lt = l.transpose();

@@ -2,31 +2,39 @@
 //! tip), its factorisation into the filter matrices Υ, Ψ of (15), and the ideal response that
 //! the closed loop should reproduce.
 //!
+//! Every type is generic over the task dimension `M` (default 2, the planar tip): m × m
+//! matrices Md, Cd, Gd, m impedance axes. The planar constructors ([`ImpedanceTarget::new`],
+//! [`ImpedanceTarget::isotropic`], [`ImpedanceTarget::diagonal`]) are those of `M = 2`; the
+//! m-dimensional ones are [`ImpedanceTarget::from_matrices`], [`ImpedanceTarget::uniform`] and
+//! [`ImpedanceTarget::from_diagonals`].
+//!
 //! The factorisation needs Md, Cd, Gd to be symmetric and simultaneously diagonalisable (one
 //! orthonormal basis V in which all three are diagonal, i.e. they commute pairwise). In V the
-//! target decouples into two scalar second-order systems, the "impedance axes", and on each
+//! target decouples into m scalar second-order systems, the "impedance axes", and on each
 //! `Υ + Ψ = kd`, `ΨΥ = kp` (with Υ̇ = 0) makes υ, ψ the roots of `s² − kd s + kp = 0`.
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
 use serde::{Deserialize, Serialize};
 
 use super::gains::{Definiteness, Gain, check_symmetric};
+use super::linalg::symmetric_eigen;
 use super::{ControlError, fmt_sig};
 
 /// The desired impedance of (12), world frame: inertia Md (kg), damping Cd (N s/m), stiffness
-/// Gd (N/m). Constant; the paper's Cd(q, q̇), Gd(q) are not supported.
+/// Gd (N/m), each `M × M` (rotational rows of a pose task in kg m², N m s/rad, N m/rad).
+/// Constant; the paper's Cd(q, q̇), Gd(q) are not supported.
 ///
 /// JSON: `{"md": …, "cd": …, "gd": …}`, each a [`Gain`] (number, diagonal or rows). Parsing
 /// runs [`ImpedanceTarget::factorise`], so an unusable target is a parse error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "TargetSpec", into = "TargetSpec")]
-pub struct ImpedanceTarget {
+pub struct ImpedanceTarget<const M: usize = 2> {
     /// Desired inertia Md, kg; symmetric positive definite.
-    pub md: Matrix2<f64>,
+    pub md: SMatrix<f64, M, M>,
     /// Desired damping Cd, N s/m; symmetric, commuting with Md and Gd.
-    pub cd: Matrix2<f64>,
+    pub cd: SMatrix<f64, M, M>,
     /// Desired stiffness Gd, N/m; symmetric, commuting with Md and Cd.
-    pub gd: Matrix2<f64>,
+    pub gd: SMatrix<f64, M, M>,
 }
 
 /// The JSON form of [`ImpedanceTarget`].
@@ -38,41 +46,56 @@ struct TargetSpec {
     gd: Gain,
 }
 
-impl TryFrom<TargetSpec> for ImpedanceTarget {
+/// What a task gain's size error says the `M` values are: `(one per task coordinate x, y)`.
+pub(crate) fn task_context(m: usize) -> String {
+    match m {
+        2 => "(one per task coordinate x, y)".to_owned(),
+        3 => "(one per task coordinate x, y, z)".to_owned(),
+        6 => "(one per task coordinate x, y, z, φx, φy, φz)".to_owned(),
+        _ => format!("(one per task coordinate, {m} of them)"),
+    }
+}
+
+impl<const M: usize> TryFrom<TargetSpec> for ImpedanceTarget<M> {
     type Error = ControlError;
 
     fn try_from(spec: TargetSpec) -> Result<Self, ControlError> {
-        let context = "(one per task coordinate x, y)";
+        let context = task_context(M);
         let target = Self {
             md: spec
                 .md
-                .to_matrix::<2>("target.md", context, Definiteness::Positive)?,
+                .to_matrix::<M>("target.md", &context, Definiteness::Positive)?,
             cd: spec
                 .cd
-                .to_matrix::<2>("target.cd", context, Definiteness::Positive)?,
+                .to_matrix::<M>("target.cd", &context, Definiteness::Positive)?,
             gd: spec
                 .gd
-                .to_matrix::<2>("target.gd", context, Definiteness::Positive)?,
+                .to_matrix::<M>("target.gd", &context, Definiteness::Positive)?,
         };
         target.factorise()?;
         Ok(target)
     }
 }
 
-fn gain_of(m: &Matrix2<f64>) -> Gain {
-    if m[(0, 1)] == 0.0 && m[(1, 0)] == 0.0 {
-        if m[(0, 0)] == m[(1, 1)] {
+fn gain_of<const M: usize>(m: &SMatrix<f64, M, M>) -> Gain {
+    let diagonal = (0..M).all(|i| (0..M).all(|j| i == j || m[(i, j)] == 0.0));
+    if diagonal {
+        if (1..M).all(|i| m[(i, i)] == m[(0, 0)]) {
             Gain::Scalar(m[(0, 0)])
         } else {
-            Gain::Diagonal(vec![m[(0, 0)], m[(1, 1)]])
+            Gain::Diagonal((0..M).map(|i| m[(i, i)]).collect())
         }
     } else {
-        Gain::Full(vec![vec![m[(0, 0)], m[(0, 1)]], vec![m[(1, 0)], m[(1, 1)]]])
+        Gain::Full(
+            (0..M)
+                .map(|i| (0..M).map(|j| m[(i, j)]).collect())
+                .collect(),
+        )
     }
 }
 
-impl From<ImpedanceTarget> for TargetSpec {
-    fn from(t: ImpedanceTarget) -> Self {
+impl<const M: usize> From<ImpedanceTarget<M>> for TargetSpec {
+    fn from(t: ImpedanceTarget<M>) -> Self {
         Self {
             md: gain_of(&t.md),
             cd: gain_of(&t.cd),
@@ -81,35 +104,56 @@ impl From<ImpedanceTarget> for TargetSpec {
     }
 }
 
-impl ImpedanceTarget {
-    /// From full matrices (checked by [`ImpedanceTarget::factorise`]).
+impl ImpedanceTarget<2> {
+    /// From full 2 × 2 matrices (checked by [`ImpedanceTarget::factorise`]).
     pub fn new(md: Matrix2<f64>, cd: Matrix2<f64>, gd: Matrix2<f64>) -> Self {
         Self { md, cd, gd }
     }
 
-    /// `Md = md I`, `Cd = cd I`, `Gd = gd I`.
+    /// `Md = md I`, `Cd = cd I`, `Gd = gd I` (2 × 2).
     pub fn isotropic(md: f64, cd: f64, gd: f64) -> Self {
-        let i = Matrix2::identity();
-        Self::new(i * md, i * cd, i * gd)
+        Self::uniform(md, cd, gd)
     }
 
-    /// Diagonal matrices in the world x, y axes.
+    /// Diagonal 2 × 2 matrices in the world x, y axes.
     pub fn diagonal(md: [f64; 2], cd: [f64; 2], gd: [f64; 2]) -> Self {
-        let d = |v: [f64; 2]| Matrix2::new(v[0], 0.0, 0.0, v[1]);
-        Self::new(d(md), d(cd), d(gd))
+        Self::from_diagonals(md, cd, gd)
+    }
+}
+
+impl<const M: usize> ImpedanceTarget<M> {
+    /// From full `M × M` matrices (checked by [`ImpedanceTarget::factorise`]).
+    pub fn from_matrices(
+        md: SMatrix<f64, M, M>,
+        cd: SMatrix<f64, M, M>,
+        gd: SMatrix<f64, M, M>,
+    ) -> Self {
+        Self { md, cd, gd }
+    }
+
+    /// `Md = md I`, `Cd = cd I`, `Gd = gd I` (`M × M`).
+    pub fn uniform(md: f64, cd: f64, gd: f64) -> Self {
+        let i = SMatrix::<f64, M, M>::identity();
+        Self::from_matrices(i * md, i * cd, i * gd)
+    }
+
+    /// Diagonal `M × M` matrices in the world task axes.
+    pub fn from_diagonals(md: [f64; M], cd: [f64; M], gd: [f64; M]) -> Self {
+        let d = |v: [f64; M]| SMatrix::<f64, M, M>::from_diagonal(&SVector::from(v));
+        Self::from_matrices(d(md), d(cd), d(gd))
     }
 
     /// Checks the target and factorises it into Υ, Ψ (15); see [`TargetFactorisation::new`].
-    pub fn factorise(&self) -> Result<TargetFactorisation, ControlError> {
+    pub fn factorise(&self) -> Result<TargetFactorisation<M>, ControlError> {
         TargetFactorisation::new(self)
     }
 }
 
 /// One impedance axis: the target restricted to a common eigenvector of Md, Cd, Gd.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AxisFactors {
+pub struct AxisFactors<const M: usize = 2> {
     /// The axis direction (a column of V), unit vector, world frame.
-    pub direction: Vector2<f64>,
+    pub direction: SVector<f64, M>,
     /// Inertia along the axis, kg.
     pub md: f64,
     /// Damping along the axis, N s/m.
@@ -128,7 +172,7 @@ pub struct AxisFactors {
     pub psi: f64,
 }
 
-impl AxisFactors {
+impl<const M: usize> AxisFactors<M> {
     /// `e^{A t}` for the axis' companion matrix `A = [[0, 1], [−kp, −kd]]` (state [y, ẏ] of
     /// `ÿ + kd ẏ + kp y = 0`), in closed form by Putzer's algorithm with the eigenvalues
     /// λ1 = −υ, λ2 = −ψ: `e^{At} = e^{λ1 t} I + r(t) (A − λ1 I)`,
@@ -151,25 +195,20 @@ impl AxisFactors {
 
 /// Md, Cd, Gd decomposed on their common eigenbasis, with Υ, Ψ (15) and Kd, Kp, Kf (14).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TargetFactorisation {
-    target: ImpedanceTarget,
-    basis: Matrix2<f64>,
-    axes: [AxisFactors; 2],
-    upsilon: Matrix2<f64>,
-    psi: Matrix2<f64>,
-    kd: Matrix2<f64>,
-    kp: Matrix2<f64>,
-    kf: Matrix2<f64>,
+pub struct TargetFactorisation<const M: usize = 2> {
+    target: ImpedanceTarget<M>,
+    basis: SMatrix<f64, M, M>,
+    axes: [AxisFactors<M>; M],
+    upsilon: SMatrix<f64, M, M>,
+    psi: SMatrix<f64, M, M>,
+    kd: SMatrix<f64, M, M>,
+    kp: SMatrix<f64, M, M>,
+    kf: SMatrix<f64, M, M>,
 }
 
-/// Frobenius norm of a 2 × 2 matrix.
-#[inline]
-fn norm(m: &Matrix2<f64>) -> f64 {
-    m.norm()
-}
-
-fn fmt_dir(v: &Vector2<f64>) -> String {
-    format!("[{}, {}]", fmt_sig(v.x, 4), fmt_sig(v.y, 4))
+fn fmt_dir<const M: usize>(v: &SVector<f64, M>) -> String {
+    let parts: Vec<String> = v.iter().map(|&x| fmt_sig(x, 4)).collect();
+    format!("[{}]", parts.join(", "))
 }
 
 /// Rotation angle θ of the orthonormal eigenbasis `[[cos θ, −sin θ], [sin θ, cos θ]]` of a
@@ -187,7 +226,30 @@ fn eigen_angle(s: &Matrix2<f64>) -> f64 {
     theta
 }
 
-impl TargetFactorisation {
+/// The orthonormal eigenbasis of the symmetric `generic`: for m = 2 the closed-form rotation
+/// (so that planar targets factorise exactly as they always have); otherwise V = I for a
+/// diagonal matrix and the Jacobi eigenvectors, each column's largest entry made positive,
+/// for any other.
+fn common_basis<const M: usize>(generic: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
+    if M == 2 {
+        let (sin, cos) = eigen_angle(&super::linalg::to2(generic)).sin_cos();
+        return super::linalg::from2(&Matrix2::new(cos, -sin, sin, cos));
+    }
+    let diagonal = (0..M).all(|i| (0..M).all(|j| i == j || generic[(i, j)] == 0.0));
+    if diagonal {
+        return SMatrix::identity();
+    }
+    let (_, mut v) = symmetric_eigen(generic);
+    for mut c in v.column_iter_mut() {
+        let k = c.iamax();
+        if c[k] < 0.0 {
+            c.neg_mut();
+        }
+    }
+    v
+}
+
+impl<const M: usize> TargetFactorisation<M> {
     /// Checks and factorises `target`:
     /// 1. all entries finite and each matrix symmetric to 1e-12 relative;
     /// 2. pairwise commuting, `‖AB − BA‖ ≤ 1e-9 ‖A‖ ‖B‖` (Frobenius);
@@ -200,7 +262,7 @@ impl TargetFactorisation {
     /// 5. υ = (kd + sqrt(kd² − 4 kp)) / 2 (the larger root), ψ = kp / υ (no cancellation).
     ///
     /// The matrices are then rebuilt as `V diag(…) Vᵀ`, so Υ and Ψ commute exactly.
-    pub fn new(target: &ImpedanceTarget) -> Result<Self, ControlError> {
+    pub fn new(target: &ImpedanceTarget<M>) -> Result<Self, ControlError> {
         let fail = |message: String| Err(ControlError::Target { message });
         let named = [("Md", &target.md), ("Cd", &target.cd), ("Gd", &target.gd)];
         for (name, m) in named {
@@ -219,8 +281,8 @@ impl TargetFactorisation {
         for (a, b) in [(0, 1), (0, 2), (1, 2)] {
             let (na, ma) = named[a];
             let (nb, mb) = named[b];
-            let commutator = norm(&(ma * mb - mb * ma));
-            let tol = 1e-9 * norm(ma) * norm(mb);
+            let commutator = (ma * mb - mb * ma).norm();
+            let tol = 1e-9 * ma.norm() * mb.norm();
             if commutator > tol {
                 return fail(format!(
                     "{na} and {nb} do not commute (‖{na} {nb} − {nb} {na}‖ = {} > 1e-9·‖{na}‖·‖{nb}‖ = {}): \
@@ -235,30 +297,34 @@ impl TargetFactorisation {
             std::f64::consts::SQRT_2 - 1.0,
             std::f64::consts::PI - 3.0,
         ];
-        let mut generic = Matrix2::zeros();
+        let mut generic = SMatrix::<f64, M, M>::zeros();
         for ((_, m), w) in named.iter().zip(weights) {
-            let n = norm(m);
+            let n = m.norm();
             if n > 0.0 {
                 generic += *m * (w / n);
             }
         }
-        let (sin, cos) = eigen_angle(&generic).sin_cos();
-        let basis = Matrix2::new(cos, -sin, sin, cos);
-        let mut diag = [[0.0; 2]; 3];
+        let basis = common_basis(&generic);
+        let mut diag = [[0.0; M]; 3];
         for (k, (name, m)) in named.iter().enumerate() {
             let d = basis.transpose() * *m * basis;
-            let off = 0.5 * (d[(0, 1)].abs() + d[(1, 0)].abs());
-            if off > 1e-9 * norm(m) {
+            let mut off: f64 = 0.0;
+            for i in 0..M {
+                for j in i + 1..M {
+                    off = off.max(0.5 * (d[(i, j)].abs() + d[(j, i)].abs()));
+                }
+            }
+            if off > 1e-9 * m.norm() {
                 return fail(format!(
                     "{name} is not diagonal in the common eigenbasis (off-diagonal {}): \
                      Md, Cd and Gd must be simultaneously diagonalisable",
                     fmt_sig(off, 4)
                 ));
             }
-            diag[k] = [d[(0, 0)], d[(1, 1)]];
+            diag[k] = std::array::from_fn(|i| d[(i, i)]);
         }
         let mut axes = [AxisFactors {
-            direction: Vector2::zeros(),
+            direction: SVector::zeros(),
             md: 0.0,
             cd: 0.0,
             gd: 0.0,
@@ -267,7 +333,7 @@ impl TargetFactorisation {
             kf: 0.0,
             upsilon: 0.0,
             psi: 0.0,
-        }; 2];
+        }; M];
         for (i, axis) in axes.iter_mut().enumerate() {
             let direction = basis.column(i).into_owned();
             let (md, cd, gd) = (diag[0][i], diag[1][i], diag[2][i]);
@@ -325,8 +391,9 @@ impl TargetFactorisation {
                 psi: kp / upsilon,
             };
         }
-        let rebuild = |f: fn(&AxisFactors) -> f64| {
-            basis * Matrix2::new(f(&axes[0]), 0.0, 0.0, f(&axes[1])) * basis.transpose()
+        let rebuild = |f: fn(&AxisFactors<M>) -> f64| {
+            let d = SVector::<f64, M>::from_fn(|i, _| f(&axes[i]));
+            basis * SMatrix::<f64, M, M>::from_diagonal(&d) * basis.transpose()
         };
         Ok(Self {
             target: *target,
@@ -341,48 +408,48 @@ impl TargetFactorisation {
     }
 
     /// The target that was factorised.
-    pub fn target(&self) -> &ImpedanceTarget {
+    pub fn target(&self) -> &ImpedanceTarget<M> {
         &self.target
     }
 
     /// V: orthonormal, columns = the axis directions; every matrix here is `V diag(…) Vᵀ`.
-    pub fn basis(&self) -> Matrix2<f64> {
+    pub fn basis(&self) -> SMatrix<f64, M, M> {
         self.basis
     }
 
-    /// The two impedance axes.
-    pub fn axes(&self) -> &[AxisFactors; 2] {
+    /// The m impedance axes.
+    pub fn axes(&self) -> &[AxisFactors<M>; M] {
         &self.axes
     }
 
     /// Υ of (15), 1/s: the larger root on each axis.
-    pub fn upsilon(&self) -> Matrix2<f64> {
+    pub fn upsilon(&self) -> SMatrix<f64, M, M> {
         self.upsilon
     }
 
     /// Ψ of (15), 1/s: the smaller root on each axis.
-    pub fn psi(&self) -> Matrix2<f64> {
+    pub fn psi(&self) -> SMatrix<f64, M, M> {
         self.psi
     }
 
     /// Kd = Md⁻¹ Cd of (14), 1/s.
-    pub fn kd(&self) -> Matrix2<f64> {
+    pub fn kd(&self) -> SMatrix<f64, M, M> {
         self.kd
     }
 
     /// Kp = Md⁻¹ Gd of (14), 1/s² (not the controller gain `kp_ctrl`).
-    pub fn kp(&self) -> Matrix2<f64> {
+    pub fn kp(&self) -> SMatrix<f64, M, M> {
         self.kp
     }
 
     /// Kf = Md⁻¹ of (14), 1/kg.
-    pub fn kf(&self) -> Matrix2<f64> {
+    pub fn kf(&self) -> SMatrix<f64, M, M> {
         self.kf
     }
 
     /// The steady displacement of (12) under a constant force f on the tip: `γ = Gd⁻¹ f`, m.
-    pub fn steady_state_displacement(&self, f: &Vector2<f64>) -> Vector2<f64> {
-        let mut d = Vector2::zeros();
+    pub fn steady_state_displacement(&self, f: &SVector<f64, M>) -> SVector<f64, M> {
+        let mut d = SVector::zeros();
         for a in &self.axes {
             d += a.direction * (a.direction.dot(f) / a.gd);
         }
@@ -396,34 +463,34 @@ impl TargetFactorisation {
 /// closed-form matrix exponential [`AxisFactors::companion_exp`]. For a force held constant over
 /// the step the result is exact to round-off, whatever dt.
 #[derive(Debug, Clone, Copy)]
-pub struct IdealImpedance {
+pub struct IdealImpedance<const M: usize = 2> {
     /// Position x_imp, m.
-    pub x: Vector2<f64>,
+    pub x: SVector<f64, M>,
     /// Velocity ẋ_imp, m/s.
-    pub xd: Vector2<f64>,
-    x0: Vector2<f64>,
-    axes: [AxisFactors; 2],
+    pub xd: SVector<f64, M>,
+    x0: SVector<f64, M>,
+    axes: [AxisFactors<M>; M],
     /// The step `exp` was computed for (NaN: none yet).
     exp_dt: f64,
-    /// `companion_exp(exp_dt)` per axis: the loop steps with one dt, so the six exp/expm1 calls
+    /// `companion_exp(exp_dt)` per axis: the loop steps with one dt, so the exp/expm1 calls
     /// per step are made once.
-    exp: [Matrix2<f64>; 2],
+    exp: [Matrix2<f64>; M],
 }
 
 /// Equal state and target; the cached matrix exponentials are not part of the value.
-impl PartialEq for IdealImpedance {
+impl<const M: usize> PartialEq for IdealImpedance<M> {
     fn eq(&self, other: &Self) -> bool {
         self.x == other.x && self.xd == other.xd && self.x0 == other.x0 && self.axes == other.axes
     }
 }
 
-impl IdealImpedance {
+impl<const M: usize> IdealImpedance<M> {
     /// Starts at `x`, `xd`, with the target's rest position `x0`.
     pub fn new(
-        factors: &TargetFactorisation,
-        x0: Vector2<f64>,
-        x: Vector2<f64>,
-        xd: Vector2<f64>,
+        factors: &TargetFactorisation<M>,
+        x0: SVector<f64, M>,
+        x: SVector<f64, M>,
+        xd: SVector<f64, M>,
     ) -> Self {
         Self {
             x,
@@ -431,38 +498,39 @@ impl IdealImpedance {
             x0,
             axes: factors.axes,
             exp_dt: f64::NAN,
-            exp: [Matrix2::zeros(); 2],
+            exp: [Matrix2::zeros(); M],
         }
     }
 
     /// Starts at rest at x0.
-    pub fn at_rest(factors: &TargetFactorisation, x0: Vector2<f64>) -> Self {
-        Self::new(factors, x0, x0, Vector2::zeros())
+    pub fn at_rest(factors: &TargetFactorisation<M>, x0: SVector<f64, M>) -> Self {
+        Self::new(factors, x0, x0, SVector::zeros())
     }
 
     /// The rest position x0, m.
-    pub fn x0(&self) -> Vector2<f64> {
+    pub fn x0(&self) -> SVector<f64, M> {
         self.x0
     }
 
     /// Advances by `dt` with the force `f` (ON the tip, N) held constant over the step.
-    pub fn step(&mut self, f: &Vector2<f64>, dt: f64) -> Result<(), ControlError> {
+    pub fn step(&mut self, f: &SVector<f64, M>, dt: f64) -> Result<(), ControlError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(ControlError::InvalidPeriod { dt });
         }
-        if !(f.x.is_finite() && f.y.is_finite()) {
-            return Err(ControlError::NonFiniteForce { f: [f.x, f.y] });
+        if !f.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFiniteForce {
+                f: f.iter().copied().collect(),
+            });
         }
         if self.exp_dt != dt {
-            self.exp = [
-                self.axes[0].companion_exp(dt),
-                self.axes[1].companion_exp(dt),
-            ];
+            for (e, a) in self.exp.iter_mut().zip(&self.axes) {
+                *e = a.companion_exp(dt);
+            }
             self.exp_dt = dt;
         }
         let gamma = self.x - self.x0;
         let mut x = self.x0;
-        let mut xd = Vector2::zeros();
+        let mut xd = SVector::zeros();
         for (a, exp) in self.axes.iter().zip(&self.exp) {
             let u = a.direction;
             let y_ss = u.dot(f) / a.gd;

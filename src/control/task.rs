@@ -1,29 +1,31 @@
 //! Task-space quantities of the tip from the analytic model, for the task dynamics (20)
-//! `τx = Mx ẍ + µx + gx + J#ᵀ τe` (sign as in docs/equations.md) and the closed loop (23).
+//! `τx = Mx ẍ + µx + gx + J#ᵀ τe` (sign as in docs/equations.md) and the closed loop (23),
+//! for a task of any dimension `M` (default 2, the planar tip; 3 for a spatial tip position).
 
-use nalgebra::{Matrix2, SMatrix, Vector2};
+use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
 
+use super::linalg::{from2, spd_condition, to2};
 use super::{ControlError, Singularity, SingularityPolicy};
-use crate::model::{Dynamics, Mat2N, MatN, SpdFactor, VecN};
+use crate::model::{ArmModel, ArmTerms, Dynamics, MatN, SpdFactor, VecN};
 
 /// The task quantities at one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TaskSpace<const N: usize> {
-    /// Λ⁻¹ = J M⁻¹ Jᵀ (2 × 2, symmetrised), 1/kg.
-    pub lambda_inv: Matrix2<f64>,
+pub struct TaskSpace<const N: usize, const M: usize = 2> {
+    /// Λ⁻¹ = J M⁻¹ Jᵀ (M × M, symmetrised), 1/kg.
+    pub lambda_inv: SMatrix<f64, M, M>,
     /// cond(Λ⁻¹): ratio of its eigenvalues (∞ if the smaller one is not > 0).
     pub condition: f64,
     /// Mx = Λ = (J M⁻¹ Jᵀ)⁻¹ of (20), kg; under the Damp policy (J M⁻¹ Jᵀ + λ² I)⁻¹.
-    pub mx: Matrix2<f64>,
-    /// J# = M⁻¹ Jᵀ Mx (N × 2), the dynamically consistent inverse of (9).
-    pub j_sharp: SMatrix<f64, N, 2>,
+    pub mx: SMatrix<f64, M, M>,
+    /// J# = M⁻¹ Jᵀ Mx (N × M), the dynamically consistent inverse of (9).
+    pub j_sharp: SMatrix<f64, N, M>,
     /// µx = J#ᵀ C q̇ − Mx J̇ q̇ of (20), N.
-    pub mu_x: Vector2<f64>,
+    pub mu_x: SVector<f64, M>,
     /// gx = J#ᵀ g of (20), N.
-    pub g_x: Vector2<f64>,
+    pub g_x: SVector<f64, M>,
     /// Cx = (J#ᵀ C − Mx J̇) J# of (21), N s/m; `Ṁx − 2 Cx` is skew-symmetric (with the
     /// Christoffel C and exact inverses), which (29)–(31) use.
-    pub c_x: Matrix2<f64>,
+    pub c_x: SMatrix<f64, M, M>,
 }
 
 /// Condition number of a symmetric 2 × 2 matrix that should be positive definite: λmax / λmin,
@@ -46,6 +48,17 @@ pub fn condition_2x2(a: &Matrix2<f64>) -> f64 {
     }
 }
 
+/// Condition number of a symmetric M × M matrix that should be positive definite: the closed
+/// form [`condition_2x2`] for M = 2, the Jacobi eigenvalues otherwise.
+#[inline]
+pub fn condition_spd<const M: usize>(a: &SMatrix<f64, M, M>) -> f64 {
+    if M == 2 {
+        condition_2x2(&to2(a))
+    } else {
+        spd_condition(a)
+    }
+}
+
 /// Inverse of a symmetric positive definite 2 × 2 matrix, `None` unless det > 0.
 #[inline]
 fn spd_inverse_2x2(a: &Matrix2<f64>) -> Option<Matrix2<f64>> {
@@ -58,34 +71,90 @@ fn spd_inverse_2x2(a: &Matrix2<f64>) -> Option<Matrix2<f64>> {
     }
 }
 
+/// Inverse of a symmetric positive definite M × M matrix (closed form for M = 2, Cholesky
+/// otherwise, symmetrised), `None` unless it is positive definite with a finite inverse.
+#[inline]
+fn spd_inverse<const M: usize>(a: &SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
+    if M == 2 {
+        return spd_inverse_2x2(&to2(a)).map(|m| from2(&m));
+    }
+    let inv = SpdFactor::new(a)?.solve(&SMatrix::<f64, M, M>::identity());
+    let inv = (inv + inv.transpose()) * 0.5;
+    inv.iter().all(|v| v.is_finite()).then_some(inv)
+}
+
 #[inline]
 pub(crate) fn to_vec<const N: usize>(q: &VecN<N>) -> Vec<f64> {
     q.iter().copied().collect()
 }
 
-impl<const N: usize> TaskSpace<N> {
-    /// Evaluates Λ⁻¹, its condition number, Mx, J#, µx, gx, Cx from `d = chain.dynamics(q, q̇)`.
-    /// M⁻¹ enters only through one Cholesky solve `M⁻¹ Jᵀ`.
-    ///
-    /// Under [`SingularityPolicy::Stop`] a condition number above `max_condition` is
-    /// [`ControlError::Singular`]; under `Damp` Mx is the damped inverse. `q` is only used in
-    /// error messages.
+impl<const N: usize> TaskSpace<N, 2> {
+    /// Evaluates Λ⁻¹, its condition number, Mx, J#, µx, gx, Cx from `d = chain.dynamics(q, q̇)`
+    /// of the planar chain; see [`TaskSpace::from_terms`].
     pub fn new(
         d: &Dynamics<N>,
         q: &VecN<N>,
         qd: &VecN<N>,
         policy: &SingularityPolicy,
     ) -> Result<Self, ControlError> {
-        let chol =
-            SpdFactor::new(&d.mass_matrix).ok_or_else(|| ControlError::NotPositiveDefinite {
-                what: "M(q)",
-                q: to_vec(q),
-            })?;
-        let j = &d.kin.jacobian;
+        Self::from_parts(
+            &d.kin.jacobian,
+            &d.kin.jacobian_dot,
+            &d.mass_matrix,
+            &d.coriolis,
+            &d.gravity,
+            q,
+            qd,
+            policy,
+        )
+    }
+}
+
+impl<const N: usize, const M: usize> TaskSpace<N, M> {
+    /// Evaluates Λ⁻¹, its condition number, Mx, J#, µx, gx, Cx from the model's terms at
+    /// (q, q̇) ([`ArmModel::terms`]). M⁻¹ enters only through one Cholesky solve `M⁻¹ Jᵀ`.
+    ///
+    /// Under [`SingularityPolicy::Stop`] a condition number above `max_condition` is
+    /// [`ControlError::Singular`]; under `Damp` Mx is the damped inverse. `q` is only used in
+    /// error messages.
+    pub fn from_terms(
+        t: &ArmTerms<N, M>,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+        policy: &SingularityPolicy,
+    ) -> Result<Self, ControlError> {
+        Self::from_parts(
+            &t.jacobian,
+            &t.jacobian_dot,
+            &t.mass_matrix,
+            &t.coriolis,
+            &t.gravity,
+            q,
+            qd,
+            policy,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn from_parts(
+        j: &SMatrix<f64, M, N>,
+        jd: &SMatrix<f64, M, N>,
+        mass: &MatN<N>,
+        coriolis: &MatN<N>,
+        gravity: &VecN<N>,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+        policy: &SingularityPolicy,
+    ) -> Result<Self, ControlError> {
+        let chol = SpdFactor::new(mass).ok_or_else(|| ControlError::NotPositiveDefinite {
+            what: "M(q)",
+            q: to_vec(q),
+        })?;
         let minv_jt = chol.solve(&j.transpose());
         let li = j * minv_jt;
         let lambda_inv = (li + li.transpose()) * 0.5;
-        let condition = condition_2x2(&lambda_inv);
+        let condition = condition_spd(&lambda_inv);
         let limit = match *policy {
             SingularityPolicy::Stop { max_condition, .. } => max_condition,
             SingularityPolicy::Damp { .. } => f64::INFINITY,
@@ -100,25 +169,24 @@ impl<const N: usize> TaskSpace<N> {
         if exceeded && matches!(policy, SingularityPolicy::Stop { .. }) {
             return Err(singular());
         }
-        let damped = lambda_inv + Matrix2::identity() * policy.lambda_squared();
-        let mx = spd_inverse_2x2(&damped).ok_or_else(singular)?;
+        let damped = lambda_inv + SMatrix::<f64, M, M>::identity() * policy.lambda_squared();
+        let mx = spd_inverse(&damped).ok_or_else(singular)?;
         let j_sharp = minv_jt * mx;
         let jst = j_sharp.transpose();
-        let jd = &d.kin.jacobian_dot;
         Ok(Self {
             lambda_inv,
             condition,
             mx,
             j_sharp,
-            mu_x: jst * (d.coriolis * qd) - mx * (jd * qd),
-            g_x: jst * d.gravity,
-            c_x: (jst * d.coriolis - mx * jd) * j_sharp,
+            mu_x: jst * (coriolis * qd) - mx * (jd * qd),
+            g_x: jst * gravity,
+            c_x: (jst * coriolis - mx * jd) * j_sharp,
         })
     }
 
     /// N = I − J# J (2), the null-space projector; `Nᵀ` filters τn in (11).
     #[inline]
-    pub fn null_projector(&self, jacobian: &Mat2N<N>) -> MatN<N> {
+    pub fn null_projector(&self, jacobian: &SMatrix<f64, M, N>) -> MatN<N> {
         MatN::<N>::identity() - self.j_sharp * jacobian
     }
 }
@@ -136,6 +204,18 @@ pub fn tip_force_equivalent<const N: usize>(
     q: &VecN<N>,
     tau_ext: &VecN<N>,
 ) -> Result<Vector2<f64>, ControlError> {
+    task_force_equivalent::<N, 2, _>(chain, q, tau_ext)
+}
+
+/// [`tip_force_equivalent`] for any [`ArmModel`]: the task force `J#ᵀ τ_ext` (M entries).
+///
+/// # Errors
+/// As [`tip_force_equivalent`].
+pub fn task_force_equivalent<const N: usize, const M: usize, A: ArmModel<N, M>>(
+    model: &A,
+    q: &VecN<N>,
+    tau_ext: &VecN<N>,
+) -> Result<SVector<f64, M>, ControlError> {
     let non_finite = |what| ControlError::NonFinite {
         what,
         q: q.as_slice().to_vec(),
@@ -147,11 +227,11 @@ pub fn tip_force_equivalent<const N: usize>(
         what,
         q: q.as_slice().to_vec(),
     };
-    let m = chain.mass_matrix(q);
-    let j = chain.jacobian(q);
+    let m = model.mass_matrix(q);
+    let j = model.task_jacobian(q);
     let chol_m = nalgebra::Cholesky::new(m).ok_or_else(|| not_pd("M(q)"))?;
     let minv_jt = chol_m.solve(&j.transpose());
-    let lambda_inv: Matrix2<f64> = j * minv_jt;
+    let lambda_inv: SMatrix<f64, M, M> = j * minv_jt;
     let chol_l = nalgebra::Cholesky::new(lambda_inv).ok_or_else(|| not_pd("J M⁻¹ Jᵀ"))?;
     // J#ᵀ τ = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ τ, and J M⁻¹ τ = (M⁻¹ Jᵀ)ᵀ τ since M is symmetric.
     let f = chol_l.solve(&(minv_jt.transpose() * tau_ext));

@@ -60,6 +60,14 @@ pub trait ArmModel<const N: usize, const M: usize>: JointModel<N> {
     fn task_position(&self, q: &VecN<N>) -> SVector<f64, M>;
     /// Task Jacobian J(q).
     fn task_jacobian(&self, q: &VecN<N>) -> SMatrix<f64, M, N>;
+    /// Whether the paper's null-space basis `L = [−Jm⁻¹ Jr; I]` takes Jm = the first M columns
+    /// of J by default. True for the planar chain (the paper's own choice); false (the default)
+    /// for spatial chains, where the controller picks the best-conditioned columns at the
+    /// initial state: on 7-DOF arms whose first three joints meet at the shoulder, the first
+    /// three columns of a position task's J are singular at every state.
+    fn leading_jm_by_default(&self) -> bool {
+        false
+    }
 }
 
 impl<const N: usize> JointModel<N> for PlanarChain<N> {
@@ -107,6 +115,9 @@ impl<const N: usize> ArmModel<N, 2> for PlanarChain<N> {
     #[inline]
     fn task_jacobian(&self, q: &VecN<N>) -> SMatrix<f64, 2, N> {
         self.jacobian(q)
+    }
+    fn leading_jm_by_default(&self) -> bool {
+        true
     }
 }
 

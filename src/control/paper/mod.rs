@@ -11,10 +11,16 @@
 //! - `f` is the force the environment applies ON the robot tip (world x-y plane, N). For forces
 //!   `f_p` at points p of the arm the load torque is `τe = −Σ J_pᵀ f_p`; the paper's
 //!   `fe = J#ᵀ τe` is therefore `−f` for a tip force.
-//! - m = 2 task coordinates (tip x, y), N joints, null-space dimension R = N − 2. Every type is
-//!   generic over `<const N: usize, const R: usize>`; constructors reject `R + 2 != N` or `N < 3`
-//!   with [`ControlError::Dimensions`] because stable Rust cannot write `N − 2` as a const
-//!   generic argument.
+//! - m task coordinates (the const `M`, default 2: the planar tip x, y; 3 for a spatial tip
+//!   position), N joints, null-space dimension R = N − m. Every type is generic over
+//!   `<const N: usize, const R: usize, const M: usize = 2, A = PlanarChain<N>>` with `A` the
+//!   controller's model ([`ArmModel`]); constructors reject `R + m != N` with
+//!   [`ControlError::Dimensions`] (planar) or [`ControlError::TaskDimensions`], because stable
+//!   Rust cannot write `N − M` as a const generic argument. [`SpatialPositionLaw7`] names the
+//!   7-joint spatial arm with a position task so that users need not write the numbers.
+//! - Jm of the null-space basis: the first m columns on the planar chain (the paper's choice),
+//!   the best-conditioned selection at the initial state on other models, or the columns the
+//!   settings name ([`JmChoice`]); fixed for the run.
 //!
 //! # Sign corrections (derived in `docs/equations.md`; they win over the printed equations)
 //! - Target (12): `Md γ̈ + Cd γ̇ + Gd γ = f`, `γ = x − x0`: the tip yields along the push and
@@ -51,22 +57,26 @@
 
 pub mod config;
 
-use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 
 use self::config::{ControllerConfig, Discretisation};
-use crate::control::null_space::NullSpace;
-use crate::control::target::TargetFactorisation;
+use crate::control::gains::{Definiteness, Gain};
+use crate::control::null_space::{JmColumns, NullSpace};
+use crate::control::target::{ImpedanceTarget, TargetFactorisation, task_context};
 use crate::control::task::TaskSpace;
-use crate::control::{ControlError, Singularity, SingularityPolicy, check_dimensions};
-use crate::model::{MatN, PlanarChain, VecN};
+use crate::control::{
+    ControlError, Singularity, SingularityPolicy, check_dimensions, check_task_dimensions,
+};
+use crate::model::spatial::SpatialChain;
+use crate::model::{ArmModel, MatN, PlanarChain, VecN};
 
 /// Everything one control step computed; `Copy`, on the stack, for logs.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControlOutput<const N: usize, const R: usize> {
+pub struct ControlOutput<const N: usize, const R: usize, const M: usize = 2> {
     /// Joint torque τ = Jᵀ τx + Nᵀ τn (11), N m.
     pub tau: VecN<N>,
     /// Task force τx of (21), N.
-    pub tau_x: Vector2<f64>,
+    pub tau_x: SVector<f64, M>,
     /// Null-space torque τn = L#ᵀ v of (25), N m.
     pub tau_n: VecN<N>,
     /// The task part of τ, Jᵀ τx, N m.
@@ -74,33 +84,33 @@ pub struct ControlOutput<const N: usize, const R: usize> {
     /// The null-space part of τ, Nᵀ τn, N m.
     pub tau_null: VecN<N>,
     /// Residual z = γ̇ + Υ γ + ξ (17), m/s.
-    pub z: Vector2<f64>,
+    pub z: SVector<f64, M>,
     /// Filter state ξ at this step (before the update), m/s.
-    pub xi: Vector2<f64>,
+    pub xi: SVector<f64, M>,
     /// ξ̇ = −Ψ ξ − Kf f (15, sign corrected), m/s².
-    pub xi_dot: Vector2<f64>,
-    /// Tip position x, m.
-    pub x: Vector2<f64>,
-    /// Tip velocity ẋ = J q̇, m/s.
-    pub xd: Vector2<f64>,
+    pub xi_dot: SVector<f64, M>,
+    /// Task coordinates x (the tip position), m.
+    pub x: SVector<f64, M>,
+    /// Task velocity ẋ = J q̇, m/s.
+    pub xd: SVector<f64, M>,
     /// γ = x − x0, m.
-    pub gamma: Vector2<f64>,
+    pub gamma: SVector<f64, M>,
     /// ẋr = −Υ γ − ξ (so z = ẋ − ẋr), m/s.
-    pub xr_dot: Vector2<f64>,
+    pub xr_dot: SVector<f64, M>,
     /// The reference acceleration used in (21), m/s²: ẍr = −Υ γ̇ − Δξ/dt with Δξ the filter's
     /// update over the period (−Υ γ̇ − ξ̇ under [`Discretisation::Sampled`] and
     /// [`Discretisation::ForwardEuler`], the step average under [`Discretisation::StepAverage`]).
-    pub xr_ddot: Vector2<f64>,
+    pub xr_ddot: SVector<f64, M>,
     /// ϑ̃ = ϑ − ϑd = L# q̇ (ϑd = 0).
     pub theta_tilde: SVector<f64, R>,
     /// q̃ = q − q*, rad.
     pub q_tilde: VecN<N>,
     /// cond(J M⁻¹ Jᵀ).
     pub condition: f64,
-    /// det Jm, m².
+    /// det Jm (m² on the planar arm).
     pub det_jm: f64,
     /// Task inertia Mx, kg.
-    pub mx: Matrix2<f64>,
+    pub mx: SMatrix<f64, M, M>,
 }
 
 /// Per-period coefficients, per impedance axis, for a period `dt`:
@@ -108,15 +118,15 @@ pub struct ControlOutput<const N: usize, const R: usize> {
 ///   `a = e^{−ψ dt}`, `b = −kf (1 − e^{−ψ dt}) / ψ`;
 /// - `c = 1 / (1 + υ dt / 2)` for [`Discretisation::StepAverage`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct StepCoefficients {
+struct StepCoefficients<const M: usize> {
     dt: f64,
-    decay: [f64; 2],
-    gain: [f64; 2],
-    average: [f64; 2],
+    decay: [f64; M],
+    gain: [f64; M],
+    average: [f64; M],
 }
 
-impl StepCoefficients {
-    fn new(factors: &TargetFactorisation, dt: f64) -> Self {
+impl<const M: usize> StepCoefficients<M> {
+    fn new(factors: &TargetFactorisation<M>, dt: f64) -> Self {
         let axes = factors.axes();
         let coeff = |i: usize| {
             let a = &axes[i];
@@ -128,41 +138,128 @@ impl StepCoefficients {
                 1.0 / (1.0 + 0.5 * a.upsilon * dt),
             )
         };
-        let (c0, c1) = (coeff(0), coeff(1));
+        let c: [(f64, f64, f64); M] = std::array::from_fn(coeff);
         Self {
             dt,
-            decay: [c0.0, c1.0],
-            gain: [c0.1, c1.1],
-            average: [c0.2, c1.2],
+            decay: std::array::from_fn(|i| c[i].0),
+            gain: std::array::from_fn(|i| c[i].1),
+            average: std::array::from_fn(|i| c[i].2),
         }
     }
 }
 
+/// Which columns of J form Jm in the null-space basis `L = [−Jm⁻¹ Jr; I]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JmChoice<const N: usize, const M: usize> {
+    /// The model's default: the first M columns on the planar chain (the paper's choice,
+    /// [`ArmModel::leading_jm_by_default`]), the best-conditioned selection at q0 otherwise.
+    #[default]
+    Default,
+    /// The first M columns.
+    Leading,
+    /// The selection with the smallest condition number of Jm at the initial state
+    /// ([`JmColumns::best_conditioned`]), kept for the run.
+    BestConditioned,
+    /// These columns.
+    Columns(JmColumns<N, M>),
+}
+
+/// The paper law's settings in fixed-size form for any task dimension: what
+/// [`ImpedanceController::with_settings`] takes (the planar JSON configuration is
+/// [`ControllerConfig`], which [`ImpedanceController::new`] takes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaperSettings<const N: usize, const R: usize, const M: usize = 2> {
+    /// The impedance target (12).
+    pub target: ImpedanceTarget<M>,
+    /// The controller gain Kp_ctrl of (21), M × M symmetric positive definite, N s/m.
+    pub kp_ctrl: SMatrix<f64, M, M>,
+    /// Null-space damping Kv of (25), R × R symmetric positive definite.
+    pub kv: SMatrix<f64, R, R>,
+    /// Posture stiffness Kq of (25), N × N symmetric positive semi-definite, N m/rad.
+    pub kq: MatN<N>,
+    /// The fixed task target x0 (12), m.
+    pub x0: SVector<f64, M>,
+    /// Posture q* of (25), rad; `None`: the initial configuration.
+    pub posture: Option<VecN<N>>,
+    /// Singularity handling.
+    pub policy: SingularityPolicy,
+    /// How (21) is sampled.
+    pub discretisation: Discretisation,
+    /// Which columns of J form Jm.
+    pub jm_columns: JmChoice<N, M>,
+}
+
+impl<const N: usize, const R: usize, const M: usize> PaperSettings<N, R, M> {
+    /// The consistent Section IV gains in m dimensions: Md = 0.1 I, Cd = 10 I, Gd = 200 I,
+    /// Kp_ctrl = 100 I, Kq = 100 I, with the given Kv (× I; the paper's 344 suits Table I's
+    /// Mv ≈ 223 kg m², a 7-DOF arm's Mv is a few kg m²), target x0, Stop policy, default Jm.
+    pub fn section_iv(x0: SVector<f64, M>, kv: f64) -> Self {
+        Self {
+            target: ImpedanceTarget::uniform(0.1, 10.0, 200.0),
+            kp_ctrl: SMatrix::identity() * 100.0,
+            kv: SMatrix::identity() * kv,
+            kq: MatN::identity() * 100.0,
+            x0,
+            posture: None,
+            policy: SingularityPolicy::default(),
+            discretisation: Discretisation::Consistent,
+            jm_columns: JmChoice::Default,
+        }
+    }
+}
+
+/// A typed matrix through the JSON gains' checks (size, finiteness, symmetry, definiteness),
+/// so that typed settings are validated exactly like parsed ones.
+fn checked<const D: usize>(
+    m: &SMatrix<f64, D, D>,
+    field: &str,
+    context: &str,
+    definiteness: Definiteness,
+) -> Result<SMatrix<f64, D, D>, ControlError> {
+    let rows = (0..D)
+        .map(|i| (0..D).map(|j| m[(i, j)]).collect())
+        .collect();
+    Gain::Full(rows).to_matrix::<D>(field, context, definiteness)
+}
+
 /// The controller of Section III on the analytic model, with the sign corrections of docs/equations.md
-/// (see the [module documentation](super)).
+/// (see the [module documentation](self)).
 ///
-/// `N` joints, `R = N − 2` null-space coordinates (checked by [`ImpedanceController::new`]).
+/// `N` joints, an `M`-dimensional task (default 2), `R = N − M` null-space coordinates
+/// (checked by the constructors), on the model `A` (default the planar chain).
 /// [`ImpedanceController::tick`] allocates nothing on the success path: every quantity is a
 /// fixed-size nalgebra matrix on the stack (the error path builds a message).
 #[derive(Debug, Clone)]
-pub struct ImpedanceController<const N: usize, const R: usize> {
-    chain: PlanarChain<N>,
-    config: ControllerConfig,
-    factors: TargetFactorisation,
-    kp_ctrl: Matrix2<f64>,
+pub struct ImpedanceController<
+    const N: usize,
+    const R: usize,
+    const M: usize = 2,
+    A = PlanarChain<N>,
+> {
+    chain: A,
+    config: Option<ControllerConfig>,
+    factors: TargetFactorisation<M>,
+    kp_ctrl: SMatrix<f64, M, M>,
     kv: SMatrix<f64, R, R>,
     kq: MatN<N>,
-    x0: Vector2<f64>,
+    x0: SVector<f64, M>,
     posture: VecN<N>,
     policy: SingularityPolicy,
     discretisation: Discretisation,
-    xi: Vector2<f64>,
+    columns: JmColumns<N, M>,
+    xi: SVector<f64, M>,
     /// det Jm at the last successful tick (or at construction), for the sign-change test.
     last_det_jm: f64,
-    step: StepCoefficients,
+    step: StepCoefficients<M>,
     /// The last tick's output, for the log.
-    last: Option<ControlOutput<N, R>>,
+    last: Option<ControlOutput<N, R, M>>,
 }
+
+/// The paper's law on a 7-joint spatial arm (Panda, iiwa kind) with the 3-D tip-position task
+/// (m = 3, R = 4).
+pub type SpatialPositionLaw7 = ImpedanceController<7, 4, 3, SpatialChain<7>>;
+/// The paper's law on a 6-joint spatial arm with the 3-D tip-position task (m = 3, R = 3).
+pub type SpatialPositionLaw6 = ImpedanceController<6, 3, 3, SpatialChain<6>>;
 
 /// The period assumed when a step is evaluated in [`ImpedanceController::new`], s.
 const NOMINAL_DT: f64 = 1e-3;
@@ -184,7 +281,8 @@ fn check_finite<const D: usize>(
 
 impl<const N: usize, const R: usize> ImpedanceController<N, R> {
     /// Validates `config` for this arm, takes the posture q* (default: `q_initial`), and sets
-    /// `ξ(0) = −γ̇(0) − Υ γ(0)` so that the residual (17) starts at z(0) = 0.
+    /// `ξ(0) = −γ̇(0) − Υ γ(0)` so that the residual (17) starts at z(0) = 0. Jm is the first
+    /// two columns of J, as in the paper.
     ///
     /// Also evaluates the control law once at the initial state, so a start the Stop policy
     /// rejects (e.g. the stretched arm) is an error here rather than at the first tick.
@@ -197,10 +295,9 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         check_dimensions::<N, R>()?;
         let v = config.validate::<N, R>()?;
         check_finite("initial q", q_initial, q_initial.as_slice())?;
-        let xi = Vector2::zeros();
         let mut controller = Self {
             chain,
-            config,
+            config: Some(config),
             step: StepCoefficients::new(&v.factors, NOMINAL_DT),
             factors: v.factors,
             kp_ctrl: v.kp_ctrl,
@@ -210,7 +307,8 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
             posture: v.posture.unwrap_or(*q_initial),
             policy: v.policy,
             discretisation: v.discretisation,
-            xi,
+            columns: JmColumns::leading(),
+            xi: SVector::zeros(),
             last_det_jm: 0.0,
             last: None,
         };
@@ -218,14 +316,133 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         Ok(controller)
     }
 
+    /// The JSON configuration the controller was built from.
+    pub fn config(&self) -> Option<&ControllerConfig> {
+        self.config.as_ref()
+    }
+}
+
+impl<const N: usize, const R: usize, const M: usize, A: ArmModel<N, M>>
+    ImpedanceController<N, R, M, A>
+{
+    /// The law on any [`ArmModel`] with an M-dimensional task: validates `settings` (the gains
+    /// as the JSON ones are, the target's factorisation, the policy), chooses Jm's columns at
+    /// the initial state ([`JmChoice`]), takes the posture q* (default: `q_initial`) and sets
+    /// `ξ(0) = −γ̇(0) − Υ γ(0)` so that z(0) = 0.
+    ///
+    /// # Errors
+    /// [`ControlError::TaskDimensions`] (or `Dimensions` for m = 2) for sizes with
+    /// `R + M != N`; [`ControlError::Config`] naming a gain; [`ControlError::Target`];
+    /// [`ControlError::JmSingularAtStart`] when the chosen Jm (explicit, or the best one)
+    /// has `|det Jm| < singularity.min_abs_det_jm` at q0 under the Stop policy, naming the
+    /// columns, |det Jm| and the best-conditioned choice; any error of the law at q0.
+    pub fn with_settings(
+        chain: A,
+        settings: PaperSettings<N, R, M>,
+        q_initial: &VecN<N>,
+        qd_initial: &VecN<N>,
+    ) -> Result<Self, ControlError> {
+        check_task_dimensions::<N, M, R>()?;
+        let s = settings;
+        let factors = s.target.factorise()?;
+        let kp_ctrl = checked(
+            &s.kp_ctrl,
+            "kp_ctrl",
+            &task_context(M),
+            Definiteness::Positive,
+        )?;
+        let kv = checked(
+            &s.kv,
+            "kv",
+            &format!("for a {N}-joint arm (null space of dimension {R})"),
+            Definiteness::Positive,
+        )?;
+        let kq = checked(
+            &s.kq,
+            "kq",
+            &format!("for a {N}-joint arm (one per joint)"),
+            Definiteness::SemiPositive,
+        )?;
+        if !s.x0.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::Config {
+                field: "x0".to_owned(),
+                message: format!(
+                    "{}: expected a finite target position in m",
+                    crate::control::fmt_vec(s.x0.as_slice())
+                ),
+            });
+        }
+        if let Some(p) = &s.posture {
+            check_finite("posture q*", p, p.as_slice())?;
+        }
+        s.policy.validate()?;
+        check_finite("initial q", q_initial, q_initial.as_slice())?;
+        let columns = Self::choose_columns(&chain, &s.jm_columns, &s.policy, q_initial)?;
+        let mut controller = Self {
+            chain,
+            config: None,
+            step: StepCoefficients::new(&factors, NOMINAL_DT),
+            factors,
+            kp_ctrl,
+            kv,
+            kq,
+            x0: s.x0,
+            posture: s.posture.unwrap_or(*q_initial),
+            policy: s.policy,
+            discretisation: s.discretisation,
+            columns,
+            xi: SVector::zeros(),
+            last_det_jm: 0.0,
+            last: None,
+        };
+        controller.restart(q_initial, qd_initial)?;
+        Ok(controller)
+    }
+
+    /// Resolves the Jm choice at q0 and checks |det Jm| there (Stop policy).
+    fn choose_columns(
+        chain: &A,
+        choice: &JmChoice<N, M>,
+        policy: &SingularityPolicy,
+        q0: &VecN<N>,
+    ) -> Result<JmColumns<N, M>, ControlError> {
+        let j = chain.task_jacobian(q0);
+        let (best, _, best_det) = JmColumns::best_conditioned(&j);
+        let columns = match choice {
+            JmChoice::Default if chain.leading_jm_by_default() => JmColumns::leading(),
+            JmChoice::Leading => JmColumns::leading(),
+            JmChoice::Default | JmChoice::BestConditioned => best,
+            JmChoice::Columns(c) => *c,
+        };
+        // The planar paper's choice keeps its own error (the law's DetJm at q0, below).
+        if M == 2 && columns.is_leading() {
+            return Ok(columns);
+        }
+        if let SingularityPolicy::Stop { min_abs_det_jm, .. } = *policy {
+            let det = crate::control::linalg::det_and_inverse(&columns.jm(&j)).0;
+            if det.is_nan() || det.abs() < min_abs_det_jm || det == 0.0 {
+                return Err(ControlError::JmSingularAtStart(Box::new(
+                    crate::control::JmSingular {
+                        columns: columns.label(),
+                        det: det.abs(),
+                        limit: min_abs_det_jm,
+                        q: q0.iter().copied().collect(),
+                        best: (best != columns).then(|| (best.label(), best_det.abs())),
+                    },
+                )));
+            }
+        }
+        Ok(columns)
+    }
+
     /// Sets `ξ = −γ̇ − Υ γ` (so z = 0) at (q, q̇) and evaluates the law there once: a start the
     /// Stop policy rejects is an error here, and det Jm is known for the first sign-change test.
     fn restart(&mut self, q: &VecN<N>, qd: &VecN<N>) -> Result<(), ControlError> {
         check_finite("initial q", q, q.as_slice())?;
         check_finite("initial q̇", qd, q.as_slice())?;
-        let kin = self.chain.kinematics(q, qd);
-        self.xi = -kin.xd - self.factors.upsilon() * (kin.x - self.x0);
-        let (out, _) = self.law(q, qd, &Vector2::zeros(), &VecN::zeros(), &self.step)?;
+        let t = self.chain.terms(q, qd);
+        self.xi = -t.xd - self.factors.upsilon() * (t.x - self.x0);
+        let (out, _) = self.law(q, qd, &SVector::zeros(), &VecN::zeros(), &self.step)?;
         self.last_det_jm = out.det_jm;
         self.last = Some(out);
         Ok(())
@@ -253,10 +470,10 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         &mut self,
         q: &VecN<N>,
         qd: &VecN<N>,
-        f_filter: &Vector2<f64>,
+        f_filter: &SVector<f64, M>,
         tau_e: &VecN<N>,
         dt: f64,
-    ) -> Result<ControlOutput<N, R>, ControlError> {
+    ) -> Result<ControlOutput<N, R, M>, ControlError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(ControlError::InvalidPeriod { dt });
         }
@@ -296,10 +513,10 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         &self,
         q: &VecN<N>,
         qd: &VecN<N>,
-        f_filter: &Vector2<f64>,
+        f_filter: &SVector<f64, M>,
         tau_e: &VecN<N>,
         dt: f64,
-    ) -> Result<ControlOutput<N, R>, ControlError> {
+    ) -> Result<ControlOutput<N, R, M>, ControlError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(ControlError::InvalidPeriod { dt });
         }
@@ -317,21 +534,22 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
         &self,
         q: &VecN<N>,
         qd: &VecN<N>,
-        f_filter: &Vector2<f64>,
+        f_filter: &SVector<f64, M>,
         tau_e: &VecN<N>,
-        step: &StepCoefficients,
-    ) -> Result<(ControlOutput<N, R>, Vector2<f64>), ControlError> {
+        step: &StepCoefficients<M>,
+    ) -> Result<(ControlOutput<N, R, M>, SVector<f64, M>), ControlError> {
         let qs = q.as_slice();
         check_finite("input q", q, qs)?;
         check_finite("input q̇", qd, qs)?;
         check_finite("input f_filter", f_filter, qs)?;
         check_finite("input τ̂e", tau_e, qs)?;
-        let d = self.chain.dynamics(q, qd);
-        let task = TaskSpace::new(&d, q, qd, &self.policy)?;
-        let null = NullSpace::<N, R>::new(&d, q, qd, &task.j_sharp, &self.policy)?;
+        let d = self.chain.terms(q, qd);
+        let task = TaskSpace::from_terms(&d, q, qd, &self.policy)?;
+        let null =
+            NullSpace::<N, R>::from_terms(&d, q, qd, &task.j_sharp, &self.policy, &self.columns)?;
 
         let upsilon = self.factors.upsilon();
-        let (x, xd) = (d.kin.x, d.kin.xd);
+        let (x, xd) = (d.x, d.xd);
         let gamma = x - self.x0;
         let z = xd + upsilon * gamma + self.xi;
         let xi_dot = -self.factors.psi() * self.xi - self.factors.kf() * f_filter;
@@ -339,8 +557,8 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
 
         // ξ over the period and the ẍr that goes with it, per impedance axis: the exact ZOH of
         // (15) (or forward Euler), and the ẍr of each discretisation.
-        let mut xi_next = Vector2::zeros();
-        let mut xr_ddot = Vector2::zeros();
+        let mut xi_next = SVector::<f64, M>::zeros();
+        let mut xr_ddot = SVector::<f64, M>::zeros();
         for (i, a) in self.factors.axes().iter().enumerate() {
             let u = a.direction;
             let xi_i = u.dot(&self.xi);
@@ -380,7 +598,7 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
             + lt * h;
         let tau_n = null.l_sharp.transpose() * v;
 
-        let tau_task = d.kin.jacobian.transpose() * tau_x;
+        let tau_task = d.jacobian.transpose() * tau_x;
         let tau_null = null.projector.transpose() * tau_n;
         let tau = tau_task + tau_null;
         check_finite("joint torque τ", &tau, qs)?;
@@ -408,23 +626,23 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
     }
 
     /// The residual z = ẋ + Υ (x − x0) + ξ (17) at a state, with the current ξ.
-    pub fn residual(&self, q: &VecN<N>, qd: &VecN<N>) -> Vector2<f64> {
-        let kin = self.chain.kinematics(q, qd);
-        kin.xd + self.factors.upsilon() * (kin.x - self.x0) + self.xi
+    pub fn residual(&self, q: &VecN<N>, qd: &VecN<N>) -> SVector<f64, M> {
+        let t = self.chain.terms(q, qd);
+        t.xd + self.factors.upsilon() * (t.x - self.x0) + self.xi
     }
 
     /// The target factorisation: Υ, Ψ (15), Kd, Kp, Kf (14), the impedance axes.
-    pub fn factorisation(&self) -> &TargetFactorisation {
+    pub fn factorisation(&self) -> &TargetFactorisation<M> {
         &self.factors
     }
 
     /// Υ of (15), 1/s.
-    pub fn upsilon(&self) -> Matrix2<f64> {
+    pub fn upsilon(&self) -> SMatrix<f64, M, M> {
         self.factors.upsilon()
     }
 
     /// Ψ of (15), 1/s.
-    pub fn psi(&self) -> Matrix2<f64> {
+    pub fn psi(&self) -> SMatrix<f64, M, M> {
         self.factors.psi()
     }
 
@@ -434,27 +652,27 @@ impl<const N: usize, const R: usize> ImpedanceController<N, R> {
     }
 
     /// The task target x0, m.
-    pub fn x0(&self) -> Vector2<f64> {
+    pub fn x0(&self) -> SVector<f64, M> {
         self.x0
     }
 
     /// The filter state ξ, m/s.
-    pub fn xi(&self) -> Vector2<f64> {
+    pub fn xi(&self) -> SVector<f64, M> {
         self.xi
     }
 
-    /// The configuration the controller was built from.
-    pub fn config(&self) -> &ControllerConfig {
-        &self.config
-    }
-
     /// The controller gain Kp_ctrl of (21), validated, N s/m.
-    pub fn kp_ctrl(&self) -> Matrix2<f64> {
+    pub fn kp_ctrl(&self) -> SMatrix<f64, M, M> {
         self.kp_ctrl
     }
 
+    /// The columns of J that form Jm, fixed at construction.
+    pub fn jm_columns(&self) -> &JmColumns<N, M> {
+        &self.columns
+    }
+
     /// The controller's model of the arm.
-    pub fn chain(&self) -> &PlanarChain<N> {
+    pub fn chain(&self) -> &A {
         &self.chain
     }
 }
@@ -473,7 +691,9 @@ pub mod channels {
     pub static DET_JM: Channel = Channel::scalar("det_jm", "m^2", "det Jm of L = [−Jm⁻¹ Jr; I]");
 }
 
-impl<const N: usize, const R: usize> crate::control::Controller<N> for ImpedanceController<N, R> {
+impl<const N: usize, const R: usize, const M: usize, A: ArmModel<N, M>>
+    crate::control::Controller<N, M> for ImpedanceController<N, R, M, A>
+{
     type Error = ControlError;
 
     fn start(&mut self, q: &VecN<N>, qd: &VecN<N>) -> Result<(), ControlError> {
@@ -481,7 +701,7 @@ impl<const N: usize, const R: usize> crate::control::Controller<N> for Impedance
     }
 
     #[inline]
-    fn tick(&mut self, s: &crate::control::Sensed<N>) -> Result<VecN<N>, ControlError> {
+    fn tick(&mut self, s: &crate::control::Sensed<N, M>) -> Result<VecN<N>, ControlError> {
         ImpedanceController::tick(self, &s.q, &s.qd, &s.f, &s.tau_e, s.dt).map(|o| o.tau)
     }
 
@@ -508,6 +728,7 @@ mod tests {
     use crate::control::test_util::{irregular4, table1};
     use crate::control::{IdealImpedance, ImpedanceTarget, Singularity};
     use crate::model::{State, rk4_step};
+    use nalgebra::Vector2;
 
     const DT: f64 = 1e-3;
     /// Section IV start: at rest, link 3 along +x, tip at ≈ [0.4, 2.0].
