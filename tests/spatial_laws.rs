@@ -22,7 +22,7 @@ use cosim::control::{
 use cosim::mj::Model;
 use cosim::mjcf::spatial_from_mjcf;
 use cosim::model::spatial::SpatialChain;
-use cosim::model::{ArmModel, JointModel};
+use cosim::model::{ArmModel, JointModel, PoseTask};
 use cosim::sim::{Plant, SpatialAnalyticPlant, SpatialLoad, SpatialPoint};
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -109,19 +109,32 @@ fn paper_settings(chain: &SpatialChain<7>, q0: &V7) -> PaperSettings<7, 4, 3> {
 /// law, feeds to its ξ-filter) and a force at a point of a link (measured in τ̂e only).
 struct Loads {
     tip: Vector3<f64>,
+    /// A moment at the tip, N m (world; the pose task only).
+    moment: Vector3<f64>,
     push: Option<(usize, Vector3<f64>, Vector3<f64>)>,
 }
 
+impl Loads {
+    fn tip(tip: Vector3<f64>) -> Self {
+        Self {
+            tip,
+            moment: Vector3::zeros(),
+            push: None,
+        }
+    }
+}
+
 /// The closed loop: every 1 ms the controller ticks on the plant's state with the measured
-/// tip force f (its `Sensed::f`) and τ̂e = −J_tipᵀ f − J_pᵀ f_p (load side of (7), position
-/// rows), the torque is held, the loads are set and the plant takes one RK4 step. Returns the
-/// final state and calls `observe(t, q)` after each step.
-fn run<C: Controller<7, 3>>(
+/// task force `sense(q, loads)` (its `Sensed::f`) and τ̂e = −J_tipᵀ [f; T] − J_pᵀ f_p (load
+/// side of (7), the geometric Jacobians), the torque is held, the loads are set and the plant
+/// takes one RK4 step. Returns the final state and calls `observe(t, q)` after each step.
+fn run_task<const M: usize, C: Controller<7, M>>(
     ctrl: &mut C,
     chain: &SpatialChain<7>,
     q0: &V7,
     duration: f64,
     loads: impl Fn(f64) -> Loads,
+    sense: impl Fn(&V7, &Loads) -> SVector<f64, M>,
     mut observe: impl FnMut(f64, &V7),
 ) -> (V7, V7) {
     let mut plant = SpatialAnalyticPlant::new(chain.clone(), q0, &V7::zeros(), DT);
@@ -131,12 +144,15 @@ fn run<C: Controller<7, 3>>(
         let t = k as f64 * DT;
         let l = loads(t);
         let (q, qd) = (plant.q(), plant.qd());
-        let j = ArmModel::<7, 3>::task_jacobian(chain, &q);
-        let mut tau_e = -(j.transpose() * l.tip);
+        let j6 = chain.tip_jacobian(&q);
+        let wrench = SVector::<f64, 6>::new(
+            l.tip.x, l.tip.y, l.tip.z, l.moment.x, l.moment.y, l.moment.z,
+        );
+        let mut tau_e = -(j6.transpose() * wrench);
         let mut set = vec![SpatialLoad {
             at: SpatialPoint::Tip,
             force: l.tip,
-            torque: Vector3::zeros(),
+            torque: l.moment,
         }];
         if let Some((link, point, force)) = l.push {
             let jp = chain.point_jacobian(link, &point, &q).expect("link");
@@ -152,7 +168,7 @@ fn run<C: Controller<7, 3>>(
             dt: DT,
             q,
             qd,
-            f: l.tip,
+            f: sense(&q, &l),
             tau_e,
         };
         let tau = ctrl
@@ -166,6 +182,18 @@ fn run<C: Controller<7, 3>>(
     (plant.q(), plant.qd())
 }
 
+/// [`run_task`] for the position task: the measured task force is the tip force.
+fn run<C: Controller<7, 3>>(
+    ctrl: &mut C,
+    chain: &SpatialChain<7>,
+    q0: &V7,
+    duration: f64,
+    loads: impl Fn(f64) -> Loads,
+    observe: impl FnMut(f64, &V7),
+) -> (V7, V7) {
+    run_task(ctrl, chain, q0, duration, loads, |_, l| l.tip, observe)
+}
+
 /// Runs `ctrl` for 4 s under the ramped constant tip force and returns the relative settling
 /// error |x − (x0 + Gd⁻¹ f)| / |Gd⁻¹ f| at the end and the tip speed there.
 fn settle<C: Controller<7, 3>>(name: &str, ctrl: &mut C, chain: &SpatialChain<7>) -> f64 {
@@ -177,10 +205,7 @@ fn settle<C: Controller<7, 3>>(name: &str, ctrl: &mut C, chain: &SpatialChain<7>
         chain,
         &q0,
         4.0,
-        |t| Loads {
-            tip: f * ramp(t),
-            push: None,
-        },
+        |t| Loads::tip(f * ramp(t)),
         |_, _| {},
     );
     let predicted = target()
@@ -274,8 +299,8 @@ fn elbow_push_moves_the_null_space_and_the_tip_holds_on_panda7() {
         &q0,
         6.0,
         |t| Loads {
-            tip: Vector3::zeros(),
             push: Some((link, point, push * on(t))),
+            ..Loads::tip(Vector3::zeros())
         },
         |t, q| {
             max_tip = max_tip.max((ArmModel::<7, 3>::task_position(&chain, q) - x0).norm());
@@ -411,4 +436,112 @@ fn the_default_jm_is_regular_on_panda7_and_a_singular_choice_is_named() {
         matches!(e, ControlError::TaskDimensions { n: 7, m: 3, r: 3 }),
         "{e:?}"
     );
+}
+
+/// The pose task target: translation as [`target`], rotation Md = 0.02 kg m², Cd = 2.4 N m s/rad,
+/// Gd = 16 N m/rad (the same kd = 120, kp = 800 1/s², so the same roots υ, ψ on every axis).
+fn pose_target() -> ImpedanceTarget<6> {
+    ImpedanceTarget::from_diagonals(
+        [0.5, 0.5, 0.5, 0.02, 0.02, 0.02],
+        [60.0, 60.0, 60.0, 2.4, 2.4, 2.4],
+        [400.0, 400.0, 400.0, 16.0, 16.0, 16.0],
+    )
+}
+
+/// The 6-D pose task (m = 6, R = 1) on panda7: under a constant tip wrench (force F, moment T)
+/// each impedance law settles where its statics say, `Gd γ = f` with the task force
+/// `f = [F; J_l(φ)ᵀ T]` evaluated at the final state (the rotational part depends on φ, so the
+/// prediction is implicit; [`PoseTask::task_wrench`]). Tolerance as in the position test: the
+/// slowest transient ψ = 7.08 1/s is gone after 4 s (measured 7.9e-13 to 1.5e-10, printed;
+/// jt-impedance see below); bound 1e-6 of |f|. Jm of the paper's law is the best-conditioned
+/// six of the seven columns at q0 (printed).
+#[test]
+fn each_impedance_law_holds_a_6d_pose_task_on_panda7() {
+    let chain = panda();
+    let q0 = q_ready();
+    let task = PoseTask::at(chain.clone(), &q0);
+    let x0 = task.task_position(&q0);
+    let (kn, dn) = posture_gains(&chain, &q0);
+    let mut settings = TaskLawSettings::new(pose_target(), x0, q0);
+    settings.kn = gain_of(&kn);
+    settings.dn = gain_of(&dn);
+    // The paper's law: Kp_ctrl 100 N s/m on translation and 1 N m s/rad on rotation (Mx's
+    // rotational block is ~1e-2 kg m²: z decays at Kp_ctrl / Mx ≈ 10–100 1/s on every axis),
+    // Kv = 20 Mv(q0) (R = 1), Jm the best-conditioned 6 of the 7 columns.
+    let mut paper = PaperSettings::<7, 1, 6>::section_iv(x0, 1.0);
+    paper.target = pose_target();
+    paper.kp_ctrl =
+        SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([100.0, 100.0, 100.0, 1.0, 1.0, 1.0]));
+    paper.kq = kn;
+    let t = task.terms(&q0, &V7::zeros());
+    let ts = TaskSpace::from_terms(&t, &q0, &V7::zeros(), &paper.policy).expect("regular");
+    let (cols, cond, det) = JmColumns::best_conditioned(&t.jacobian);
+    let first6 = JmColumns::<7, 6>::leading().jm(&t.jacobian).determinant();
+    println!(
+        "pose task at ready: Jm columns {} (cond {cond:.1}, |det| {:.2e}); first six |det| {:.1e}",
+        cols.label(),
+        det.abs(),
+        first6.abs()
+    );
+    let null =
+        NullSpace::<7, 1>::from_terms(&t, &q0, &V7::zeros(), &ts.j_sharp, &paper.policy, &cols)
+            .expect("regular");
+    paper.kv = null.mv * 20.0;
+    let (force, moment) = (Vector3::from(F_TIP), Vector3::new(0.5, -0.3, 0.4));
+    let settle6 = |name: &str, ctrl: &mut dyn FnMut() -> (V7, V7)| {
+        let (q, qd) = ctrl();
+        let x = task.task_position(&q);
+        let f = task.task_wrench(&q, &force, &moment);
+        let gd = pose_target().gd;
+        let residual = (gd * (x - x0) - f).norm() / f.norm();
+        let speed = (task.task_jacobian(&q) * qd).norm();
+        println!(
+            "{name:>16} (pose): |Gd γ − f| / |f| = {residual:.2e}, |γ| = {:.4}, |ẋ| = {speed:.1e}",
+            (x - x0).norm()
+        );
+        residual
+    };
+    let loads = |t: f64| Loads {
+        moment: moment * ramp(t),
+        ..Loads::tip(force * ramp(t))
+    };
+    let sense = |q: &V7, l: &Loads| task.task_wrench(q, &l.tip, &l.moment);
+    let mut results = Vec::new();
+    let mut c: ImpedanceController<7, 1, 6, PoseTask<7>> =
+        ImpedanceController::with_settings(task.clone(), paper, &q0, &V7::zeros())
+            .expect("regular start");
+    results.push((
+        "paper",
+        settle6("paper", &mut || {
+            run_task(&mut c, &chain, &q0, 4.0, loads, sense, |_, _| {})
+        }),
+    ));
+    let mut osc = OscImpedance::new(task.clone(), &settings).expect("valid");
+    results.push((
+        "osc-impedance",
+        settle6("osc-impedance", &mut || {
+            run_task(&mut osc, &chain, &q0, 4.0, loads, sense, |_, _| {})
+        }),
+    ));
+    // jt-impedance keeps the arm's own Λ (its translation and rotation blocks coupled), so
+    // its closed loop Λ γ̈ + Cd γ̇ + Gd γ = 0 has a slower mode: measured residual 8.8e-5 after
+    // 4 s and 1.6e-12 after 12 s (≈ 2.2 1/s; tripling Dn changes nothing, so it is not the
+    // posture PD). It runs 12 s.
+    let mut jt = JtImpedance::new(task.clone(), &settings).expect("valid");
+    results.push((
+        "jt-impedance",
+        settle6("jt-impedance", &mut || {
+            run_task(&mut jt, &chain, &q0, 12.0, loads, sense, |_, _| {})
+        }),
+    ));
+    let mut ct = ComputedTorque::new(task.clone(), &settings, 400.0, 40.0).expect("valid");
+    results.push((
+        "computed-torque",
+        settle6("computed-torque", &mut || {
+            run_task(&mut ct, &chain, &q0, 4.0, loads, sense, |_, _| {})
+        }),
+    ));
+    for (name, r) in results {
+        assert!(r < 1e-6, "{name}: {r:.3e}");
+    }
 }

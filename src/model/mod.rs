@@ -25,7 +25,7 @@ pub mod params;
 pub mod spatial;
 pub mod spd;
 
-pub use arm::{ArmModel, ArmTerms, JointModel};
+pub use arm::{ArmModel, ArmTerms, JointModel, PoseTask};
 pub use chain::{Dynamics, Kinematics, Mat2N, MatN, PlanarChain, VecN};
 pub use ik::{Elbow, IkError, inverse_kinematics};
 pub use integrate::{Scheme, State, rk4_step, step};
