@@ -248,3 +248,79 @@ fn the_spatial_analytic_plant_steps_without_allocating() {
         );
     }
 }
+
+/// The m-dimensional laws on the spatial chain (the paper's with a 3-D position task and with
+/// the 6-D pose task, osc-impedance, jt-impedance, computed-torque) tick without allocating.
+#[test]
+fn the_m_dimensional_laws_tick_without_allocating() {
+    use cosim::control::{
+        ComputedTorque, Controller, ImpedanceController, ImpedanceTarget, JtImpedance,
+        OscImpedance, PaperSettings, Sensed, SpatialPositionLaw7, TaskLawSettings,
+    };
+    use cosim::model::{ArmModel, PoseTask};
+    const CALLS: usize = 2_000;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/panda7.xml");
+    let model = cosim::mj::Model::from_xml(&path).expect("panda7 loads");
+    let arm = cosim::mjcf::spatial_from_mjcf(&model, "panda7.xml", "flange", None)
+        .expect("panda7 is a serial chain");
+    let chain = cosim::model::spatial::SpatialChain::<7>::new(&arm.params).expect("valid");
+    let q0 = VecN::<7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
+    let qd = VecN::<7>::from([0.1, -0.2, 0.3, -0.1, 0.2, -0.3, 0.4]);
+    let x3 = ArmModel::<7, 3>::task_position(&chain, &q0);
+    let pose = PoseTask::at(chain.clone(), &q0);
+    let x6 = pose.task_position(&q0);
+    let mut p3: SpatialPositionLaw7 = ImpedanceController::with_settings(
+        chain.clone(),
+        PaperSettings::section_iv(x3, 1.0),
+        &q0,
+        &VecN::zeros(),
+    )
+    .expect("regular start");
+    let mut p6: ImpedanceController<7, 1, 6, PoseTask<7>> = ImpedanceController::with_settings(
+        pose.clone(),
+        PaperSettings::section_iv(x6, 1.0),
+        &q0,
+        &VecN::zeros(),
+    )
+    .expect("regular start");
+    let s3 = TaskLawSettings::new(ImpedanceTarget::uniform(0.5, 60.0, 400.0), x3, q0);
+    let s6 = TaskLawSettings::new(ImpedanceTarget::uniform(0.5, 60.0, 400.0), x6, q0);
+    let mut osc = OscImpedance::new(chain.clone(), &s3).expect("valid");
+    let mut jt = JtImpedance::new(pose.clone(), &s6).expect("valid");
+    let mut ct = ComputedTorque::new(chain.clone(), &s3, 400.0, 40.0).expect("valid");
+    let (n, sum) = allocations(|| {
+        let mut sum = 0.0;
+        for i in 0..CALLS {
+            let mut q = q0;
+            q[0] += (i % 64) as f64 * 1e-5;
+            let f3 = nalgebra::Vector3::new(1.0, -2.0, 3.0);
+            let s = Sensed {
+                t: 0.0,
+                dt: 1e-3,
+                q,
+                qd,
+                f: f3,
+                tau_e: VecN::zeros(),
+            };
+            sum += Controller::tick(&mut p3, &s).expect("tick")[0];
+            sum += osc.tick(&s).expect("tick")[1];
+            sum += ct.tick(&s).expect("tick")[2];
+            let s6 = Sensed {
+                f: nalgebra::SVector::<f64, 6>::new(1.0, -2.0, 3.0, 0.1, 0.0, -0.1),
+                t: s.t,
+                dt: s.dt,
+                q,
+                qd,
+                tau_e: s.tau_e,
+            };
+            sum += Controller::tick(&mut p6, &s6).expect("tick")[3];
+            sum += jt.tick(&s6).expect("tick")[4];
+        }
+        sum
+    });
+    assert!(sum.is_finite());
+    assert_eq!(
+        n, 0,
+        "{n} allocations in {CALLS} ticks of the m-dimensional laws"
+    );
+}

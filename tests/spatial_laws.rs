@@ -545,3 +545,67 @@ fn each_impedance_law_holds_a_6d_pose_task_on_panda7() {
         assert!(r < 1e-6, "{name}: {r:.3e}");
     }
 }
+
+/// The null-space law (25) is covariant under a change of basis L → L T (docs/equations.md
+/// §10.2): `Mv' ϑ̇' + Cv' ϑ' = Tᵀ (Mv ϑ̇ + Cv ϑ)` for `ϑ' = T⁻¹ ϑ`, and `L#ᵀ Lᵀ = Nᵀ` does
+/// not depend on the basis, so with Kv → 0 (the only term written in ϑ coordinates) the
+/// torque must not depend on which columns form Jm. Checked at moving states on panda7 for
+/// three selections: any slip in the row permutation of L, in L̇ or in Cv breaks it.
+/// Kv = 1e-12 I contributes ~1e-12 |ϑ| N m; measured agreement in the print (round-off of
+/// |τ| ~ 50 N m through Jm⁻¹ with cond ≤ ~10: ~1e-12 relative); bound 1e-9 relative.
+#[test]
+fn the_paper_torque_does_not_depend_on_the_jm_columns_when_kv_vanishes() {
+    let chain = panda();
+    let q0 = q_ready();
+    let mut worst: f64 = 0.0;
+    let build = |cols: [usize; 3]| {
+        let mut s = paper_settings(&chain, &q0);
+        s.kv = SMatrix::<f64, 4, 4>::identity() * 1e-12;
+        s.jm_columns = JmChoice::Columns(JmColumns::new(cols).expect("valid"));
+        let c: SpatialPositionLaw7 =
+            ImpedanceController::with_settings(chain.clone(), s, &q0, &V7::zeros())
+                .expect("regular");
+        c
+    };
+    let laws = [build([0, 1, 3]), build([1, 2, 3]), build([0, 3, 5])];
+    for k in 0..20 {
+        let a = k as f64;
+        let q = q0 + V7::from_fn(|i, _| 0.2 * (0.7 * a + 1.3 * i as f64).sin());
+        let qd = V7::from_fn(|i, _| 0.8 * (1.1 * a - 0.9 * i as f64).cos());
+        let f = Vector3::new(3.0, -1.0, 2.0);
+        let tau_e = -(ArmModel::<7, 3>::task_jacobian(&chain, &q).transpose() * f);
+        let taus: Vec<V7> = laws
+            .iter()
+            .map(|c| c.evaluate(&q, &qd, &f, &tau_e, DT).expect("regular").tau)
+            .collect();
+        for t in &taus[1..] {
+            worst = worst.max((t - taus[0]).amax() / taus[0].amax());
+        }
+    }
+    println!("τ with Jm columns (1,2,4) vs (2,3,4) and (1,4,6), Kv → 0: {worst:.1e} relative");
+    assert!(worst < 1e-9, "{worst}");
+    // The check can fail: with Kv = 10 I, written in each basis' own ϑ, the torques differ.
+    let with_kv = |cols: [usize; 3]| {
+        let mut s = paper_settings(&chain, &q0);
+        s.kv = SMatrix::<f64, 4, 4>::identity() * 10.0;
+        s.jm_columns = JmChoice::Columns(JmColumns::new(cols).expect("valid"));
+        let c: SpatialPositionLaw7 =
+            ImpedanceController::with_settings(chain.clone(), s, &q0, &V7::zeros())
+                .expect("regular");
+        c
+    };
+    let qd = V7::from_fn(|i, _| 0.5 - 0.1 * i as f64);
+    let (a, b) = (with_kv([0, 1, 3]), with_kv([1, 2, 3]));
+    let f = Vector3::zeros();
+    let ta = a
+        .evaluate(&q0, &qd, &f, &V7::zeros(), DT)
+        .expect("regular")
+        .tau;
+    let tb = b
+        .evaluate(&q0, &qd, &f, &V7::zeros(), DT)
+        .expect("regular")
+        .tau;
+    let d = (ta - tb).amax() / ta.amax();
+    println!("the same with Kv = 10 I: {d:.1e} relative");
+    assert!(d > 1e-6, "{d}");
+}
