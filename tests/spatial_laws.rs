@@ -609,3 +609,37 @@ fn the_paper_torque_does_not_depend_on_the_jm_columns_when_kv_vanishes() {
     println!("the same with Kv = 10 I: {d:.1e} relative");
     assert!(d > 1e-6, "{d}");
 }
+
+/// A law with a 3-D or 6-D task declares its task-space channels with the task's width (the
+/// planar pair channels hold two values only): the spatial laws' channels lay out without
+/// error, z and τx with m columns.
+#[test]
+fn the_m_dimensional_laws_declare_channels_of_the_task_width() {
+    use cosim::record::Declare;
+    let chain = panda();
+    let q0 = q_ready();
+    let mut paper: SpatialPositionLaw7 = ImpedanceController::with_settings(
+        chain.clone(),
+        paper_settings(&chain, &q0),
+        &q0,
+        &V7::zeros(),
+    )
+    .expect("regular start");
+    Controller::start(&mut paper, &q0, &V7::zeros()).expect("start");
+    let mut d = Declare::new();
+    paper.record(&mut d);
+    let layout = d.finish().expect("the paper law's channels lay out");
+    let names = layout.column_names();
+    println!("paper (m = 3) columns: {names:?}");
+    for c in ["z1", "z3", "xi3", "taux3", "theta4", "det_jm"] {
+        assert!(names.iter().any(|n| n == c), "{c} missing from {names:?}");
+    }
+    let task = PoseTask::at(chain.clone(), &q0);
+    let settings = TaskLawSettings::new(pose_target(), task.task_position(&q0), q0);
+    let mut osc = OscImpedance::new(task, &settings).expect("valid");
+    Controller::start(&mut osc, &q0, &V7::zeros()).expect("start");
+    let mut d = Declare::new();
+    osc.record(&mut d);
+    let names = d.finish().expect("osc's channels lay out").column_names();
+    assert!(names.iter().any(|n| n == "taux6"), "{names:?}");
+}

@@ -13,7 +13,7 @@
 //! damping b∘q̇ is compensated by every law that compensates the bias forces.
 
 use super::gains::{Definiteness, Gain};
-use super::law::{Controller, Sensed};
+use super::law::{Controller, Sensed, record_task_vector, task_channels};
 use super::laws::{LawContext, LawError, LawParam};
 use super::target::{IdealImpedance, TargetFactorisation};
 use super::task::TaskSpace;
@@ -101,7 +101,7 @@ impl<const M: usize> Default for TaskDiagnostics<M> {
 
 impl<const M: usize> TaskDiagnostics<M> {
     fn record<W: Recorder>(&self, r: &mut W) {
-        r.vector(&TASK_FORCE, &self.force);
+        record_task_vector(r, &TASK_FORCE, &task_channels::TASK_FORCE, &self.force);
         r.scalar(&CONDITION, self.condition);
     }
 }
@@ -425,7 +425,7 @@ impl<const N: usize, const M: usize, A: ArmModel<N, M>> Controller<N, M>
     }
 
     fn record<W: Recorder>(&self, r: &mut W) {
-        r.vector(&TRACKING_ERROR, &self.e);
+        record_task_vector(r, &TRACKING_ERROR, &task_channels::TRACKING_ERROR, &self.e);
     }
 }
 

@@ -10,7 +10,7 @@
 use nalgebra::SVector;
 
 use crate::model::VecN;
-use crate::record::Recorder;
+use crate::record::{Channel, Recorder};
 
 /// What a controller is given at a control tick. Conventions: world frame, SI units; `f` is
 /// the force the environment applies on the robot; `tau_e` is on the load side of the dynamics
@@ -61,4 +61,34 @@ pub trait Controller<const N: usize, const M: usize = 2> {
     /// Writes this controller's own diagnostic channels of the last tick (called after `start`
     /// to declare them, then after every tick). Must write the same channels every time.
     fn record<W: Recorder>(&self, _recorder: &mut W) {}
+}
+
+/// Records a task-space vector: on the planar pair channel (`z_x`, `z_y`) for M = 2, on its
+/// indexed twin (`z1` … `zM`) for any other task dimension, so that a law written once
+/// declares channels of the right width on every arm.
+pub fn record_task_vector<W: Recorder, const M: usize>(
+    recorder: &mut W,
+    pair: &'static Channel,
+    indexed: &'static Channel,
+    v: &SVector<f64, M>,
+) {
+    if M == 2 {
+        recorder.vector(pair, v);
+    } else {
+        recorder.vector(indexed, v);
+    }
+}
+
+/// The indexed twins of the planar task-space pair channels, for M != 2 (`z1` … `zM`).
+pub mod task_channels {
+    use crate::record::Channel;
+
+    /// Residual z (17), per task coordinate.
+    pub static RESIDUAL: Channel = Channel::indexed("z", "m/s", "residual z (17)");
+    /// The task-space force τx (21), per task coordinate.
+    pub static TASK_FORCE: Channel = Channel::indexed("taux", "N", "task-space force τx (21)");
+    /// The ξ-filter state (15), per task coordinate.
+    pub static XI: Channel = Channel::indexed("xi", "m/s", "ξ-filter state (15)");
+    /// computed-torque's tracking error x_imp − x, per task coordinate.
+    pub static TRACKING_ERROR: Channel = Channel::indexed("ct_e", "m", "x_imp − x");
 }

@@ -710,10 +710,11 @@ impl<const N: usize, const R: usize, const M: usize, A: ArmModel<N, M>>
         let Some(o) = self.last.as_ref() else {
             return;
         };
-        r.vector(&RESIDUAL, &o.z);
-        r.vector(&channels::XI, &o.xi);
+        use crate::control::law::{record_task_vector, task_channels};
+        record_task_vector(r, &RESIDUAL, &task_channels::RESIDUAL, &o.z);
+        record_task_vector(r, &channels::XI, &task_channels::XI, &o.xi);
         r.vector(&channels::THETA_TILDE, &o.theta_tilde);
-        r.vector(&TASK_FORCE, &o.tau_x);
+        record_task_vector(r, &TASK_FORCE, &task_channels::TASK_FORCE, &o.tau_x);
         r.vector(&NULL_TORQUE, &o.tau_n);
         r.scalar(&CONDITION, o.condition);
         r.scalar(&channels::DET_JM, o.det_jm);
