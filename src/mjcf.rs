@@ -17,17 +17,23 @@
 //! a body to act on is [`load_with_tip_body`].
 //!
 //! Spatial arms (hinges about any axes) are read by [`spatial`] into the spatial chain's
-//! parameters.
+//! parameters; [`load_spatial_plant`] gives a spatial plant model a massless tip body with a
+//! 6-axis force-torque sensor.
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
 mod actuators;
 pub mod spatial;
+mod spatial_tip;
 mod tip_body;
 mod unknowns;
 
 pub use actuators::{Actuator, chain_actuators, read_actuator};
 pub use spatial::{ArmBody, OffChain, SpatialArm, SpatialMjcfError, spatial_from_mjcf};
+pub use spatial_tip::{
+    AddedTip, FT_SITE_NAME, FtSensor, SpatialPlantModel, add_spatial_tip, load_spatial_plant,
+    tip_ft_sensor,
+};
 pub use tip_body::{PlantModel, TIP_BODY_NAME, TipBodyError, add_tip_body, load_with_tip_body};
 pub use unknowns::{Unknown, plant_features, spatial_plant_features};
 

@@ -106,6 +106,9 @@ data_arrays! {
     xpos, xpos_mut: [f64; 3], nbody;
     /// Body centres of mass (m, world).
     xipos, xipos_mut: [f64; 3], nbody;
+    /// Body frame orientations: rotation from the body frame to the world, row-major 3 × 3
+    /// (`world = R · body`).
+    xmat, xmat_mut: [f64; 9], nbody;
     /// Site positions (m, world).
     site_xpos, site_xpos_mut: [f64; 3], nsite;
     /// Site orientations: rotation from the site frame to the world, row-major 3 × 3
@@ -513,5 +516,16 @@ impl<'m> Data<'m> {
     pub fn kinematics(&mut self) -> Result<(), MjError> {
         self.call(sys::mj_kinematics)?;
         self.call(sys::mj_comPos)
+    }
+
+    /// [`Data::kinematics`] and the bodies' velocities (`mj_comVel`, `cvel`), so that
+    /// [`Data::object_velocity`] describes the current `qpos` and `qvel` (after `mj_step` they
+    /// describe the last RK4 stage).
+    ///
+    /// # Errors
+    /// As [`Data::step`].
+    pub fn kinematics_and_velocities(&mut self) -> Result<(), MjError> {
+        self.kinematics()?;
+        self.call(sys::mj_comVel)
     }
 }

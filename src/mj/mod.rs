@@ -88,7 +88,8 @@
 //! ## Which methods check the poison flag
 //! A poisoned [`Data`] refuses, with [`MjError::Poisoned`] and before looking at its arguments,
 //! every method that calls into MuJoCo: [`Data::step`], [`Data::step1`], [`Data::step2`],
-//! [`Data::forward`], [`Data::inverse`], [`Data::kinematics`], [`Data::rne_post_constraint`],
+//! [`Data::forward`], [`Data::inverse`], [`Data::kinematics`],
+//! [`Data::kinematics_and_velocities`], [`Data::rne_post_constraint`],
 //! [`Data::mass_matrix_into`], [`Data::jac_site_into`],
 //! [`Data::jac_site_full_into`], [`Data::jac_point_into`],
 //! [`Data::apply_ft`], [`Data::object_velocity`] and [`Data::object_acceleration`]. Each of them

@@ -754,4 +754,6 @@ impl Model {
 
     /// `mjtSensor` code of a force sensor (for matching `sensor_type`).
     pub const SENSOR_FORCE: i32 = sys::mjSENS_FORCE as i32;
+    /// `mjtSensor` code of a torque sensor (for matching `sensor_type`).
+    pub const SENSOR_TORQUE: i32 = sys::mjSENS_TORQUE as i32;
 }

@@ -86,7 +86,7 @@ pub struct PlantModel {
     pub added_tip_body: Option<String>,
 }
 
-fn hint(site: &str, body_pos: [f64; 3]) -> String {
+pub(super) fn hint(site: &str, body_pos: [f64; 3]) -> String {
     format!(
         "add it to the file yourself, next to the site: <body name=\"{TIP_BODY_NAME}\" pos=\"{:?} {:?} {:?}\"><inertial pos=\"0 0 0\" mass=\"0\" diaginertia=\"0 0 0\"/></body> (a welded zero-mass body whose centre of mass is the site '{site}')",
         body_pos[0], body_pos[1], body_pos[2]
@@ -155,7 +155,7 @@ pub fn add_tip_body(model: Model, path: &Path, tip_site: &str) -> Result<PlantMo
     })
 }
 
-fn unique_body_name(model: &Model) -> String {
+pub(super) fn unique_body_name(model: &Model) -> String {
     let taken = |n: &str| model.id(ObjKind::Body, n).is_ok();
     if !taken(TIP_BODY_NAME) {
         return TIP_BODY_NAME.to_string();
@@ -167,7 +167,7 @@ fn unique_body_name(model: &Model) -> String {
 }
 
 #[derive(Debug)]
-enum InsertError {
+pub(super) enum InsertError {
     Parse(String),
     NoSite,
 }
@@ -178,6 +178,20 @@ fn insert_after_site(
     site: &str,
     body: &str,
     pos: [f64; 3],
+) -> Result<String, InsertError> {
+    // {:?} is Rust's shortest representation that parses back to the same f64.
+    let insert = format!(
+        r#"<body name="{body}" pos="{:?} {:?} {:?}"><inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/></body>"#,
+        pos[0], pos[1], pos[2]
+    );
+    insert_text_after_site(text, site, &insert)
+}
+
+/// `text` with `insert` right after the `<site name="site">` element (on the same line).
+pub(super) fn insert_text_after_site(
+    text: &str,
+    site: &str,
+    insert: &str,
 ) -> Result<String, InsertError> {
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
@@ -193,14 +207,9 @@ fn insert_after_site(
     });
     let node = found.next().ok_or(InsertError::NoSite)?;
     let at = node.range().end;
-    // {:?} is Rust's shortest representation that parses back to the same f64.
-    let insert = format!(
-        r#"<body name="{body}" pos="{:?} {:?} {:?}"><inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/></body>"#,
-        pos[0], pos[1], pos[2]
-    );
     let mut out = String::with_capacity(text.len() + insert.len());
     out.push_str(&text[..at]);
-    out.push_str(&insert);
+    out.push_str(insert);
     out.push_str(&text[at..]);
     Ok(out)
 }
@@ -211,6 +220,18 @@ fn check_faithful(
     edited: &Model,
     name: &str,
     site: usize,
+) -> Result<(), crate::invalid::Invalid> {
+    check_faithful_with(orig, edited, name, site, [0; 3])
+}
+
+/// [`check_faithful`] for an edit that also added `extra` = [sites, sensors, sensordata]
+/// (all inside or about the added body; the spatial loader's force-torque sensor).
+pub(super) fn check_faithful_with(
+    orig: &Model,
+    edited: &Model,
+    name: &str,
+    site: usize,
+    extra: [usize; 3],
 ) -> Result<(), crate::invalid::Invalid> {
     let counts = |m: &Model| {
         [
@@ -224,8 +245,14 @@ fn check_faithful(
             ("nsensordata", m.nsensordata()),
         ]
     };
+    let added = |what: &str| match what {
+        "nsite" => extra[0],
+        "nsensor" => extra[1],
+        "nsensordata" => extra[2],
+        _ => 0,
+    };
     for ((what, a), (_, b)) in counts(orig).into_iter().zip(counts(edited)) {
-        if a != b {
+        if a + added(what) != b {
             return Err(crate::invalid::Invalid(format!(
                 "{what} went from {a} to {b}"
             )));

@@ -12,8 +12,10 @@
 //!
 //! - [`plant`]: the [`Plant`] trait, force points, and [`AnalyticPlant`].
 //! - [`mujoco_plant`]: [`MujocoPlant`], the only plant that knows MuJoCo ids.
-//! - [`spatial_plant`]: [`SpatialAnalyticPlant`], the analytic spatial chain as a plant, with
-//!   3-D loads.
+//! - [`spatial_plant`]: the [`SpatialPlant`] trait (what a spatial loop drives) and
+//!   [`SpatialAnalyticPlant`], the analytic spatial chain as a plant, with 3-D loads.
+//! - [`spatial_mujoco_plant`]: [`SpatialMujocoPlant`], MuJoCo as a spatial plant (3-D loads,
+//!   a 6-axis force-torque sensor at the tip).
 //! - [`sensing`], [`actuation`], [`safety`]: one stage each.
 //! - [`stepping`]: the loop, [`simulate`].
 //! - [`snapshots`]: the arm and its forces at chosen moments, for pictures and the animation.
@@ -24,6 +26,7 @@ pub mod plant;
 pub mod safety;
 pub mod sensing;
 pub mod snapshots;
+pub mod spatial_mujoco_plant;
 pub mod spatial_plant;
 pub mod stepping;
 
@@ -33,7 +36,8 @@ pub use plant::{AnalyticPlant, ForcePoint, Plant, PlantError, PointForce};
 pub use safety::Workspace;
 pub use sensing::{FilterForce, ForceSource, NoiseLevels, Sensing};
 pub use snapshots::{Snapshot, Snapshots, snapshot_times};
-pub use spatial_plant::{SpatialAnalyticPlant, SpatialLoad, SpatialPoint};
+pub use spatial_mujoco_plant::{SpatialMujocoPlant, SpatialPlantSetupError, TorqueInput};
+pub use spatial_plant::{SpatialAnalyticPlant, SpatialLoad, SpatialPlant, SpatialPoint};
 pub use stepping::{
     Abort, AppliedForce, LoopError, LoopSetup, MAX_FORCES, Outcome, Reference, Stages, simulate,
 };

@@ -9,6 +9,10 @@
 //! every RK4 stage. The [`Plant`] trait's planar forces have no plane to live in on a spatial
 //! arm: `set_forces` with a force and `tip_force_sensor` are refused with
 //! [`PlantError::NotPlanar`] (the loop gains 3-D forces with the spatial scenarios, issue 23).
+//!
+//! [`SpatialPlant`] is what a spatial loop drives: the joint-space half of [`Plant`] plus 3-D
+//! loads and a 6-axis tip wrench sensor. It is implemented here by [`SpatialAnalyticPlant`] and
+//! by MuJoCo in [`super::spatial_mujoco_plant`].
 
 use nalgebra::{Vector2, Vector3, Vector6};
 
@@ -41,6 +45,34 @@ pub struct SpatialLoad {
     pub force: Vector3<f64>,
     /// Moment on the robot about the point, world frame, N m.
     pub torque: Vector3<f64>,
+}
+
+/// A simulated spatial arm a loop can drive: the joint-space methods of [`Plant`] (q, q̇,
+/// `set_torque`, `applied_torque`, `step`; its planar `set_forces` with a force and
+/// `tip_force_sensor` are refused with [`PlantError::NotPlanar`]), 3-D loads and a 6-axis
+/// wrench sensor at the tip site.
+///
+/// Conventions (world frame, SI): a wrench is `[force (N); moment (N m)]`, the moment taken
+/// about the point the load acts at, the same row order as the 6 × N Jacobians of
+/// [`SpatialChain`] (linear rows first), so that a wrench `w` ON the robot at a point with
+/// Jacobian `J` adds `Jᵀ w` to the joint torques, and the paper's load torque is
+/// `τe = −Jᵀ w` (7).
+pub trait SpatialPlant<const N: usize>: Plant<N> {
+    /// The loads acting during the next physics steps (replacing the previous ones; nothing
+    /// allocates for up to 8 loads).
+    ///
+    /// # Errors
+    /// [`PlantError::NoLink`] for a link past the last one; a plant-specific failure.
+    fn set_loads(&mut self, loads: &[SpatialLoad]) -> Result<(), PlantError>;
+
+    /// The wrench the environment applies ON the robot at the tip site, `[force (N); moment
+    /// about the tip site (N m)]` in the world frame, as a 6-axis force-torque sensor between
+    /// the last link and a weightless tool reads it at the current state (loads elsewhere on
+    /// the arm are not in it).
+    ///
+    /// # Errors
+    /// [`PlantError::NoSensor`] when the plant has none; a failure refreshing it.
+    fn tip_wrench_sensor(&mut self) -> Result<Vector6<f64>, PlantError>;
 }
 
 /// Loads [`SpatialAnalyticPlant`] holds without allocating (more only cost an allocation).
@@ -121,6 +153,17 @@ impl<const N: usize> SpatialAnalyticPlant<N> {
     /// 6-axis sensor at the tip reads on this contact-free plant.
     pub fn tip_wrench(&self) -> Vector6<f64> {
         self.tip
+    }
+}
+
+impl<const N: usize> SpatialPlant<N> for SpatialAnalyticPlant<N> {
+    fn set_loads(&mut self, loads: &[SpatialLoad]) -> Result<(), PlantError> {
+        SpatialAnalyticPlant::set_loads(self, loads)
+    }
+
+    fn tip_wrench_sensor(&mut self) -> Result<Vector6<f64>, PlantError> {
+        // No contacts on the analytic plant: the only tip wrench is the applied one.
+        Ok(self.tip)
     }
 }
 
