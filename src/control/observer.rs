@@ -39,11 +39,65 @@
 //!
 //! Everything lives on the stack; [`MomentumObserver::update`] does not allocate on its success
 //! path.
+//!
+//! # Which model
+//! (O2) needs M, the Christoffel-consistent C, g and b of the controller's model, nothing
+//! else: [`MomentumModel`] gives them, for the planar chain ([`PlanarChain`], the default) and
+//! the spatial chain ([`SpatialChain`]) alike, from each chain's one-pass `dynamics`. The tip
+//! estimates are per chain: a planar tip force ([`MomentumObserver::tip_force_estimate`]) or a
+//! spatial tip wrench ([`MomentumObserver::tip_wrench_estimate`]).
 
-use nalgebra::Vector2;
+use nalgebra::{SMatrix, Vector2, Vector6};
 
 use super::ControlError;
-use crate::model::{PlanarChain, VecN};
+use crate::model::spatial::SpatialChain;
+use crate::model::{MatN, PlanarChain, SpdFactor, VecN};
+
+/// The terms of the dynamics `M q̈ + C q̇ + g + b∘q̇ = τ + τ_ext` at one state: what (O1) and
+/// (O2) read of the model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MomentumTerms<const N: usize> {
+    /// M(q), armature included.
+    pub mass_matrix: MatN<N>,
+    /// The Christoffel-consistent C(q, q̇) (so that `Ṁ = C + Cᵀ`, which (O1) relies on).
+    pub coriolis: MatN<N>,
+    /// g(q).
+    pub gravity: VecN<N>,
+    /// Viscous damping coefficients b.
+    pub damping: VecN<N>,
+}
+
+/// A model the momentum observer can run on; see the module docs.
+pub trait MomentumModel<const N: usize> {
+    /// M, C, g and b at (q, q̇).
+    fn momentum_terms(&self, q: &VecN<N>, qd: &VecN<N>) -> MomentumTerms<N>;
+}
+
+impl<const N: usize> MomentumModel<N> for PlanarChain<N> {
+    #[inline]
+    fn momentum_terms(&self, q: &VecN<N>, qd: &VecN<N>) -> MomentumTerms<N> {
+        let d = self.dynamics(q, qd);
+        MomentumTerms {
+            mass_matrix: d.mass_matrix,
+            coriolis: d.coriolis,
+            gravity: d.gravity,
+            damping: d.damping,
+        }
+    }
+}
+
+impl<const N: usize> MomentumModel<N> for SpatialChain<N> {
+    #[inline]
+    fn momentum_terms(&self, q: &VecN<N>, qd: &VecN<N>) -> MomentumTerms<N> {
+        let d = self.dynamics(q, qd);
+        MomentumTerms {
+            mass_matrix: d.mass_matrix,
+            coriolis: d.coriolis,
+            gravity: d.gravity,
+            damping: d.damping,
+        }
+    }
+}
 
 /// Observer bandwidths `K_O = diag{k_1 … k_N}`, 1/s (rad/s), one per joint. Build it from one
 /// number (the same gain on every joint) or from an array.
@@ -65,8 +119,8 @@ impl<const N: usize> From<[f64; N]> for ObserverGains<N> {
 /// The generalized-momentum observer (O2) on the analytic model; see the
 /// [module documentation](self) for the equations and the discretisation.
 #[derive(Debug, Clone)]
-pub struct MomentumObserver<const N: usize> {
-    chain: PlanarChain<N>,
+pub struct MomentumObserver<const N: usize, A = PlanarChain<N>> {
+    chain: A,
     /// K_O, 1/s.
     gains: VecN<N>,
     /// p(0) = M(q0) q̇0, N m s.
@@ -94,7 +148,7 @@ fn check_finite<const N: usize>(
     }
 }
 
-impl<const N: usize> MomentumObserver<N> {
+impl<const N: usize, A: MomentumModel<N>> MomentumObserver<N, A> {
     /// Starts the observer at the measured state `(q0, q̇0)` with r(0) = 0: the arm is assumed
     /// free at t = 0, or r rises to the external torque with the time constants `1/K_O,i`.
     ///
@@ -104,7 +158,7 @@ impl<const N: usize> MomentumObserver<N> {
     /// [`ControlError::Config`] (field `observer.gains`) for a non-finite or non-positive gain,
     /// [`ControlError::NonFinite`] for a non-finite initial state.
     pub fn new(
-        chain: PlanarChain<N>,
+        chain: A,
         gains: impl Into<ObserverGains<N>>,
         q0: &VecN<N>,
         qd0: &VecN<N>,
@@ -125,7 +179,7 @@ impl<const N: usize> MomentumObserver<N> {
         }
         check_finite("initial q", q0, q0)?;
         check_finite("initial q̇", qd0, q0)?;
-        let d = chain.dynamics(q0, qd0);
+        let d = chain.momentum_terms(q0, qd0);
         let p0 = d.mass_matrix * qd0;
         let beta0 = d.coriolis.transpose() * qd0 - d.gravity - d.damping.component_mul(qd0);
         Ok(Self {
@@ -163,7 +217,7 @@ impl<const N: usize> MomentumObserver<N> {
         check_finite("input q", q, q)?;
         check_finite("input q̇", qd, q)?;
         check_finite("applied torque τ", tau_applied, q)?;
-        let d = self.chain.dynamics(q, qd);
+        let d = self.chain.momentum_terms(q, qd);
         let p = d.mass_matrix * qd;
         let beta = d.coriolis.transpose() * qd - d.gravity - d.damping.component_mul(qd);
         // Model terms over the period: τ exact (held), β trapezoidal; r backward Euler below.
@@ -192,6 +246,18 @@ impl<const N: usize> MomentumObserver<N> {
         -self.r
     }
 
+    /// The bandwidths K_O, 1/s.
+    pub fn gains(&self) -> VecN<N> {
+        self.gains
+    }
+
+    /// The analytic model the observer uses.
+    pub fn chain(&self) -> &A {
+        &self.chain
+    }
+}
+
+impl<const N: usize> MomentumObserver<N, PlanarChain<N>> {
     /// The tip force ON the robot that explains r, `f̂ = J#ᵀ r` with the dynamically consistent
     /// `J# = M⁻¹ Jᵀ (J M⁻¹ Jᵀ)⁻¹`, evaluated at `q` (N, world x-y). Exact (in the limit r = τ_ext)
     /// when the only external force is at the tip: `J#ᵀ Jᵀ f = f`. For pushes elsewhere it is
@@ -204,15 +270,34 @@ impl<const N: usize> MomentumObserver<N> {
     pub fn tip_force_estimate(&self, q: &VecN<N>) -> Result<Vector2<f64>, ControlError> {
         super::task::tip_force_equivalent(&self.chain, q, &self.r)
     }
+}
 
-    /// The bandwidths K_O, 1/s.
-    pub fn gains(&self) -> VecN<N> {
-        self.gains
-    }
-
-    /// The analytic model the observer uses.
-    pub fn chain(&self) -> &PlanarChain<N> {
-        &self.chain
+impl<const N: usize> MomentumObserver<N, SpatialChain<N>> {
+    /// The tip wrench ON the robot that explains r, `ŵ = J#ᵀ r = (J M⁻¹ Jᵀ)⁻¹ J M⁻¹ r` with
+    /// the tip's 6 × N Jacobian (world-aligned, linear rows first) at `q`: `[force (N); moment
+    /// about the tip site (N m)]`, world frame. Exact (in the limit r = τ_ext) when the only
+    /// external load is a wrench at the tip, `J#ᵀ Jᵀ w = w`; needs N ≥ 6 and J of full rank.
+    ///
+    /// # Errors
+    /// [`ControlError::NotPositiveDefinite`] when M or `J M⁻¹ Jᵀ` cannot be factorised (a
+    /// kinematic singularity, or fewer than 6 joints), [`ControlError::NonFinite`] for a
+    /// non-finite q.
+    pub fn tip_wrench_estimate(&self, q: &VecN<N>) -> Result<Vector6<f64>, ControlError> {
+        check_finite("input q", q, q)?;
+        let j = self.chain.tip_jacobian(q);
+        let m = SpdFactor::new(&self.chain.mass_matrix(q)).ok_or(
+            ControlError::NotPositiveDefinite {
+                what: "M (observer tip wrench)",
+                q: q.as_slice().to_vec(),
+            },
+        )?;
+        let minv_jt: SMatrix<f64, N, 6> = m.solve(&j.transpose());
+        let lambda_inv = j * minv_jt;
+        let f = SpdFactor::new(&lambda_inv).ok_or(ControlError::NotPositiveDefinite {
+            what: "J M⁻¹ Jᵀ (observer tip wrench)",
+            q: q.as_slice().to_vec(),
+        })?;
+        Ok(f.solve(&(minv_jt.transpose() * self.r)))
     }
 }
 
