@@ -16,6 +16,8 @@
 //!   [`SpatialAnalyticPlant`], the analytic spatial chain as a plant, with 3-D loads.
 //! - [`spatial_mujoco_plant`]: [`SpatialMujocoPlant`], MuJoCo as a spatial plant (3-D loads,
 //!   a 6-axis force-torque sensor at the tip).
+//! - [`spatial_sensing`]: [`SpatialSensing`], noise and the tip wrench source (exact, the
+//!   6-axis sensor, the observer) on a spatial arm.
 //! - [`sensing`], [`actuation`], [`safety`]: one stage each.
 //! - [`stepping`]: the loop, [`simulate`].
 //! - [`snapshots`]: the arm and its forces at chosen moments, for pictures and the animation.
@@ -28,6 +30,7 @@ pub mod sensing;
 pub mod snapshots;
 pub mod spatial_mujoco_plant;
 pub mod spatial_plant;
+pub mod spatial_sensing;
 pub mod stepping;
 
 pub use actuation::Actuation;
@@ -38,6 +41,9 @@ pub use sensing::{FilterForce, ForceSource, NoiseLevels, Sensing};
 pub use snapshots::{Snapshot, Snapshots, snapshot_times};
 pub use spatial_mujoco_plant::{SpatialMujocoPlant, SpatialPlantSetupError, TorqueInput};
 pub use spatial_plant::{SpatialAnalyticPlant, SpatialLoad, SpatialPlant, SpatialPoint};
+pub use spatial_sensing::{
+    SpatialMeasurement, SpatialNoise, SpatialSenseError, SpatialSensing, SpatialTruth, WrenchSource,
+};
 pub use stepping::{
     Abort, AppliedForce, LoopError, LoopSetup, MAX_FORCES, Outcome, Reference, Stages, simulate,
 };
