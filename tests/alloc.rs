@@ -248,3 +248,70 @@ fn the_spatial_analytic_plant_steps_without_allocating() {
         );
     }
 }
+
+#[test]
+fn the_spatial_mujoco_plant_and_its_sensing_step_without_allocating() {
+    use cosim::sim::{
+        Plant, SpatialLoad, SpatialMujocoPlant, SpatialNoise, SpatialPlant, SpatialPoint,
+        SpatialSensing, SpatialTruth, WrenchSource,
+    };
+    const STEPS: usize = 2_000;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/panda7.xml");
+    let pm = cosim::mjcf::load_spatial_plant(&path, "flange", None).expect("panda7 loads");
+    let arm = cosim::mjcf::spatial_from_mjcf(&pm.model, "panda7.xml", "flange", None)
+        .expect("panda7 is a serial chain");
+    let chain = cosim::model::spatial::SpatialChain::<7>::new(&arm.params).expect("valid");
+    let q0 = VecN::<7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
+    // A tip wrench (the tip body's row) and a force off link 3's centre of mass (a transferred
+    // moment, refreshed from MuJoCo's kinematics and velocities before every step).
+    let loads = [
+        SpatialLoad {
+            at: SpatialPoint::Tip,
+            force: nalgebra::Vector3::new(1.0, -2.0, 3.0),
+            torque: nalgebra::Vector3::new(0.1, 0.0, -0.1),
+        },
+        SpatialLoad {
+            at: SpatialPoint::Link {
+                link: 3,
+                point: nalgebra::Vector3::new(0.0, 0.05, 0.0),
+            },
+            force: nalgebra::Vector3::new(0.0, 5.0, 0.0),
+            torque: nalgebra::Vector3::zeros(),
+        },
+    ];
+    let mut plant =
+        SpatialMujocoPlant::<7>::new(&pm.model, &arm, &q0, &VecN::zeros()).expect("plant");
+    let noise = SpatialNoise {
+        seed: 3,
+        q: 1e-4,
+        qd: 1e-3,
+        force: 0.1,
+        torque: 0.01,
+    };
+    let mut sensing = SpatialSensing::new(noise, WrenchSource::sensor(Some(50.0), 1e-3));
+    let (n, q) = allocations(|| {
+        for i in 0..STEPS {
+            let q = plant.q();
+            let truth = SpatialTruth {
+                q,
+                qd: plant.qd(),
+                jacobian: chain.tip_jacobian(&q),
+                tip_wrench: nalgebra::Vector6::zeros(),
+                tau_e: VecN::zeros(),
+            };
+            let m = sensing
+                .sense(1e-3, &truth, &mut plant, &VecN::zeros())
+                .expect("sensor");
+            assert!(m.wrench.iter().all(|v| v.is_finite()));
+            plant.set_loads(&loads[..1 + i % 2]).expect("links exist");
+            plant.set_torque(&chain.gravity_torque(&q));
+            plant.step().expect("step");
+        }
+        plant.q()
+    });
+    assert!(q.iter().all(|v| v.is_finite()));
+    assert_eq!(
+        n, 0,
+        "{n} allocations in {STEPS} ticks of the MuJoCo spatial plant and spatial sensing"
+    );
+}
