@@ -163,3 +163,77 @@ fn without_a_tip_body_a_tip_wrench_is_transferred_to_the_last_link() {
     assert!(full < 1e-5, "{full}");
     assert!((3.0..5.0).contains(&(full / half)), "{}", full / half);
 }
+
+/// The arm inside a scene: panda7 mounted on a rotated base body, with a free ball in the
+/// scene (its 7 qpos come first, so every hinge's qpos and dof address shifts). The plant
+/// drives the arm's hinges only and agrees with the analytic plant of the arm read from the
+/// base as on the bare arm (measured 5.0e-14 rad over 1 s with a tip wrench and a load at
+/// link 3's centre of mass; bound 1e-9 as for the bare arm); the ball falls on its own and
+/// its `xfrc_applied` row is never written.
+#[test]
+fn the_arm_in_a_scene_with_a_base_body_and_a_free_ball() {
+    let case = Case::new("spatial-scene");
+    let text = std::fs::read_to_string(format!("{ROOT}/models/panda7.xml")).expect("read");
+    let text = text
+        .replacen(
+            r#"<body name="link1""#,
+            r#"<body name="ball" pos="1 1 1"><freejoint/><inertial pos="0 0 0" mass="1" diaginertia="0.01 0.01 0.01"/></body><body name="base" pos="0.1 -0.2 0.3" euler="0.2 -0.1 0.5"><body name="link1""#,
+            1,
+        )
+        .replacen("</worldbody>", "</body></worldbody>", 1);
+    // The keyframe has the arm's 7 qpos only: the scene has 14.
+    let (a, b) = (
+        text.find("<keyframe>").expect("keyframe"),
+        text.find("</keyframe>").expect("keyframe end") + "</keyframe>".len(),
+    );
+    let text = format!("{}{}", &text[..a], &text[b..]);
+    let path = case.write("scene.xml", &text);
+    let pm =
+        load_spatial_plant(std::path::Path::new(&path), "flange", Some("base")).expect("loads");
+    assert!(pm.added.is_some());
+    let arm = spatial_from_mjcf(&pm.model, "scene.xml", "flange", Some("base")).expect("arm");
+    assert_eq!(arm.qpos[0], 7, "the ball's free joint comes first");
+    let chain = SpatialChain::<7>::new(&arm.params).expect("valid");
+    let q0 = SVector::<f64, 7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
+    let qd0 = SVector::<f64, 7>::from_element(0.2);
+    let mut mj = SpatialMujocoPlant::<7>::new(&pm.model, &arm, &q0, &qd0).expect("plant");
+    let mut an = SpatialAnalyticPlant::new(chain.clone(), &q0, &qd0, pm.model.timestep());
+    let loads = [
+        SpatialLoad {
+            at: SpatialPoint::Tip,
+            force: Vector3::new(6.0, -4.0, 5.0),
+            torque: Vector3::new(0.3, -0.2, 0.4),
+        },
+        SpatialLoad {
+            at: SpatialPoint::Link {
+                link: 3,
+                point: Vector3::from(arm.params.links[3].com),
+            },
+            force: Vector3::new(-8.0, 5.0, 3.0),
+            torque: Vector3::zeros(),
+        },
+    ];
+    SpatialPlant::set_loads(&mut mj, &loads).expect("loads");
+    SpatialPlant::set_loads(&mut an, &loads).expect("loads");
+    let m = chain.mass_matrix(&q0).diagonal();
+    let mut worst = 0.0f64;
+    for _ in 0..1000 {
+        let (q, qd) = (an.q(), an.qd());
+        let tau = chain.gravity_torque(&q)
+            + SVector::<f64, 7>::from_fn(|j, _| {
+                100.0 * m[j] * (q0[j] - q[j]) - 20.0 * m[j] * qd[j]
+            });
+        mj.set_torque(&tau);
+        an.set_torque(&tau);
+        mj.step().expect("step");
+        an.step().expect("step");
+        worst = worst.max((mj.q() - an.q()).amax());
+    }
+    let ball = pm.model.id(cosim::mj::ObjKind::Body, "ball").expect("ball");
+    assert_eq!(mj.data().xfrc_applied()[ball], [0.0; 6]);
+    // The ball fell freely for 1 s: z = 1 − g/2 (RK4 is exact on a parabola to round-off).
+    let z = mj.data().qpos()[2];
+    assert!((z - (1.0 - 0.5 * 9.81)).abs() < 1e-9, "{z}");
+    println!("panda7 on a base, in a scene with a free ball, 1 s RK4: max |Δq| = {worst:.2e} rad");
+    assert!(worst < 1e-9, "{worst}");
+}
