@@ -7,7 +7,7 @@ against the same run from the CLI.
    ticks; without the analysis probes) in memory; a Python law then replays its commanded torques tick by tick, so the plant
    takes exactly the same steps (checked: the trajectories are equal bit for bit). The
    difference of the two run times per tick, less the replay's own Python work (its tick()
-   called in a plain Python loop), is what the bridge costs: taking the GIL, building `s` (its
+   called in a plain Python loop), is what the bridge costs: taking the GIL, building `s` (it and its
    four NumPy arrays refilled in place when the law kept none, python/src/arrays.rs), the call,
    reading tau back. It is a slight underestimate, by the Rust
    law's own tick (a gravity vector and two 3 x 3 products).

@@ -4,36 +4,108 @@
 //! allocating a fresh array (about 900 instructions per array and tick, measured with
 //! callgrind on scenarios/paper.json).
 //!
-//! After a tick, an array whose only reference is its slot here (reference count 1) was not
-//! kept by the law: storing it, taking a view of it, wrapping it in `np.asarray` or exporting
-//! its buffer each hold a reference. It is overwritten at the next tick. One still referenced
-//! is left to the law, unchanged for good, and replaced by a fresh array.
+//! After a tick, an object whose only reference is ours (reference count 1) was not kept by the
+//! law: storing it, taking a view of it, wrapping it in `np.asarray` or exporting its buffer
+//! each hold a reference. The `s` object ([`Sensed`], which holds the only reference to its
+//! arrays) and each array are then refilled at the next tick; one still referenced is left to
+//! the law, unchanged for good, and replaced by a fresh one (a fresh `s` gets fresh arrays).
 
 use numpy::npyffi::{NPY_ARRAY_C_CONTIGUOUS, NPY_ARRAY_OWNDATA, NPY_ARRAY_WRITEABLE};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
-/// Four slots, one per array of `Sensed`.
-#[derive(Debug, Default)]
-pub struct Reuse {
-    slots: [Option<Py<PyArray1<f64>>>; 4],
+/// What a Python law is given at a control tick (the Rust `Sensed`): `t`, `dt` in s and
+/// `q`, `qd`, `f`, `tau_e` as NumPy arrays (rad, rad/s, N, N m). A law may keep `s` or any of
+/// its arrays: what it keeps is never written again (see the module docs). Read-only from
+/// Python.
+#[pyclass(module = "cosim")]
+#[derive(Debug)]
+pub struct Sensed {
+    /// Time at the tick, s.
+    #[pyo3(get)]
+    t: f64,
+    /// Control period, s.
+    #[pyo3(get)]
+    dt: f64,
+    /// Measured joint angles, rad.
+    #[pyo3(get)]
+    q: Py<PyArray1<f64>>,
+    /// Measured joint velocities, rad/s.
+    #[pyo3(get)]
+    qd: Py<PyArray1<f64>>,
+    /// The measured force the target impedance responds to, N.
+    #[pyo3(get)]
+    f: Py<PyArray1<f64>>,
+    /// The measured external joint torque, N m.
+    #[pyo3(get)]
+    tau_e: Py<PyArray1<f64>>,
 }
 
-impl Reuse {
-    /// Slot `i` holding `v`: its array rewritten when nothing else holds it and it is still
-    /// what it was made as (a law may have reshaped it, changed its dtype or cleared its
-    /// `writeable` flag; then, or when it is held elsewhere, a fresh array takes the slot).
-    pub fn fill(&mut self, py: Python<'_>, i: usize, v: &[f64]) -> Py<PyArray1<f64>> {
-        let slot = &mut self.slots[i];
-        if let Some(a) = slot.as_ref()
-            && a.get_refcnt(py) == 1
-            && overwrite(a.bind(py), v)
+#[pymethods]
+impl Sensed {
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "Sensed(t={}, dt={}, q={}, qd={}, f={}, tau_e={})",
+            self.t,
+            self.dt,
+            self.q.bind(py),
+            self.qd.bind(py),
+            self.f.bind(py),
+            self.tau_e.bind(py)
+        )
+    }
+}
+
+/// The last `s` handed to the law, reused while nothing outside holds it.
+#[derive(Debug, Default)]
+pub struct SensedCache {
+    last: Option<Py<Sensed>>,
+}
+
+impl SensedCache {
+    /// This tick's `s`: the last one refilled when the law kept no reference to it (each of its
+    /// arrays refilled when the law kept none to that array, else replaced by a fresh one), or
+    /// a fresh one.
+    ///
+    /// # Errors
+    /// Python could not allocate the object.
+    pub fn next(
+        &mut self,
+        py: Python<'_>,
+        t: f64,
+        dt: f64,
+        values: [&[f64]; 4],
+    ) -> PyResult<Py<Sensed>> {
+        if let Some(obj) = self.last.as_ref()
+            && obj.get_refcnt(py) == 1
+            && let Ok(mut s) = obj.bind(py).try_borrow_mut()
         {
-            return a.clone_ref(py);
+            s.t = t;
+            s.dt = dt;
+            let Sensed {
+                q, qd, f, tau_e, ..
+            } = &mut *s;
+            for (a, v) in [q, qd, f, tau_e].into_iter().zip(values) {
+                if !(a.get_refcnt(py) == 1 && overwrite(a.bind(py), v)) {
+                    *a = PyArray1::from_slice(py, v).unbind();
+                }
+            }
+            return Ok(obj.clone_ref(py));
         }
-        let a = PyArray1::from_slice(py, v).unbind();
-        *slot = Some(a.clone_ref(py));
-        a
+        let [q, qd, f, tau_e] = values.map(|v| PyArray1::from_slice(py, v).unbind());
+        let obj = Py::new(
+            py,
+            Sensed {
+                t,
+                dt,
+                q,
+                qd,
+                f,
+                tau_e,
+            },
+        )?;
+        self.last = Some(obj.clone_ref(py));
+        Ok(obj)
     }
 }
 

@@ -26,47 +26,6 @@ use crate::errors::Kind;
 use crate::model::{ControllerModel, IntoAny, array1};
 use crate::{Failure, json_to_py};
 
-/// What a Python law is given at a control tick (the Rust `Sensed`): `t`, `dt` in s and
-/// `q`, `qd`, `f`, `tau_e` as NumPy arrays (rad, rad/s, N, N m). A law may keep them (or `s`):
-/// an array still referenced after a tick is never written again (see [`crate::arrays`]).
-#[pyclass(module = "cosim", frozen)]
-#[derive(Debug)]
-pub struct Sensed {
-    /// Time at the tick, s.
-    #[pyo3(get)]
-    t: f64,
-    /// Control period, s.
-    #[pyo3(get)]
-    dt: f64,
-    /// Measured joint angles, rad.
-    #[pyo3(get)]
-    q: Py<PyArray1<f64>>,
-    /// Measured joint velocities, rad/s.
-    #[pyo3(get)]
-    qd: Py<PyArray1<f64>>,
-    /// The measured force the target impedance responds to, N.
-    #[pyo3(get)]
-    f: Py<PyArray1<f64>>,
-    /// The measured external joint torque, N m.
-    #[pyo3(get)]
-    tau_e: Py<PyArray1<f64>>,
-}
-
-#[pymethods]
-impl Sensed {
-    fn __repr__(&self, py: Python<'_>) -> String {
-        format!(
-            "Sensed(t={}, dt={}, q={}, qd={}, f={}, tau_e={})",
-            self.t,
-            self.dt,
-            self.q.bind(py),
-            self.qd.bind(py),
-            self.f.bind(py),
-            self.tau_e.bind(py)
-        )
-    }
-}
-
 /// A Python exception as a law's error: the traceback, formatted as Python prints it.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -124,7 +83,7 @@ pub struct PyLaw<const N: usize> {
     tick: Option<Py<PyAny>>,
     channels: Vec<&'static Channel>,
     values: Vec<f64>,
-    arrays: crate::arrays::Reuse,
+    sensed: crate::arrays::SensedCache,
 }
 
 impl<const N: usize> PyLaw<N> {
@@ -179,7 +138,7 @@ impl<const N: usize> PyLaw<N> {
             tick: None,
             channels,
             values,
-            arrays: crate::arrays::Reuse::default(),
+            sensed: crate::arrays::SensedCache::default(),
         })
     }
 
@@ -264,15 +223,20 @@ impl<const N: usize> Controller<N> for PyLaw<N> {
     fn tick(&mut self, s: &LibSensed<N>) -> Result<VecN<N>, PyLawError> {
         Python::attach(|py| {
             // The per-tick cost is printed by examples/python/benchmark.py.
-            let a = &mut self.arrays;
-            let sensed = Sensed {
-                t: s.t,
-                dt: s.dt,
-                q: a.fill(py, 0, s.q.as_slice()),
-                qd: a.fill(py, 1, s.qd.as_slice()),
-                f: a.fill(py, 2, s.f.as_slice()),
-                tau_e: a.fill(py, 3, s.tau_e.as_slice()),
-            };
+            let sensed = self
+                .sensed
+                .next(
+                    py,
+                    s.t,
+                    s.dt,
+                    [
+                        s.q.as_slice(),
+                        s.qd.as_slice(),
+                        s.f.as_slice(),
+                        s.tau_e.as_slice(),
+                    ],
+                )
+                .map_err(|e| law_error(py, "building s", &e))?;
             let tau = match &self.tick {
                 Some(tick) => tick.call1(py, (sensed,)),
                 None => self.obj.call_method1(py, intern!(py, "tick"), (sensed,)),

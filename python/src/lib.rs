@@ -38,7 +38,7 @@ pub(crate) fn py_to_json(obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> 
 fn _cosim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::add(m)?;
     m.add("MUJOCO_VERSION", cosim::mj::version_string())?;
-    m.add_class::<law::Sensed>()?;
+    m.add_class::<arrays::Sensed>()?;
     m.add_class::<model::ControllerModel>()?;
     m.add_class::<model::IdealImpedance>()?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
