@@ -33,26 +33,25 @@
 //!
 //! [`run`] returns a [`BenchReport`] ([`report`]); the CLI only prints it.
 
+mod cases;
+mod loops;
 pub mod micro;
 pub mod report;
 pub mod spatial;
 
+use loops::full_loop;
 use micro::{law_ticks, micro_dynamics, micro_tick};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use rayon::prelude::*;
-
-use crate::cosim::{PlantKind, SetupError, run as run_scenario, run_into};
+use crate::cosim::{PlantKind, SetupError, run as run_scenario};
 use crate::fixtures::{PLANAR4_Q0, SECTION_IV_Q0, planar4_params, section_iv_controller};
 use crate::forces::ForceProfile;
 use crate::io::output::{self, OutputError};
 use crate::io::report as summary;
 use crate::mj::{self, Data, Integrator, MjError};
 use crate::model::{ChainParams, PlanarChain, VecN};
-use crate::record::stages::{STAGES, clock_read_ns};
-use crate::record::{Profiled, Stage};
 use crate::scenario::{Resolved, Scenario, ScenarioError};
 use report::*;
 
@@ -153,175 +152,6 @@ fn resolve_with(
     Ok(r)
 }
 
-/// The bare loop: data for the model at the scenario's initial state, then `steps` × mj_step.
-///
-/// With `forces`, the scenario's forces that act on a body are held in `xfrc_applied` at their
-/// value at the end of the run (what MuJoCo then does with them inside `mj_step` is part of the
-/// physics the full loop asks for, not of the harness). Forces without a body are applied by
-/// the harness itself each step and are left out here.
-fn bare_loop(r: &Resolved, steps: usize, forces: bool) -> Result<f64, BenchError> {
-    let model = &r.model;
-    let t = Instant::now();
-    let mut data = Data::new(model)?;
-    let chain = &r.plant_chain;
-    for (l, (&j, &dof)) in chain.joint_ids.iter().zip(&chain.dofs).enumerate() {
-        let adr =
-            usize::try_from(model.jnt_qposadr()[j]).map_err(|_| other("negative qpos address"))?;
-        data.qpos_mut()[adr] = r.q0[l];
-        data.qvel_mut()[dof] = r.qd0[l];
-    }
-    if forces {
-        let t_end = steps as f64 * r.physics_dt;
-        for f in &r.forces {
-            if let Some(b) = f.body {
-                let v = f.spec.profile.at(t_end);
-                let row = &mut data.xfrc_applied_mut()[b];
-                row[0] += v.x;
-                row[1] += v.y;
-            }
-        }
-    }
-    data.forward()?;
-    for _ in 0..steps {
-        data.step()?;
-    }
-    Ok(t.elapsed().as_secs_f64())
-}
-
-/// The minimal co-simulation (see [`LoopReport::minimal_us_per_step`]): the real loop
-/// ([`crate::run_into`]) with every stage, recording into a [`crate::record::NullSink`].
-fn minimal_loop(r: &Resolved) -> Result<f64, BenchError> {
-    let mut sink = crate::record::NullSink;
-    let (s, out) = seconds(|| run_into(r, PlantKind::Mujoco, &mut sink));
-    if let Some(a) = out?.abort {
-        return Err(other(format!(
-            "{}: the benchmark run stopped at t = {} s: {}",
-            r.path.display(),
-            a.time,
-            a.reason
-        )));
-    }
-    Ok(s)
-}
-
-/// The minimal loop with each stage timed in place ([`Profiled`]): µs per physics step of each
-/// stage, less one clock read of `clock_ns` per lap.
-fn profiled_loop(r: &Resolved, clock_ns: f64) -> Result<[f64; STAGES], BenchError> {
-    let mut sink = Profiled::new(crate::record::NullSink);
-    let out = run_into(r, PlantKind::Mujoco, &mut sink)?;
-    if let Some(a) = out.abort {
-        return Err(other(format!(
-            "{}: the benchmark run stopped at t = {} s: {}",
-            r.path.display(),
-            a.time,
-            a.reason
-        )));
-    }
-    let steps = r.ticks * r.control_every;
-    Ok(sink.per_step_us(steps, clock_ns))
-}
-
-/// The full loop: one [`crate::run`], which must complete.
-fn full_loop(r: &Resolved) -> Result<f64, BenchError> {
-    let (s, out) = seconds(|| run_scenario(r, PlantKind::Mujoco));
-    let out = out?;
-    if let Some(a) = &out.abort {
-        return Err(other(format!(
-            "{}: the benchmark run stopped at t = {} s: {}",
-            r.path.display(),
-            a.time,
-            a.reason
-        )));
-    }
-    Ok(s)
-}
-
-/// Seconds per run of the bare loop, the bare loop with forces and the full loop; µs per step
-/// of each stage of the profiled loop; the clock read's cost.
-#[derive(Default)]
-struct LoopSamples {
-    bare: Vec<f64>,
-    bare_force: Vec<f64>,
-    minimal: Vec<f64>,
-    full: Vec<f64>,
-    stages: Vec<[f64; STAGES]>,
-    clock_ns: f64,
-}
-
-fn loop_report(
-    integrator: Integrator,
-    r: &Resolved,
-    steps: usize,
-    samples: &LoopSamples,
-    target: f64,
-) -> LoopReport {
-    let per_step = |v: &[f64]| -> Vec<f64> { v.iter().map(|s| s * 1e6 / steps as f64).collect() };
-    let (b, bf, mi, f) = (
-        per_step(&samples.bare),
-        per_step(&samples.bare_force),
-        per_step(&samples.minimal),
-        per_step(&samples.full),
-    );
-    let ratio = |num: &[f64], den: &[f64]| -> Vec<f64> {
-        num.iter().zip(den).map(|(n, d)| n / d).collect()
-    };
-    let diff = |a: &[f64], b: &[f64]| -> f64 {
-        let d: Vec<f64> = a.iter().zip(b).map(|(a, b)| a - b).collect();
-        Spread::of(&d).median
-    };
-    let (bs, bfs, ms, fs) = (
-        Spread::of(&b),
-        Spread::of(&bf),
-        Spread::of(&mi),
-        Spread::of(&f),
-    );
-    let (rs, rfs) = (Spread::of(&ratio(&f, &b)), Spread::of(&ratio(&f, &bf)));
-    let stage_times: Vec<StageTime> = Stage::ALL
-        .iter()
-        .enumerate()
-        .map(|(i, st)| {
-            let v: Vec<f64> = samples.stages.iter().map(|s| s[i]).collect();
-            StageTime {
-                stage: st.name(),
-                us_per_step: Spread::of(&v).median,
-            }
-        })
-        .collect();
-    LoopReport {
-        integrator,
-        physics_dt_s: r.physics_dt,
-        steps,
-        bare_us_per_step: bs.median,
-        full_us_per_step: fs.median,
-        full_over_bare: rs.median,
-        full_over_bare_best: fs.min / bs.min,
-        harness_us_per_step: diff(&f, &b),
-        bare_force_us_per_step: bfs.median,
-        mujoco_force_us_per_step: diff(&bf, &b),
-        rust_us_per_step: diff(&f, &bf),
-        minimal_us_per_step: ms.median,
-        stages_and_law_us_per_step: diff(&mi, &bf),
-        log_and_setup_us_per_step: diff(&f, &mi),
-        around_law_us_per_step: stage_times
-            .iter()
-            .filter(|s| s.stage != Stage::Law.name() && s.stage != Stage::Physics.name())
-            .map(|s| s.us_per_step)
-            .sum(),
-        stages: stage_times,
-        clock_read_ns: samples.clock_ns,
-        law_tick_alone_us: None,
-        minimal_over_bare: Spread::of(&ratio(&mi, &b)).median,
-        full_over_bare_force: rfs.median,
-        bare_us_per_step_spread: bs,
-        bare_force_us_per_step_spread: bfs,
-        minimal_us_per_step_spread: ms,
-        full_us_per_step_spread: fs,
-        full_over_bare_spread: rs,
-        full_over_bare_force_spread: rfs,
-        target_full_over_bare_max: target,
-    }
-}
-
 /// Scales every force value of a profile by `k`.
 fn scale_profile(p: &mut ForceProfile, k: f64) {
     let s = |v: &mut [f64; 2]| v.iter_mut().for_each(|x| *x *= k);
@@ -336,107 +166,6 @@ fn scale_profile(p: &mut ForceProfile, k: f64) {
             s(offset);
         }
     }
-}
-
-/// The Monte-Carlo row: `opts.sweep_cases` draws of the link masses, each case run by the
-/// sweep's own per-case code, against as many bare loops of the same steps on the same pool.
-fn monte_carlo(
-    base: &Scenario,
-    path: &Path,
-    opts: &BenchOptions,
-    pool: &rayon::ThreadPool,
-    threads: usize,
-) -> Result<MonteCarloReport, BenchError> {
-    use crate::study::sweep::{DistSpec, Sampling};
-    let dist = "mass_scale=lognormal:0:0.1";
-    let spec: DistSpec = dist.parse().map_err(|e| other(format!("{e}")))?;
-    let draws = Sampling::new(opts.sweep_cases, 1, vec![spec])
-        .and_then(|s| s.cases())
-        .map_err(|e| other(e.0))?;
-    let nominal = resolve_with(base, path, None, opts.sweep_steps, None)?;
-    let mut s = base.clone();
-    s.duration = nominal.ticks as f64 * nominal.control_dt();
-    // As a Monte-Carlo sweep runs its cases by default.
-    let probes = false;
-    s.analysis.realized_impedance = probes;
-    s.analysis.null_space_audit = probes;
-    let speed_bound = s.criteria.joint_speed_bound();
-    let steps = nominal.ticks * nominal.control_every;
-    let sample = |cache: &crate::scenario::PlantCache| -> usize {
-        pool.install(|| {
-            draws
-                .par_iter()
-                .enumerate()
-                .map(|(i, p)| {
-                    let row = crate::study::sweep::run_case(&s, path, i, p, cache, speed_bound);
-                    usize::from(row.status != "ok")
-                })
-                .sum()
-        })
-    };
-    let bare = || -> Result<(), BenchError> {
-        pool.install(|| {
-            draws
-                .par_iter()
-                .map(|_| bare_loop(&nominal, steps, true).map(|_| ()))
-                .collect::<Result<Vec<()>, BenchError>>()
-        })?;
-        Ok(())
-    };
-    // A warm-up of each, then interleaved repetitions (each sample with a fresh plant cache, so
-    // every repetition builds its perturbed models as a sweep does).
-    sample(&Default::default());
-    bare()?;
-    let (mut mc, mut bs, mut ratio, mut failed) = (vec![], vec![], vec![], 0);
-    for _ in 0..opts.sweep_reps.max(1) {
-        let cache = crate::scenario::PlantCache::default();
-        let (a, f) = seconds(|| sample(&cache));
-        let (b, r) = seconds(bare);
-        r?;
-        failed = f;
-        mc.push(a);
-        bs.push(b);
-        ratio.push(a / b);
-    }
-    let (mc, bs, ratio) = (
-        Spread::of(&mc).median,
-        Spread::of(&bs).median,
-        Spread::of(&ratio).median,
-    );
-    Ok(MonteCarloReport {
-        cases: draws.len(),
-        steps_per_case: steps,
-        dist: dist.to_string(),
-        threads,
-        probes,
-        monte_carlo_s: mc,
-        bare_s: bs,
-        over_bare: ratio,
-        cases_per_s: draws.len() as f64 / mc,
-        not_completed: failed,
-        target_over_bare_max: 1.15,
-    })
-}
-
-/// Runs every case on `pool`; returns (seconds, aborted cases).
-fn sweep_once(pool: &rayon::ThreadPool, cases: &[Resolved]) -> Result<(f64, usize), BenchError> {
-    let (s, res) = seconds(|| {
-        pool.install(|| {
-            cases
-                .par_iter()
-                // Keep only whether it completed: 64 logs held at once would be ~100 MB.
-                .map(|r| run_scenario(r, PlantKind::Mujoco).map(|o| usize::from(o.abort.is_some())))
-                .collect::<Result<Vec<usize>, SetupError>>()
-        })
-    });
-    Ok((s, res?.iter().sum()))
-}
-
-fn pool(threads: usize) -> Result<rayon::ThreadPool, BenchError> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| other(format!("cannot start a pool of {threads} threads: {e}")))
 }
 
 fn cpu_model() -> String {
@@ -544,54 +273,72 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
     let path = opts.scenario.as_path();
     let base = Scenario::from_file(path)?;
 
-    // --- Bare against full, Euler and RK4, interleaved.
-    let integrators = [Integrator::Euler, Integrator::Rk4];
-    let targets_ratio = [1.25, 1.10];
-    let resolved: Vec<Resolved> = integrators
-        .iter()
-        .map(|&i| resolve_with(&base, path, None, opts.steps, Some(i)))
-        .collect::<Result<_, _>>()?;
-    let mut samples = [LoopSamples::default(), LoopSamples::default()];
-    // One untimed round first: page in the code, warm the caches and the allocator.
-    for r in &resolved {
-        bare_loop(r, opts.steps, false)?;
-        bare_loop(r, opts.steps, true)?;
-        minimal_loop(r)?;
-        full_loop(r)?;
-    }
-    let clock_ns = clock_read_ns();
-    for _ in 0..opts.reps {
-        for (k, r) in resolved.iter().enumerate() {
-            samples[k].bare.push(bare_loop(r, opts.steps, false)?);
-            samples[k].bare_force.push(bare_loop(r, opts.steps, true)?);
-            samples[k].minimal.push(minimal_loop(r)?);
-            samples[k].full.push(full_loop(r)?);
-            samples[k].stages.push(profiled_loop(r, clock_ns)?);
-        }
-    }
-    for s in &mut samples {
-        s.clock_ns = clock_ns;
-    }
-    let euler = loop_report(
-        integrators[0],
-        &resolved[0],
-        opts.steps,
-        &samples[0],
-        targets_ratio[0],
-    );
-    let rk4 = loop_report(
-        integrators[1],
-        &resolved[1],
-        opts.steps,
-        &samples[1],
-        targets_ratio[1],
-    );
-    let n = resolved[0].n();
-    drop(resolved);
-
-    // --- Analytic model and controller tick.
-    let calls = opts.micro_calls.max(1);
+    let (euler, rk4, n) = loops::loops(&base, path, opts)?;
     let micro_reps = opts.reps.max(3);
+    let calls = opts.micro_calls.max(1);
+    let (analytic, controller) = micro_reports(calls, micro_reps)?;
+    // The scenario's law alone, beside its stage in the loop.
+    let alone = controller
+        .laws
+        .iter()
+        .find(|t| t.kind == base.controller.kind)
+        .and_then(|t| match n {
+            3 => Some(t.n3_ns_per_tick * 1e-3),
+            4 => Some(t.n4_ns_per_tick * 1e-3),
+            _ => None,
+        });
+    let (mut euler, mut rk4) = (euler, rk4);
+    euler.law_tick_alone_us = alone;
+    rk4.law_tick_alone_us = alone;
+
+    let spatial = spatial::spatial_row(calls, micro_reps)?;
+    let threads = if opts.threads == 0 {
+        machine.logical_cores
+    } else {
+        opts.threads
+    };
+    let sweep = cases::sweep_report(&base, path, opts, threads)?;
+    let monte_carlo = cases::monte_carlo(&base, path, opts, threads)?;
+    let scratch = Scratch::new()?;
+    let setup = setup_report(
+        &base,
+        path,
+        opts,
+        micro_reps,
+        sweep.case_ms_1_thread,
+        &scratch,
+    )?;
+    let written = base.clone().resolve(path, None)?;
+    let output = output_report(&written, &scratch)?;
+    drop(scratch);
+    let targets = targets(&euler, &rk4, &analytic, &spatial, &sweep, &monte_carlo);
+    let mut machine = machine;
+    machine.loadavg_1min_at_end = loadavg();
+    Ok(BenchReport {
+        machine,
+        scenario: path.display().to_string(),
+        reps: opts.reps,
+        euler,
+        rk4,
+        analytic,
+        controller,
+        spatial,
+        sweep,
+        monte_carlo,
+        setup,
+        output,
+        targets,
+        total_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The analytic model and the controller tick alone (`calls` per repetition, `reps`
+/// repetitions).
+fn micro_reports(
+    calls: usize,
+    reps: usize,
+) -> Result<(AnalyticReport, ControllerReport), BenchError> {
+    let micro_reps = reps;
     let p3 = ChainParams::table1();
     let p4 = planar4_params();
     let c3 = PlanarChain::<3>::new(&p3).map_err(|e| other(e.to_string()))?;
@@ -635,86 +382,22 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         n4_ns_per_tick_spread: t4,
         calls_per_rep: calls,
     };
+    Ok((analytic, controller))
+}
 
-    // The scenario's law alone, beside its stage in the loop.
-    let alone = controller
-        .laws
-        .iter()
-        .find(|t| t.kind == base.controller.kind)
-        .and_then(|t| match n {
-            3 => Some(t.n3_ns_per_tick * 1e-3),
-            4 => Some(t.n4_ns_per_tick * 1e-3),
-            _ => None,
-        });
-    let (mut euler, mut rk4) = (euler, rk4);
-    euler.law_tick_alone_us = alone;
-    rk4.law_tick_alone_us = alone;
-
-    let spatial = spatial::spatial_row(calls, micro_reps)?;
-
-    // --- Sweep.
-    let Some(first) = base.forces.first() else {
-        return Err(other(format!(
-            "{}: the sweep scales the scenario's first force, and it has none",
-            path.display()
-        )));
-    };
-    let cases: Vec<Resolved> = (0..opts.sweep_cases)
-        .map(|i| {
-            let mut s = base.clone();
-            // Force levels 0 … 2× the scenario's, evenly spaced.
-            let k = 2.0 * i as f64 / (opts.sweep_cases.max(2) - 1) as f64;
-            let mut f = first.clone();
-            scale_profile(&mut f.profile, k);
-            s.forces[0] = f;
-            resolve_with(&s, path, None, opts.sweep_steps, None)
-        })
-        .collect::<Result<_, _>>()?;
-    let threads = if opts.threads == 0 {
-        machine.logical_cores
-    } else {
-        opts.threads
-    };
-    let (pool1, pool_all) = (pool(1)?, pool(threads)?);
-    sweep_once(&pool_all, &cases[..cases.len().min(2 * threads)])?;
-    let (mut s1, mut sk, mut speed) = (vec![], vec![], vec![]);
-    let mut aborted = 0;
-    for _ in 0..opts.sweep_reps.max(1) {
-        let (a, ab) = sweep_once(&pool1, &cases)?;
-        let (b, _) = sweep_once(&pool_all, &cases)?;
-        aborted = ab;
-        s1.push(cases.len() as f64 / a);
-        sk.push(cases.len() as f64 / b);
-        speed.push(a / b);
-    }
-    let sweep_integrator = cases[0].model.integrator();
-    drop(cases);
-    let (s1, sk, speed) = (Spread::of(&s1), Spread::of(&sk), Spread::of(&speed));
-    let case_ms = 1e3 / s1.median;
-    let sweep = SweepReport {
-        cases: opts.sweep_cases,
-        steps_per_case: opts.sweep_steps,
-        integrator: sweep_integrator,
-        threads,
-        cases_per_s_1_thread: s1.median,
-        cases_per_s_all_threads: sk.median,
-        speedup: speed.median,
-        case_ms_1_thread: case_ms,
-        us_per_step_1_thread: case_ms * 1e3 / opts.sweep_steps as f64,
-        cases_per_s_1_thread_spread: s1,
-        cases_per_s_all_threads_spread: sk,
-        speedup_spread: speed,
-        aborted_cases: aborted,
-        target_speedup_min_2_threads: 1.8,
-    };
-
-    let monte_carlo = monte_carlo(&base, path, opts, &pool_all, threads)?;
-
-    // --- Set-up per case: shipped <size> against MuJoCo's default.
-    let scratch = Scratch::new()?;
-    let written = base.clone().resolve(path, None)?;
-    let ticks1 = written.control_every;
-    let one = resolve_with(&base, path, None, ticks1, None)?;
+/// The fixed cost of a case: `mjData` made with the shipped `<size>` and with MuJoCo's default,
+/// against a sweep case of `case_ms`.
+fn setup_report(
+    base: &Scenario,
+    path: &Path,
+    opts: &BenchOptions,
+    reps: usize,
+    case_ms: f64,
+    scratch: &Scratch,
+) -> Result<SetupReport, BenchError> {
+    let micro_reps = reps;
+    let ticks1 = base.clone().resolve(path, None)?.control_every;
+    let one = resolve_with(base, path, None, ticks1, None)?;
     let xml = std::fs::read_to_string(&one.model_path).map_err(|error| OutputError::Io {
         path: one.model_path.clone(),
         error,
@@ -726,9 +409,9 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         path: unsized_path.clone(),
         error,
     })?;
-    let one_default = resolve_with(&base, path, Some(&unsized_path), ticks1, None)?;
-    let long = resolve_with(&base, path, None, opts.sweep_steps, None)?;
-    let long_default = resolve_with(&base, path, Some(&unsized_path), opts.sweep_steps, None)?;
+    let one_default = resolve_with(base, path, Some(&unsized_path), ticks1, None)?;
+    let long = resolve_with(base, path, None, opts.sweep_steps, None)?;
+    let long_default = resolve_with(base, path, Some(&unsized_path), opts.sweep_steps, None)?;
     // Each fixed cost is timed right after a whole case, as a sweep worker meets it: the
     // previous case's log and mjData were just freed, so what the allocator hands out next
     // may have to be faulted in again. A tight loop of makes alone would reuse warm memory
@@ -776,15 +459,18 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         data_make_us_default_spread: md,
     };
     drop((one, one_default));
+    Ok(setup)
+}
 
-    // --- Outputs of `cosim run` on the scenario as written.
+/// What `cosim run`'s outputs cost on the scenario as written.
+fn output_report(written: &Resolved, scratch: &Scratch) -> Result<OutputReport, BenchError> {
     let out_reps = 3;
     let (mut run_s, mut csv_s, mut fig_s) = (vec![], vec![], vec![]);
     let (mut rows, mut columns, mut csv_bytes) = (0, 0, 0);
     for _ in 0..out_reps {
-        let (s, out) = seconds(|| run_scenario(&written, PlantKind::Mujoco));
+        let (s, out) = seconds(|| run_scenario(written, PlantKind::Mujoco));
         let out = out?;
-        let summary = summary::summarize(&written, &out, PlantKind::Mujoco)
+        let summary = summary::summarize(written, &out, PlantKind::Mujoco)
             .map_err(|e| other(e.to_string()))?;
         let w = output::write_run(&scratch.0, &out, &summary, true)?;
         run_s.push(s * 1e3);
@@ -803,8 +489,18 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         csv_mb: csv_bytes as f64 / 1e6,
         reps: out_reps,
     };
-    drop(scratch);
+    Ok(output)
+}
 
+/// The targets against this run.
+fn targets(
+    euler: &LoopReport,
+    rk4: &LoopReport,
+    analytic: &AnalyticReport,
+    spatial: &spatial::SpatialBenchReport,
+    sweep: &SweepReport,
+    monte_carlo: &MonteCarloReport,
+) -> Vec<Target> {
     let target = |quantity: &str, limit: &str, measured: f64, holds: bool| Target {
         quantity: quantity.to_string(),
         limit: limit.to_string(),
@@ -837,7 +533,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         spatial.cpu_ns_per_eval.unwrap_or(spatial.ns_per_eval),
         spatial.holds,
     ));
-    if threads == 2 {
+    if sweep.threads == 2 {
         targets.push(target(
             "sweep.speedup (2 threads)",
             ">= 1.8",
@@ -851,24 +547,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         monte_carlo.over_bare,
         monte_carlo.over_bare <= monte_carlo.target_over_bare_max,
     ));
-    let mut machine = machine;
-    machine.loadavg_1min_at_end = loadavg();
-    Ok(BenchReport {
-        machine,
-        scenario: path.display().to_string(),
-        reps: opts.reps,
-        euler,
-        rk4,
-        analytic,
-        controller,
-        spatial,
-        sweep,
-        monte_carlo,
-        setup,
-        output,
-        targets,
-        total_s: started.elapsed().as_secs_f64(),
-    })
+    targets
 }
 
 #[cfg(test)]
