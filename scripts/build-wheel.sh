@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the wheel users install elsewhere (README, "Python"): `maturin build --release` with
+# Builds the wheel users install elsewhere (docs/guide.md, "From Python"): `maturin build --release` with
 # maturin's auditwheel repair, which copies libmujoco and the libraries it links (libccd,
 # lodepng, qhull, tinyxml2) into the wheel's cosim.libs/ and points the extension at them, and
 # with their Debian copyright files in cosim/licenses/. Tagged manylinux_2_35: glibc >= 2.35

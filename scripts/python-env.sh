@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Creates the Python environment of the package (README, "Python"): a virtual environment in
+# Creates the Python environment of the package (docs/guide.md, "From Python"): a virtual environment in
 # .venv/ at the repository root (git-ignored; Debian's python3 is externally managed, PEP 668)
 # with maturin, NumPy and pytest from PyPI, and the package built into it from this checkout by
 # `maturin develop --release` (python/cosim/ is used in place, the extension is rebuilt by

@@ -169,7 +169,7 @@ def test_controller_model_matches_the_closed_forms():
     q = np.array([1.022148, 1.609267, -2.631415])
     qd = np.array([0.3, -0.2, 0.1])
     assert m.n == 3
-    # x0 = [0.4, 2.0] at the paper's q0 (README, "initial"): to the 6 digits q0 is given in.
+    # x0 = [0.4, 2.0] at the paper's q0 (docs/reference/scenario.md, "initial"): to the 6 digits q0 is given in.
     assert np.allclose(m.tip(q), [0.4, 2.0], atol=1e-5)
     M = m.mass_matrix(q)
     assert np.array_equal(M, M.T) and np.all(np.linalg.eigvalsh(M) > 0)

@@ -44,7 +44,7 @@ def test_compare_ranks_a_python_law_beside_the_shipped_ones(law):
     m = ct["margins"][0]
     assert m["param"] == "payload" and m["status"] == "measured"
     # Computed torque's steady-state error under a payload m is Kp⁻¹ Λ̂⁻¹ m g: about 0.96 mm
-    # per kg here (README, "Your own controller": 0.48 mm for 0.5 kg), so the 1 mm tolerance
+    # per kg here (docs/guide.md, "Your own controller": 0.48 mm for 0.5 kg), so the 1 mm tolerance
     # is crossed near 1.05 kg.
     assert 0.9 < m["up"]["outcome"]["estimate"] < 1.2
 

@@ -331,7 +331,7 @@ pub(crate) fn finite(s: &str) -> std::result::Result<f64, crate::invalid::Invali
 }
 
 /// Exit code of a command that simulated but could not write its outputs (a full disk, …):
-/// 2 stays "bad input, nothing simulated" (README, "Exit codes").
+/// 2 stays "bad input, nothing simulated" (docs/reference/cli.md, "Exit codes").
 const EXIT_NOT_WRITTEN: u8 = 3;
 
 /// Parses the command line, runs the subcommand and maps its outcome to the exit code (0

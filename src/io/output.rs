@@ -193,7 +193,7 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), OutputError> {
 }
 
 /// Writes an in-memory log as CSV, the same format as a streamed run's
-/// ([`crate::record::CsvSink`]: header = column names, SI units as documented in the README).
+/// ([`crate::record::CsvSink`]: header = column names, SI units as documented in docs/reference/outputs.md).
 ///
 /// # Errors
 /// [`OutputError`] naming the file.

@@ -1,7 +1,7 @@
 //! The channels the loop itself records, whatever the controller. Controllers declare their
 //! own next to their law (the paper's are in [`crate::control::paper::channels`]).
 //!
-//! Conventions (see the README): world frame, SI units; `f` is the force on the robot; `τe` is
+//! Conventions (docs/reference/scenario.md): world frame, SI units; `f` is the force on the robot; `τe` is
 //! on the load side of (7), so a force f at a point p gives τe = −J_pᵀ f.
 
 use super::Channel;

@@ -168,7 +168,7 @@ pub struct VerifyReport {
 
 /// Tolerance of the per-state comparisons, relative to the largest |value| of each quantity
 /// (at least 1 in its unit): the round-off target. Double-precision round-off through
-/// a few dozen operations is ~1e-15 relative (planar3: 6.5e-16 relative on M, README).
+/// a few dozen operations is ~1e-15 relative (planar3: 6.5e-16 relative on M, docs/guide.md).
 const ROUNDOFF_TOL: f64 = 1e-9;
 
 /// Tolerance of the 2 s open-loop joint-angle gap between MuJoCo and the analytic model with the

@@ -228,7 +228,7 @@ impl Drop for Scratch {
 }
 
 /// Most physics steps per loop (`--steps`, `--sweep-steps`): 1e7 steps take ~15 s bare and
-/// ~1-2 min through the full loop on the reference machine (README), per repetition.
+/// ~1-2 min through the full loop on the reference machine (docs/results.md, "Performance"), per repetition.
 const MAX_STEPS: usize = 10_000_000;
 /// Most repetitions (`--reps`): past 1000 the medians stop moving and the benchmark runs
 /// for hours.
