@@ -239,32 +239,98 @@ impl Pose {
     }
 }
 
-/// Reads the planar chain of `model` with `tip_site` as end-effector.
+/// Reads the planar chain of `model` with `tip_site` as end-effector, in five phases: the
+/// joints and their plane (`chain_plane`), bodies to links (`chain_links`), each body's
+/// frame in its link (`link_frames`), the joint anchors and the tip (`joint_anchors`), and
+/// each link's mass properties (`link_params`).
 ///
 /// # Errors
 /// [`MjcfError::NotPlanarChain`] naming the offending joint or body, [`MjcfError::Mj`] for an
 /// unknown site name, [`MjcfError::Params`] when a link's parameters are degenerate.
 pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> {
-    let body_name = |b: usize| {
-        model
-            .name(ObjKind::Body, b)
-            .unwrap_or_else(|| format!("#{b}"))
+    let (normal, plane) = chain_plane(model, tip_site)?;
+    let links = chain_links(model)?;
+    let frames = link_frames(model, &links, normal, &plane)?;
+    let Anchors {
+        base,
+        next,
+        tip_site,
+    } = joint_anchors(model, &links, &frames, normal, &plane, tip_site)?;
+    let dofs: Vec<usize> = links
+        .joint_ids
+        .iter()
+        .map(|&j| model.jnt_dofadr()[j] as usize)
+        .collect();
+    let g = plane.to_plane(model.applied_gravity());
+    let params = ChainParams {
+        gravity: [g.x, g.y],
+        base: [base.x, base.y],
+        links: link_params(model, &links, &frames, &next, &dofs, normal, &plane),
     };
-    let joint_name = |j: usize| {
-        model
-            .name(ObjKind::Joint, j)
-            .unwrap_or_else(|| format!("#{j}"))
-    };
-    let not_chain = |msg: String| MjcfError::NotPlanarChain(msg);
+    params
+        .validate()
+        .map_err(|e| MjcfError::Params(e.to_string()))?;
 
+    let joints: Vec<String> = links
+        .joint_ids
+        .iter()
+        .map(|&j| joint_name(model, j))
+        .collect();
+    let (actuators, actuator_problems) = chain_actuators(model, &links.joint_ids, &joints);
+    let unmodelled = unmodelled_joint_features(model, &links.joint_ids, &dofs, &joints);
+    let ipos = model.body_ipos();
+    let body_com = (0..model.nbody())
+        .map(|b| match (links.link_of[b], frames.pose[b]) {
+            (Some(l), Some(ps)) => {
+                let c = ps.apply(ipos[b], &plane);
+                Some((l, [c.x, c.y]))
+            }
+            _ => None,
+        })
+        .collect();
+    Ok(MjcfChain {
+        body_com,
+        params,
+        plane,
+        joints,
+        joint_ids: links.joint_ids,
+        dofs,
+        link_bodies: links.link_bodies,
+        tip_site,
+        actuators,
+        actuator_problems,
+        unmodelled,
+    })
+}
+
+/// A body's name, or `#id` for an unnamed one.
+fn body_name(model: &Model, b: usize) -> String {
+    model
+        .name(ObjKind::Body, b)
+        .unwrap_or_else(|| format!("#{b}"))
+}
+
+/// A joint's name, or `#id` for an unnamed one.
+fn joint_name(model: &Model, j: usize) -> String {
+    model
+        .name(ObjKind::Joint, j)
+        .unwrap_or_else(|| format!("#{j}"))
+}
+
+fn not_chain(msg: String) -> MjcfError {
+    MjcfError::NotPlanarChain(msg)
+}
+
+/// Joints and plane: the plane is normal to the first hinge's axis, and every joint must be a
+/// hinge about that axis. Every problem with the joints, their actuators and the tip site is
+/// collected, so that one message lists them all.
+fn chain_plane(model: &Model, tip_site: &str) -> Result<(Vector3<f64>, Plane), MjcfError> {
     let njnt = model.njnt();
     if njnt < 2 {
         return Err(not_chain(format!(
             "the model has {njnt} joint(s); a redundant planar chain needs at least 2 hinges"
         )));
     }
-    // The plane: normal to the first hinge's axis. Every problem with the joints and their
-    // actuators is collected, so that one message lists them all.
     let first_hinge = (0..njnt).find(|&j| model.joint_kind(j) == JointKind::Hinge);
     let normal = Vector3::from(first_hinge.map_or([0.0, 0.0, 1.0], |j| model.jnt_axis()[j]));
     let plane = Plane::normal_to(normal.into());
@@ -276,8 +342,8 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             problems.push(format!(
                 "joint '{}' on body '{}' is a {} joint; only hinges about z are supported (or \
                  about any one direction every hinge shares)",
-                joint_name(j),
-                body_name(b),
+                joint_name(model, j),
+                body_name(model, b),
                 kind.label()
             ));
             continue;
@@ -289,13 +355,13 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             problems.push(format!(
                 "joint '{}' on body '{}' has axis [{}, {}, {}]; expected {} like joint '{}' \
                  (every hinge of a planar chain turns about the same axis, the same way)",
-                joint_name(j),
-                body_name(b),
+                joint_name(model, j),
+                body_name(model, b),
                 axis[0],
                 axis[1],
                 axis[2],
                 axis_label(normal.into()),
-                first_hinge.map_or_else(String::new, joint_name)
+                first_hinge.map_or_else(String::new, |f| joint_name(model, f))
             ));
         }
     }
@@ -306,7 +372,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
                 problems.push(format!(
                     "joint '{}' has no <motor> actuator with a non-zero gear; the controller \
                      drives every joint through one",
-                    joint_name(j)
+                    joint_name(model, j)
                 ));
             }
         }
@@ -315,11 +381,25 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
         }
         return Err(not_chain(problems.join("; ")));
     }
+    Ok((normal, plane))
+}
 
+/// Bodies to links: which link each body is welded to.
+struct ChainLinks {
+    /// `link_of[b]`: index of the nearest jointed ancestor-or-self of body b in the chain.
+    link_of: Vec<Option<usize>>,
+    /// The jointed body of each link, base to tip.
+    link_bodies: Vec<usize>,
+    /// The hinge of each link.
+    joint_ids: Vec<usize>,
+}
+
+/// Bodies to links: each jointed body starts a link and must hang from the previous one (no
+/// branches); bodies without a joint are welded to their parent's link.
+fn chain_links(model: &Model) -> Result<ChainLinks, MjcfError> {
     let nbody = model.nbody();
     let parent = model.body_parentid();
     let jntnum = model.body_jntnum();
-    // link_of[b]: index of the nearest jointed ancestor-or-self of body b in the chain.
     let mut link_of: Vec<Option<usize>> = vec![None; nbody];
     let mut link_bodies: Vec<usize> = Vec::new();
     let mut joint_ids: Vec<usize> = Vec::new();
@@ -331,15 +411,18 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
                 let expected_parent = link_bodies.len().checked_sub(1);
                 if link_of[p] != expected_parent {
                     let other = match link_of[p] {
-                        Some(l) if l + 1 < link_bodies.len() => body_name(link_bodies[l + 1]),
-                        None if !link_bodies.is_empty() => body_name(link_bodies[0]),
+                        Some(l) if l + 1 < link_bodies.len() => {
+                            body_name(model, link_bodies[l + 1])
+                        }
+                        None if !link_bodies.is_empty() => body_name(model, link_bodies[0]),
                         _ => "another body".to_string(),
                     };
                     return Err(not_chain(format!(
                         "body '{}' branches off the chain: it and '{}' both hang from '{}'",
-                        body_name(b),
+                        body_name(model, b),
                         other,
-                        link_of[p].map_or("world".to_string(), |l| body_name(link_bodies[l]))
+                        link_of[p]
+                            .map_or("world".to_string(), |l| body_name(model, link_bodies[l]))
                     )));
                 }
                 link_of[b] = Some(link_bodies.len());
@@ -349,25 +432,47 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             k => {
                 return Err(not_chain(format!(
                     "body '{}' has {k} joints; each link must have exactly one hinge",
-                    body_name(b)
+                    body_name(model, b)
                 )));
             }
         }
     }
-    let n = link_bodies.len();
+    Ok(ChainLinks {
+        link_of,
+        link_bodies,
+        joint_ids,
+    })
+}
 
-    // Poses of every body in its link frame (at q = 0), and each link's angle offset.
+/// Frames: the pose of every body in its link's frame at q = 0, and each link's angle offset.
+struct LinkFrames {
+    /// Bodies on a link: pose in the link frame. Bodies before the first link (welded to the
+    /// world): pose in the world frame, which places the chain's base.
+    pose: Vec<Option<Pose>>,
+    /// Each link's angle at q = 0 (rad), from its parent's frame and the hinge's `ref`.
+    offsets: Vec<f64>,
+}
+
+/// Frames: every body's pose in its link's frame (at q = 0), and each link's angle offset; a
+/// body orientation that tilts the hinge axis out of the plane is refused.
+fn link_frames(
+    model: &Model,
+    links: &ChainLinks,
+    normal: Vector3<f64>,
+    plane: &Plane,
+) -> Result<LinkFrames, MjcfError> {
+    let nbody = model.nbody();
+    let parent = model.body_parentid();
+    let jntnum = model.body_jntnum();
     let body_pos = model.body_pos();
     let body_quat = model.body_quat();
     let jnt_pos = model.jnt_pos();
-    // Bodies on a link: pose in the link frame. Bodies before the first link (welded to the
-    // world): pose in the world frame, which places the chain's base.
     let mut pose: Vec<Option<Pose>> = vec![None; nbody];
     pose[0] = Some(Pose {
         angle: 0.0,
         origin: Vector2::zeros(),
     });
-    let mut offsets = vec![0.0; n];
+    let mut offsets = vec![0.0; links.link_bodies.len()];
     let qpos0 = model.qpos0();
     let qposadr = model.jnt_qposadr();
     for b in 1..nbody {
@@ -375,15 +480,15 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
         let a = angle_about(body_quat[b], normal).ok_or_else(|| {
             not_chain(format!(
                 "body '{}' has orientation quat {:?}, which tilts the hinge axis {}; the chain must stay in the {}",
-                body_name(b),
+                body_name(model, b),
                 body_quat[b],
                 axis_label(normal.into()),
                 plane.label()
             ))
         })?;
         if jntnum[b] == 1 {
-            let l = link_of[b].expect("jointed bodies are links");
-            let j = joint_ids[l];
+            let l = links.link_of[b].expect("jointed bodies are links");
+            let j = links.joint_ids[l];
             // A hinge rotates its body by qpos - qpos0 (MJCF `ref`).
             let parent_angle = pose[p].map_or(0.0, |pp| pp.angle);
             offsets[l] = parent_angle + a - qpos0[qposadr[j] as usize];
@@ -392,25 +497,47 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
                 angle: 0.0,
                 origin: -plane.to_plane(anchor),
             });
-        } else {
-            if let Some(pp) = pose[p] {
-                pose[b] = Some(Pose {
-                    angle: pp.angle + a,
-                    origin: pp.apply(body_pos[b], &plane),
-                });
-            }
+        } else if let Some(pp) = pose[p] {
+            pose[b] = Some(Pose {
+                angle: pp.angle + a,
+                origin: pp.apply(body_pos[b], plane),
+            });
         }
     }
+    Ok(LinkFrames { pose, offsets })
+}
 
-    // Next joint (in the previous link's frame) for links 1..n-1, tip for the last; the first
-    // joint's anchor in the world is the base.
+/// Where the links join: the chain's base in the world, each link's next joint (the tip for
+/// the last) in its frame, and the tip site's id.
+struct Anchors {
+    base: Vector2<f64>,
+    next: Vec<Vector2<f64>>,
+    tip_site: usize,
+}
+
+/// The tip: the base (the first joint's anchor in the world), the next joint of links
+/// 1..n-1 in the previous link's frame, and the tip site for the last link, which must lie on
+/// the last link; with the site's id.
+fn joint_anchors(
+    model: &Model,
+    links: &ChainLinks,
+    frames: &LinkFrames,
+    normal: Vector3<f64>,
+    plane: &Plane,
+    tip_site: &str,
+) -> Result<Anchors, MjcfError> {
+    let n = links.link_bodies.len();
+    let parent = model.body_parentid();
+    let body_pos = model.body_pos();
+    let body_quat = model.body_quat();
+    let jnt_pos = model.jnt_pos();
     let mut next = vec![Vector2::zeros(); n];
     let mut base = Vector2::zeros();
     for l in 0..n {
-        let b = link_bodies[l];
+        let b = links.link_bodies[l];
         let p = parent[b] as usize;
-        let pp = pose[p].expect("parent of a link lies on the previous link");
-        let anchor = jnt_pos[joint_ids[l]];
+        let pp = frames.pose[p].expect("parent of a link lies on the previous link");
+        let anchor = jnt_pos[links.joint_ids[l]];
         // The joint anchor is at body_pos + R(quat) * jnt_pos in the parent body frame.
         let a = angle_about(body_quat[b], normal).unwrap_or(0.0);
         let anchor_in_parent = plane.to_plane(body_pos[b]) + rot2(a) * plane.to_plane(anchor);
@@ -423,19 +550,37 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
     }
     let tip_site = model.id(ObjKind::Site, tip_site)?;
     let site_body = model.site_bodyid()[tip_site] as usize;
-    if link_of[site_body] != Some(n - 1) {
+    if links.link_of[site_body] != Some(n - 1) {
         return Err(not_chain(format!(
             "end-effector site '{}' is on body '{}', which is not part of the last link '{}'",
             model.name(ObjKind::Site, tip_site).unwrap_or_default(),
-            body_name(site_body),
-            body_name(link_bodies[n - 1])
+            body_name(model, site_body),
+            body_name(model, links.link_bodies[n - 1])
         )));
     }
-    next[n - 1] = pose[site_body]
+    next[n - 1] = frames.pose[site_body]
         .expect("site body is on the last link")
-        .apply(model.site_pos()[tip_site], &plane);
+        .apply(model.site_pos()[tip_site], plane);
+    Ok(Anchors {
+        base,
+        next,
+        tip_site,
+    })
+}
 
-    // Mass properties of each link: all bodies welded to it, combined.
+/// Mass properties: each link's mass, centre of mass and inertia about the plane's normal,
+/// combining every body welded to it, with its joint's armature and damping.
+fn link_params(
+    model: &Model,
+    links: &ChainLinks,
+    frames: &LinkFrames,
+    next: &[Vector2<f64>],
+    dofs: &[usize],
+    normal: Vector3<f64>,
+    plane: &Plane,
+) -> Vec<LinkParams> {
+    let n = links.link_bodies.len();
+    let nbody = model.nbody();
     let mass = model.body_mass();
     let ipos = model.body_ipos();
     let iquat = model.body_iquat();
@@ -443,16 +588,12 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
     let mut m_sum = vec![0.0; n];
     let mut mc_sum = vec![Vector2::zeros(); n];
     for b in 1..nbody {
-        if let (Some(l), Some(ps)) = (link_of[b], pose[b]) {
+        if let (Some(l), Some(ps)) = (links.link_of[b], frames.pose[b]) {
             m_sum[l] += mass[b];
-            mc_sum[l] += mass[b] * ps.apply(ipos[b], &plane);
+            mc_sum[l] += mass[b] * ps.apply(ipos[b], plane);
         }
     }
-    let mut links = Vec::with_capacity(n);
-    let dofs: Vec<usize> = joint_ids
-        .iter()
-        .map(|&j| model.jnt_dofadr()[j] as usize)
-        .collect();
+    let mut out = Vec::with_capacity(n);
     for l in 0..n {
         let com = if m_sum[l] > 0.0 {
             mc_sum[l] / m_sum[l]
@@ -461,7 +602,7 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
         };
         let mut izz = 0.0;
         for b in 1..nbody {
-            if let (Some(lb), Some(ps)) = (link_of[b], pose[b]) {
+            if let (Some(lb), Some(ps)) = (links.link_of[b], frames.pose[b]) {
                 if lb != l {
                     continue;
                 }
@@ -472,17 +613,17 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
                     .to_rotation_matrix()
                     .into_inner();
                 let i_body = r * Matrix3::from_diagonal(&Vector3::from(inertia[b])) * r.transpose();
-                let d = ps.apply(ipos[b], &plane) - com;
+                let d = ps.apply(ipos[b], plane) - com;
                 izz += normal.dot(&(i_body * normal)) + mass[b] * d.norm_squared();
             }
         }
         let dof = dofs[l];
-        links.push(LinkParams {
+        out.push(LinkParams {
             mass: m_sum[l],
             inertia: izz,
             com: [com.x, com.y],
             next: [next[l].x, next[l].y],
-            offset: offsets[l],
+            offset: frames.offsets[l],
             armature: model.dof_armature()[dof],
             // Joint damping is a passive force: `<flag passive="disable"/>` removes it.
             damping: if model.enabled("passive") {
@@ -492,22 +633,20 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             },
         });
     }
-    let g = plane.to_plane(model.applied_gravity());
-    let params = ChainParams {
-        gravity: [g.x, g.y],
-        base: [base.x, base.y],
-        links,
-    };
-    params
-        .validate()
-        .map_err(|e| MjcfError::Params(e.to_string()))?;
+    out
+}
 
-    let joints: Vec<String> = joint_ids.iter().map(|&j| joint_name(j)).collect();
-    let (actuators, actuator_problems) = chain_actuators(model, &joint_ids, &joints);
+/// What MuJoCo simulates at the chain's joints that the analytic model lacks: dry friction,
+/// joint stiffness, limits.
+fn unmodelled_joint_features(
+    model: &Model,
+    joint_ids: &[usize],
+    dofs: &[usize],
+    joints: &[String],
+) -> Vec<Unmodelled> {
     let mut unmodelled = Vec::new();
     for (l, &j) in joint_ids.iter().enumerate() {
-        let dof = dofs[l];
-        let fl = model.dof_frictionloss()[dof];
+        let fl = model.dof_frictionloss()[dofs[l]];
         if fl != 0.0 {
             unmodelled.push(Unmodelled {
                 joint: joints[l].clone(),
@@ -531,26 +670,5 @@ pub fn from_mjcf(model: &Model, tip_site: &str) -> Result<MjcfChain, MjcfError> 
             });
         }
     }
-    let body_com = (0..nbody)
-        .map(|b| match (link_of[b], pose[b]) {
-            (Some(l), Some(ps)) => {
-                let c = ps.apply(ipos[b], &plane);
-                Some((l, [c.x, c.y]))
-            }
-            _ => None,
-        })
-        .collect();
-    Ok(MjcfChain {
-        body_com,
-        params,
-        plane,
-        joints,
-        joint_ids,
-        dofs,
-        link_bodies,
-        tip_site,
-        actuators,
-        actuator_problems,
-        unmodelled,
-    })
+    unmodelled
 }
