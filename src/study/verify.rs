@@ -401,161 +401,18 @@ fn verify_n<const N: usize>(
             path.display()
         )));
     }
-    let mut d = Data::new(&model)?;
     let ee_body = crate::mjcf::tip_marker_body(&model, &chain);
-    let tip_body = model.site_bodyid()[chain.tip_site] as usize;
-    let g3 = model.applied_gravity();
-    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let mut acc_m = Acc::default();
-    let mut acc_cqd = Acc::default();
-    let mut acc_g = Acc::default();
-    let mut acc_x = Acc::default();
-    let mut acc_j = Acc::default();
-    let mut acc_jdqd = Acc::default();
-    let mut acc_jtf = Acc::default();
-    let mut acc_inv = Acc::default();
-    let mut mm = vec![0.0; nv * nv];
-    let mut jac = vec![0.0; 3 * nv];
-    let pi = std::f64::consts::PI;
-    // States MuJoCo can reach: a limited joint inside its range (outside, the limit's
-    // constraint force enters the inverse dynamics and a correct model "fails"), others in
-    // (−π, π).
-    let q_range: Vec<(f64, f64)> = chain
-        .joint_ids
-        .iter()
-        .map(|&j| {
-            if model.jnt_limited()[j] != 0 && model.constraint_enabled("limit") {
-                let [lo, hi] = model.jnt_range()[j];
-                (lo, hi)
-            } else {
-                (-pi, pi)
-            }
-        })
-        .collect();
-    for _ in 0..opts.states {
-        let q = SVector::<f64, N>::from_fn(|l, _| {
-            let (lo, hi) = q_range[l];
-            if lo < hi {
-                rng.random_range(lo..hi)
-            } else {
-                lo
-            }
-        });
-        let qd = SVector::<f64, N>::from_fn(|_, _| rng.random_range(-2.0..2.0));
-        let qdd = SVector::<f64, N>::from_fn(|_, _| rng.random_range(-5.0..5.0));
-        let f = Vector2::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
-        let dynm = analytic.dynamics(&q, &qd);
-
-        d.reset();
-        set_state(&mut d, &chain, q.as_slice(), &[0.0; N]);
-        d.forward()?;
-        let g_mj = dof_vec::<N>(d.qfrc_bias(), &chain);
-        acc_g.add(dynm.gravity.as_slice(), g_mj.as_slice());
-
-        set_state(&mut d, &chain, q.as_slice(), qd.as_slice());
-        d.forward()?;
-        let bias = dof_vec::<N>(d.qfrc_bias(), &chain);
-        let cqd = dynm.coriolis * qd;
-        acc_cqd.add(cqd.as_slice(), (bias - g_mj).as_slice());
-
-        d.mass_matrix_into(&mut mm)?;
-        let m_mj =
-            nalgebra::SMatrix::<f64, N, N>::from_fn(|r, c| mm[chain.dofs[r] * nv + chain.dofs[c]]);
-        acc_m.add(dynm.mass_matrix.as_slice(), m_mj.as_slice());
-
-        let x_mj = d.site_xpos()[chain.tip_site];
-        acc_x.add(dynm.kin.x.as_slice(), chain.plane.to_plane(x_mj).as_slice());
-        d.jac_site_into(chain.tip_site, &mut jac)?;
-        let j_mj = plane_jacobian::<N>(&jac, nv, &chain);
-        acc_j.add(dynm.kin.jacobian.as_slice(), j_mj.as_slice());
-
-        // J̇ q̇ is the tip's acceleration when q̈ = 0; MuJoCo's cacc carries the −gravity offset.
-        d.qacc_mut().iter_mut().for_each(|a| *a = 0.0);
-        d.rne_post_constraint()?;
-        let a = d.object_acceleration(ObjKind::Site, chain.tip_site, false)?;
-        let jdqd_mj = chain
-            .plane
-            .to_plane([a[3] + g3[0], a[4] + g3[1], a[5] + g3[2]]);
-        let jdqd = dynm.kin.jacobian_dot * qd;
-        acc_jdqd.add(jdqd.as_slice(), jdqd_mj.as_slice());
-
-        // Jᵀ f: the change of MuJoCo's net generalized force when f acts at the tip.
-        let base = dof_vec::<N>(d.qfrc_smooth(), &chain);
-        let fw = chain.plane.to_world(f);
-        match ee_body {
-            Some(b) => d.xfrc_applied_mut()[b] = [fw[0], fw[1], fw[2], 0.0, 0.0, 0.0],
-            None => d.apply_ft(tip_body, x_mj, fw, [0.0; 3])?,
-        }
-        d.forward()?;
-        let jtf_mj = dof_vec::<N>(d.qfrc_smooth(), &chain) - base;
-        let jtf = dynm.kin.jacobian.transpose() * f;
-        acc_jtf.add(jtf.as_slice(), jtf_mj.as_slice());
-        d.xfrc_applied_mut().iter_mut().for_each(|r| *r = [0.0; 6]);
-        d.qfrc_applied_mut().iter_mut().for_each(|r| *r = 0.0);
-
-        for (l, v) in qdd.iter().enumerate() {
-            d.qacc_mut()[chain.dofs[l]] = *v;
-        }
-        d.inverse()?;
-        let inv_mj = dof_vec::<N>(d.qfrc_inverse(), &chain);
-        let inv = analytic.inverse_dynamics(&q, &qd, &qdd);
-        acc_inv.add(inv.as_slice(), inv_mj.as_slice());
-    }
-
-    drop(d);
-    let mut checks = vec![
-        acc_m.check("mass matrix M(q)", ROUNDOFF_TOL, "kg m²"),
-        acc_cqd.check("Coriolis C(q,q̇) q̇", ROUNDOFF_TOL, "N m"),
-        acc_g.check("gravity g(q)", ROUNDOFF_TOL, "N m"),
-        acc_x.check("tip position x(q)", ROUNDOFF_TOL, "m"),
-        acc_j.check("tip Jacobian J(q)", ROUNDOFF_TOL, "m"),
-        acc_jdqd.check("J̇(q,q̇) q̇", ROUNDOFF_TOL, "m/s²"),
-        acc_jtf.check("Jᵀ f (tip force)", ROUNDOFF_TOL, "N m"),
-        acc_inv.check("inverse dynamics τ(q,q̇,q̈)", ROUNDOFF_TOL, "N m"),
-    ];
+    let mut checks = random_state_checks::<N>(&model, &chain, &analytic, ee_body, opts)?;
     // The model's own integrator first (what a run uses), RK4 as well if it selects another.
     let mut integrators = vec![model_integrator];
     if model_integrator != Integrator::Rk4 {
         integrators.push(Integrator::Rk4);
     }
-    let excitation = Excitation::of::<N>(&analytic, &chain);
     for &i in &integrators {
         model.set_integrator(i);
-        let scheme = analytic_scheme(i);
-        let names = [
-            format!("open-loop q(t), {} s {}", opts.duration, i.label()),
-            format!("open-loop tip x(t), {} s {}", opts.duration, i.label()),
-        ];
-        match open_loop::<N>(
-            &model,
-            &chain,
-            &analytic,
-            ee_body,
-            opts.duration,
-            scheme,
-            &excitation,
-        ) {
-            Ok((traj_q, traj_x)) => {
-                let mut cq = traj_q.check(&names[0], TRAJECTORY_TOL, "rad");
-                cq.note = Some(excitation.note.clone());
-                checks.push(cq);
-                checks.push(traj_x.check(&names[1], TRAJECTORY_TOL, "m"));
-            }
-            // The other checks still print: this one says why it could not run.
-            Err(e) => {
-                for (name, unit) in names.iter().zip(["rad", "m"]) {
-                    checks.push(Check {
-                        quantity: name.clone(),
-                        max_abs: f64::NAN,
-                        max_rel: f64::NAN,
-                        tolerance: TRAJECTORY_TOL,
-                        unit,
-                        pass: false,
-                        note: Some(format!("could not run: {e}")),
-                    });
-                }
-            }
-        }
+        checks.extend(trajectory_checks::<N>(
+            &model, &chain, &analytic, ee_body, i, opts,
+        ));
     }
     model.set_integrator(model_integrator);
     let (controller_model, param_diff) = match &opts.controller_params {
@@ -585,6 +442,222 @@ fn verify_n<const N: usize>(
         param_diff,
         pass,
     })
+}
+
+/// The per-state checks: `opts.states` random states (seeded), each quantity of the analytic
+/// model against MuJoCo's at that state.
+fn random_state_checks<const N: usize>(
+    model: &Model,
+    chain: &MjcfChain,
+    analytic: &PlanarChain<N>,
+    ee_body: Option<usize>,
+    opts: &VerifyOptions,
+) -> Result<Vec<Check>, VerifyError> {
+    let mut d = Data::new(model)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let mut acc = StateAccs::new(model.nv());
+    let pi = std::f64::consts::PI;
+    // States MuJoCo can reach: a limited joint inside its range (outside, the limit's
+    // constraint force enters the inverse dynamics and a correct model "fails"), others in
+    // (−π, π).
+    let q_range: Vec<(f64, f64)> = chain
+        .joint_ids
+        .iter()
+        .map(|&j| {
+            if model.jnt_limited()[j] != 0 && model.constraint_enabled("limit") {
+                let [lo, hi] = model.jnt_range()[j];
+                (lo, hi)
+            } else {
+                (-pi, pi)
+            }
+        })
+        .collect();
+    for _ in 0..opts.states {
+        let q = SVector::<f64, N>::from_fn(|l, _| {
+            let (lo, hi) = q_range[l];
+            if lo < hi {
+                rng.random_range(lo..hi)
+            } else {
+                lo
+            }
+        });
+        let qd = SVector::<f64, N>::from_fn(|_, _| rng.random_range(-2.0..2.0));
+        let qdd = SVector::<f64, N>::from_fn(|_, _| rng.random_range(-5.0..5.0));
+        let f = Vector2::new(rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+        acc.compare_at(&mut d, chain, analytic, ee_body, (&q, &qd, &qdd), f)?;
+    }
+    Ok(acc.checks())
+}
+
+/// What the per-state checks accumulate: one [`Acc`] per quantity, and MuJoCo's buffers.
+struct StateAccs {
+    m: Acc,
+    cqd: Acc,
+    g: Acc,
+    x: Acc,
+    j: Acc,
+    jdqd: Acc,
+    jtf: Acc,
+    inv: Acc,
+    mm: Vec<f64>,
+    jac: Vec<f64>,
+}
+
+impl StateAccs {
+    fn new(nv: usize) -> Self {
+        StateAccs {
+            m: Acc::default(),
+            cqd: Acc::default(),
+            g: Acc::default(),
+            x: Acc::default(),
+            j: Acc::default(),
+            jdqd: Acc::default(),
+            jtf: Acc::default(),
+            inv: Acc::default(),
+            mm: vec![0.0; nv * nv],
+            jac: vec![0.0; 3 * nv],
+        }
+    }
+
+    /// Every quantity at one state (q, q̇, q̈) and tip force `f`, from both sides.
+    fn compare_at<const N: usize>(
+        &mut self,
+        d: &mut Data<'_>,
+        chain: &MjcfChain,
+        analytic: &PlanarChain<N>,
+        ee_body: Option<usize>,
+        (q, qd, qdd): (&SVector<f64, N>, &SVector<f64, N>, &SVector<f64, N>),
+        f: Vector2<f64>,
+    ) -> Result<(), VerifyError> {
+        let model = d.model();
+        let nv = model.nv();
+        let tip_body = model.site_bodyid()[chain.tip_site] as usize;
+        let g3 = model.applied_gravity();
+        let dynm = analytic.dynamics(q, qd);
+
+        d.reset();
+        set_state(d, chain, q.as_slice(), &[0.0; N]);
+        d.forward()?;
+        let g_mj = dof_vec::<N>(d.qfrc_bias(), chain);
+        self.g.add(dynm.gravity.as_slice(), g_mj.as_slice());
+
+        set_state(d, chain, q.as_slice(), qd.as_slice());
+        d.forward()?;
+        let bias = dof_vec::<N>(d.qfrc_bias(), chain);
+        let cqd = dynm.coriolis * qd;
+        self.cqd.add(cqd.as_slice(), (bias - g_mj).as_slice());
+
+        d.mass_matrix_into(&mut self.mm)?;
+        let mm = &self.mm;
+        let m_mj =
+            nalgebra::SMatrix::<f64, N, N>::from_fn(|r, c| mm[chain.dofs[r] * nv + chain.dofs[c]]);
+        self.m.add(dynm.mass_matrix.as_slice(), m_mj.as_slice());
+
+        let x_mj = d.site_xpos()[chain.tip_site];
+        self.x
+            .add(dynm.kin.x.as_slice(), chain.plane.to_plane(x_mj).as_slice());
+        d.jac_site_into(chain.tip_site, &mut self.jac)?;
+        let j_mj = plane_jacobian::<N>(&self.jac, nv, chain);
+        self.j.add(dynm.kin.jacobian.as_slice(), j_mj.as_slice());
+
+        // J̇ q̇ is the tip's acceleration when q̈ = 0; MuJoCo's cacc carries the −gravity offset.
+        d.qacc_mut().iter_mut().for_each(|a| *a = 0.0);
+        d.rne_post_constraint()?;
+        let a = d.object_acceleration(ObjKind::Site, chain.tip_site, false)?;
+        let jdqd_mj = chain
+            .plane
+            .to_plane([a[3] + g3[0], a[4] + g3[1], a[5] + g3[2]]);
+        let jdqd = dynm.kin.jacobian_dot * qd;
+        self.jdqd.add(jdqd.as_slice(), jdqd_mj.as_slice());
+
+        // Jᵀ f: the change of MuJoCo's net generalized force when f acts at the tip.
+        let base = dof_vec::<N>(d.qfrc_smooth(), chain);
+        let fw = chain.plane.to_world(f);
+        match ee_body {
+            Some(b) => d.xfrc_applied_mut()[b] = [fw[0], fw[1], fw[2], 0.0, 0.0, 0.0],
+            None => d.apply_ft(tip_body, x_mj, fw, [0.0; 3])?,
+        }
+        d.forward()?;
+        let jtf_mj = dof_vec::<N>(d.qfrc_smooth(), chain) - base;
+        let jtf = dynm.kin.jacobian.transpose() * f;
+        self.jtf.add(jtf.as_slice(), jtf_mj.as_slice());
+        d.xfrc_applied_mut().iter_mut().for_each(|r| *r = [0.0; 6]);
+        d.qfrc_applied_mut().iter_mut().for_each(|r| *r = 0.0);
+
+        for (l, v) in qdd.iter().enumerate() {
+            d.qacc_mut()[chain.dofs[l]] = *v;
+        }
+        d.inverse()?;
+        let inv_mj = dof_vec::<N>(d.qfrc_inverse(), chain);
+        let inv = analytic.inverse_dynamics(q, qd, qdd);
+        self.inv.add(inv.as_slice(), inv_mj.as_slice());
+        Ok(())
+    }
+
+    fn checks(self) -> Vec<Check> {
+        vec![
+            self.m.check("mass matrix M(q)", ROUNDOFF_TOL, "kg m²"),
+            self.cqd.check("Coriolis C(q,q̇) q̇", ROUNDOFF_TOL, "N m"),
+            self.g.check("gravity g(q)", ROUNDOFF_TOL, "N m"),
+            self.x.check("tip position x(q)", ROUNDOFF_TOL, "m"),
+            self.j.check("tip Jacobian J(q)", ROUNDOFF_TOL, "m"),
+            self.jdqd.check("J̇(q,q̇) q̇", ROUNDOFF_TOL, "m/s²"),
+            self.jtf.check("Jᵀ f (tip force)", ROUNDOFF_TOL, "N m"),
+            self.inv
+                .check("inverse dynamics τ(q,q̇,q̈)", ROUNDOFF_TOL, "N m"),
+        ]
+    }
+}
+
+/// The open-loop trajectory checks with `integrator` (the model set to it): q(t) and the tip,
+/// or two failed checks saying why the trajectory could not run.
+fn trajectory_checks<const N: usize>(
+    model: &Model,
+    chain: &MjcfChain,
+    analytic: &PlanarChain<N>,
+    ee_body: Option<usize>,
+    integrator: Integrator,
+    opts: &VerifyOptions,
+) -> Vec<Check> {
+    let excitation = Excitation::of::<N>(analytic, chain);
+    let scheme = analytic_scheme(integrator);
+    let names = [
+        format!("open-loop q(t), {} s {}", opts.duration, integrator.label()),
+        format!(
+            "open-loop tip x(t), {} s {}",
+            opts.duration,
+            integrator.label()
+        ),
+    ];
+    match open_loop::<N>(
+        model,
+        chain,
+        analytic,
+        ee_body,
+        opts.duration,
+        scheme,
+        &excitation,
+    ) {
+        Ok((traj_q, traj_x)) => {
+            let mut cq = traj_q.check(&names[0], TRAJECTORY_TOL, "rad");
+            cq.note = Some(excitation.note.clone());
+            vec![cq, traj_x.check(&names[1], TRAJECTORY_TOL, "m")]
+        }
+        // The other checks still print: this one says why it could not run.
+        Err(e) => names
+            .iter()
+            .zip(["rad", "m"])
+            .map(|(name, unit)| Check {
+                quantity: name.clone(),
+                max_abs: f64::NAN,
+                max_rel: f64::NAN,
+                tolerance: TRAJECTORY_TOL,
+                unit,
+                pass: false,
+                note: Some(format!("could not run: {e}")),
+            })
+            .collect(),
+    }
 }
 
 fn fmt_num(v: f64) -> String {
