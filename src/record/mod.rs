@@ -368,23 +368,23 @@ impl<'a> Fill<'a> {
     }
 }
 
-impl Recorder for Fill<'_> {
-    #[inline]
-    fn record(&mut self, channel: &'static Channel, values: &[f64]) {
+impl Fill<'_> {
+    /// The first write that does not match its declaration: kept out of line, so that the
+    /// matching path of [`Recorder::record`] stays small enough to inline into every record
+    /// function.
+    #[cold]
+    #[inline(never)]
+    fn out_of_step(&mut self, channel: &'static Channel, width: usize) {
         if self.error.is_some() {
             return;
         }
         match self.slots.get(self.next) {
-            Some(s) if std::ptr::eq(s.channel.key, channel.key) && s.width == values.len() => {
-                self.row[s.offset..s.offset + s.width].copy_from_slice(values);
-                self.next += 1;
-            }
             Some(s) => {
                 self.error = Some(RecordError::OutOfStep {
                     declared: s.channel.key,
                     declared_width: s.width,
                     got: channel.key,
-                    got_width: values.len(),
+                    got_width: width,
                 });
             }
             None => {
@@ -392,9 +392,29 @@ impl Recorder for Fill<'_> {
                     declared: "(nothing)",
                     declared_width: 0,
                     got: channel.key,
-                    got_width: values.len(),
+                    got_width: width,
                 });
             }
+        }
+        // No slot matches from here on: every later write comes here and is dropped.
+        self.slots = &[];
+    }
+}
+
+impl Recorder for Fill<'_> {
+    /// The matching path: the declared channel and width at this place, copied into the row.
+    /// The copy's length is the values' own (the same as the slot's, just checked), which is a
+    /// constant where the call is inlined: a few moves instead of a `memcpy` call per channel.
+    #[inline]
+    fn record(&mut self, channel: &'static Channel, values: &[f64]) {
+        if let Some(s) = self.slots.get(self.next)
+            && std::ptr::eq(s.channel.key, channel.key)
+            && s.width == values.len()
+        {
+            self.row[s.offset..s.offset + values.len()].copy_from_slice(values);
+            self.next += 1;
+        } else {
+            self.out_of_step(channel, values.len());
         }
     }
 }
