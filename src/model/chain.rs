@@ -251,6 +251,19 @@ impl<const N: usize> PlanarChain<N> {
         Self::kinematics_from(&pts, &vel)
     }
 
+    /// [`PlanarChain::kinematics`] and the joint axes of [`PlanarChain::joint_positions`] from
+    /// one evaluation of the link points, bit for bit the same as the two calls: the loop logs
+    /// the first every tick and draws the second (with the tip, `x`) at its snapshots.
+    pub fn kinematics_and_joints(
+        &self,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+    ) -> (Kinematics<N>, [Vector2<f64>; N]) {
+        let pts = self.points(q);
+        let vel = self.velocities(&pts, qd);
+        (Self::kinematics_from(&pts, &vel), pts.joint)
+    }
+
     /// Kinematics, M, C, g and b for (7), sharing one evaluation of the link points.
     pub fn dynamics(&self, q: &VecN<N>, qd: &VecN<N>) -> Dynamics<N> {
         let pts = self.points(q);
@@ -711,6 +724,11 @@ mod tests {
         let qd = rng.vec::<4>(2.0);
         let d = c.dynamics(&q, &qd);
         assert_eq!(d.kin, c.kinematics(&q, &qd));
+        assert_eq!(
+            c.kinematics_and_joints(&q, &qd),
+            (c.kinematics(&q, &qd), c.joint_positions(&q))
+        );
+        assert_eq!(c.kinematics(&q, &qd).x, c.tip_position(&q));
         assert_eq!(d.mass_matrix, c.mass_matrix(&q));
         assert_eq!(d.coriolis, c.coriolis_matrix(&q, &qd));
         assert_eq!(d.gravity, c.gravity_torque(&q));

@@ -366,6 +366,27 @@ impl<'a> Fill<'a> {
             None => Ok(self.next),
         }
     }
+
+    /// As [`Fill::finish`], and every slot from `first` to the end of the layout was written:
+    /// a record function that leaves out a channel it declared would otherwise leave that
+    /// column with whatever the row held before.
+    ///
+    /// # Errors
+    /// [`RecordError::OutOfStep`], with `(nothing)` written where a channel was declared.
+    pub fn finish_all(self) -> Result<(), RecordError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        match self.slots.get(self.next) {
+            None => Ok(()),
+            Some(s) => Err(RecordError::OutOfStep {
+                declared: s.channel.key,
+                declared_width: s.width,
+                got: "(nothing)",
+                got_width: 0,
+            }),
+        }
+    }
 }
 
 impl Fill<'_> {
@@ -411,11 +432,24 @@ impl Recorder for Fill<'_> {
             && std::ptr::eq(s.channel.key, channel.key)
             && s.width == values.len()
         {
-            self.row[s.offset..s.offset + values.len()].copy_from_slice(values);
+            copy_values(&mut self.row[s.offset..s.offset + values.len()], values);
             self.next += 1;
         } else {
             self.out_of_step(channel, values.len());
         }
+    }
+}
+
+/// `dst.copy_from_slice(src)` (equal lengths) for a channel's values: most channels are one to
+/// three values, which a few moves copy faster than a `memcpy` call where the length is not a
+/// constant (a record function behind `dyn Recorder`, as a boxed law's is).
+#[inline(always)]
+fn copy_values(dst: &mut [f64], src: &[f64]) {
+    match (dst, src) {
+        ([d0], [s0]) => *d0 = *s0,
+        ([d0, d1], [s0, s1]) => (*d0, *d1) = (*s0, *s1),
+        ([d0, d1, d2], [s0, s1, s2]) => (*d0, *d1, *d2) = (*s0, *s1, *s2),
+        (dst, src) => dst.copy_from_slice(src),
     }
 }
 
@@ -472,6 +506,55 @@ mod tests {
             ),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_record_function_that_leaves_out_a_channel_is_caught_by_finish_all() {
+        let mut d = Declare::new();
+        write(&mut d, false);
+        let layout = d.finish().unwrap();
+        let mut row = vec![0.0; layout.width()];
+        let mut f = Fill::new(&layout, 0, &mut row);
+        write(&mut f, false);
+        assert_eq!(f.finish_all(), Ok(()));
+        // From slot 1 on: b and c declared, only b written.
+        let mut f = Fill::new(&layout, 1, &mut row);
+        f.record(&B, &[7.0, 8.0]);
+        let e = f.finish_all().unwrap_err();
+        assert_eq!(
+            e,
+            RecordError::OutOfStep {
+                declared: "c",
+                declared_width: 3,
+                got: "(nothing)",
+                got_width: 0
+            }
+        );
+        assert_eq!(row, [1.0, 7.0, 8.0, 4.0, 5.0, 6.0]);
+        // A wrong write is reported as such, and nothing after it is written.
+        let mut f = Fill::new(&layout, 1, &mut row);
+        f.record(&C, &[0.0; 3]);
+        f.record(&B, &[0.0; 2]);
+        assert!(matches!(
+            f.finish_all(),
+            Err(RecordError::OutOfStep {
+                declared: "b",
+                got: "c",
+                ..
+            })
+        ));
+        assert_eq!(row, [1.0, 7.0, 8.0, 4.0, 5.0, 6.0]);
+        // Values of every width land in their columns.
+        let mut d = Declare::new();
+        d.record(&C, &[0.0; 5]);
+        d.scalar(&A, 0.0);
+        let layout = d.finish().unwrap();
+        let mut row = vec![0.0; layout.width()];
+        let mut f = Fill::new(&layout, 0, &mut row);
+        f.record(&C, &[1.0, 2.0, 3.0, 4.0, 5.0]);
+        f.scalar(&A, 6.0);
+        assert_eq!(f.finish_all(), Ok(()));
+        assert_eq!(row, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
     }
 
     #[test]

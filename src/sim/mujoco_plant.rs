@@ -99,17 +99,21 @@ impl<'m, const N: usize> MujocoPlant<'m, N> {
     pub fn time(&self) -> f64 {
         self.data.time()
     }
+}
 
-    /// The body whose `xfrc_applied` acts at this point, if there is one.
-    fn body_at(&self, at: &ForcePoint) -> Option<usize> {
-        match at {
-            ForcePoint::Tip => self.tip_marker,
-            ForcePoint::Link { link, point } => self
-                .coms
-                .iter()
-                .find(|(l, p, _)| l == link && p[0] == point.x && p[1] == point.y)
-                .map(|c| c.2),
-        }
+/// The body whose `xfrc_applied` acts at `at`: the tip marker, or the body whose centre of
+/// mass is that point of the link (`coms`: link, point, body).
+fn body_at(
+    coms: &[(usize, [f64; 2], usize)],
+    tip_marker: Option<usize>,
+    at: &ForcePoint,
+) -> Option<usize> {
+    match at {
+        ForcePoint::Tip => tip_marker,
+        ForcePoint::Link { link, point } => coms
+            .iter()
+            .find(|(l, p, _)| l == link && p[0] == point.x && p[1] == point.y)
+            .map(|c| c.2),
     }
 }
 
@@ -156,18 +160,19 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
         // loader) adds when the file has none. There is no second path through mj_applyFT:
         // it would hold the generalized force of q_k over the step, a different discretisation
         // (issue 10).
+        // One view of the array for the whole call (this runs at every physics step).
+        let xfrc = self.data.xfrc_applied_mut();
         for &(_, _, b) in &self.coms {
-            self.data.xfrc_applied_mut()[b] = [0.0; 6];
+            xfrc[b] = [0.0; 6];
         }
         if let Some(b) = self.tip_marker {
-            self.data.xfrc_applied_mut()[b] = [0.0; 6];
+            xfrc[b] = [0.0; 6];
         }
         for f in forces {
-            let b = self
-                .body_at(&f.at)
+            let b = body_at(&self.coms, self.tip_marker, &f.at)
                 .ok_or(PlantError::NoBodyAt { at: f.at })?;
             let w = self.plane.to_world(f.force);
-            let row = &mut self.data.xfrc_applied_mut()[b];
+            let row = &mut xfrc[b];
             row[0] += w[0];
             row[1] += w[1];
             row[2] += w[2];

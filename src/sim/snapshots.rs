@@ -87,7 +87,10 @@ impl SnapshotRecorder {
         }
     }
 
-    /// Takes a snapshot at the tick at time `t` (control period `dtc`) if one is due.
+    /// Takes a snapshot at the tick at time `t` (control period `dtc`) if one is due: the arm's
+    /// joint axes and tip at q as the loop already has them
+    /// ([`PlanarChain::kinematics_and_joints`]), the points other forces act at from `geometry`.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     pub(crate) fn offer<const N: usize>(
         &mut self,
@@ -95,6 +98,8 @@ impl SnapshotRecorder {
         dtc: f64,
         geometry: &PlanarChain<N>,
         q: &VecN<N>,
+        joints: &[Vector2<f64>; N],
+        tip: Vector2<f64>,
         forces: &[PointForce],
     ) {
         if self.next >= self.times.len() || self.times[self.next] > t + 0.5 * dtc {
@@ -104,10 +109,9 @@ impl SnapshotRecorder {
             self.next += 1;
         }
         self.taken.push(t);
-        for p in geometry.joint_positions(q) {
+        for p in joints {
             self.points.push([p.x, p.y]);
         }
-        let tip = geometry.tip_position(q);
         self.points.push([tip.x, tip.y]);
         for f in forces {
             let at: Vector2<f64> = match f.at {

@@ -228,8 +228,11 @@ impl ImpedanceError {
         self.held[self.w + 1] = w.y;
     }
 
+    /// Sends the held row (its w from `row`'s ẋ) and holds `row` in its place. The buffers are
+    /// swapped, not copied: the loop writes every slot of the row before each push (its own
+    /// channels, and the controller's, checked by [`Fill::finish_all`]).
     #[inline]
-    fn push<S: RecordSink>(&mut self, row: &[f64], sink: &mut S) -> Result<(), SinkError> {
+    fn push<S: RecordSink>(&mut self, row: &mut Vec<f64>, sink: &mut S) -> Result<(), SinkError> {
         if self.has_held {
             let xd = Self::pair(&self.held, self.xd);
             let xdd = (Self::pair(row, self.xd) - xd) / self.dtc;
@@ -237,7 +240,7 @@ impl ImpedanceError {
             sink.row(&self.held)?;
             self.xd_before = Some(xd);
         }
-        self.held.copy_from_slice(row);
+        std::mem::swap(&mut self.held, row);
         self.has_held = true;
         Ok(())
     }
@@ -387,7 +390,7 @@ where
             abort = Some(Abort::at(t, "non-finite joint state".to_string(), &q, &qd));
             break;
         }
-        let kin = geometry.kinematics(&q, &qd);
+        let (kin, joints) = geometry.kinematics_and_joints(&q, &qd);
         sink.lap(Stage::Kinematics);
         eval(values, t);
         let (f_tip, f_other, tau_e) = interaction(geometry, &q, &kin.jacobian, values);
@@ -466,9 +469,9 @@ where
         fill.finish()?;
         let mut fill = Fill::new(&layout, harness_slots, &mut row);
         controller.record(&mut fill);
-        fill.finish()?;
-        lag.push(&row, sink)?;
-        poses.offer(t, dtc, geometry, &q, values);
+        fill.finish_all()?;
+        lag.push(&mut row, sink)?;
+        poses.offer(t, dtc, geometry, &q, &joints, kin.x, values);
         sink.lap(Stage::Record);
         if k == ticks {
             break;
