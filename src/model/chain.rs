@@ -265,6 +265,8 @@ impl<const N: usize> PlanarChain<N> {
     }
 
     /// Kinematics, M, C, g and b for (7), sharing one evaluation of the link points.
+    /// Inlined: a law's [`crate::model::ArmModel::terms`] then builds its terms in place.
+    #[inline]
     pub fn dynamics(&self, q: &VecN<N>, qd: &VecN<N>) -> Dynamics<N> {
         let pts = self.points(q);
         let vel = self.velocities(&pts, qd);

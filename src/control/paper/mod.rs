@@ -264,6 +264,7 @@ pub type SpatialPositionLaw6 = ImpedanceController<6, 3, 3, SpatialChain<6>>;
 /// The period assumed when a step is evaluated in [`ImpedanceController::new`], s.
 const NOMINAL_DT: f64 = 1e-3;
 
+#[inline]
 fn check_finite<const D: usize>(
     what: &'static str,
     v: &SVector<f64, D>,
@@ -474,6 +475,20 @@ impl<const N: usize, const R: usize, const M: usize, A: ArmModel<N, M>>
         tau_e: &VecN<N>,
         dt: f64,
     ) -> Result<ControlOutput<N, R, M>, ControlError> {
+        self.advance(q, qd, f_filter, tau_e, dt).copied()
+    }
+
+    /// [`Self::tick`], the output kept in `self.last` and lent from there (the loop's
+    /// [`crate::control::Controller::tick`] needs only τ of it: no second copy of the output).
+    #[inline]
+    fn advance(
+        &mut self,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+        f_filter: &SVector<f64, M>,
+        tau_e: &VecN<N>,
+        dt: f64,
+    ) -> Result<&ControlOutput<N, R, M>, ControlError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(ControlError::InvalidPeriod { dt });
         }
@@ -495,8 +510,7 @@ impl<const N: usize, const R: usize, const M: usize, A: ArmModel<N, M>>
         }
         self.last_det_jm = out.det_jm;
         self.xi = xi_next;
-        self.last = Some(out);
-        Ok(out)
+        Ok(self.last.insert(out))
     }
 
     /// The control law at one state, as [`Self::tick`] with period `dt` would compute it, but
@@ -702,7 +716,8 @@ impl<const N: usize, const R: usize, const M: usize, A: ArmModel<N, M>>
 
     #[inline]
     fn tick(&mut self, s: &crate::control::Sensed<N, M>) -> Result<VecN<N>, ControlError> {
-        ImpedanceController::tick(self, &s.q, &s.qd, &s.f, &s.tau_e, s.dt).map(|o| o.tau)
+        self.advance(&s.q, &s.qd, &s.f, &s.tau_e, s.dt)
+            .map(|o| o.tau)
     }
 
     fn record<W: crate::record::Recorder>(&self, r: &mut W) {
