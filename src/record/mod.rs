@@ -313,6 +313,11 @@ impl Declare {
         self.layout.slots.is_empty()
     }
 
+    /// Columns declared so far.
+    pub fn width(&self) -> usize {
+        self.layout.width
+    }
+
     /// The layout, or the first problem met while declaring.
     ///
     /// # Errors

@@ -176,6 +176,39 @@ impl<const N: usize> HarnessRow<N> {
     }
 }
 
+/// Writes the loop's own channels ([`HarnessRow::record`]) at consecutive columns from the
+/// first: where [`Declare`] put them, since it gives each channel the columns after the
+/// previous one's, in call order, and the loop's channels are a fixed list (the force sensor's
+/// is there or not for the whole run). So the loop's part of the row needs no per-channel
+/// check against the layout, unlike a controller's ([`Fill`]); [`HarnessColumns::complete`] checks
+/// that the writes ended at the last column.
+struct HarnessColumns<'a> {
+    row: &'a mut [f64],
+    at: usize,
+}
+
+impl<'a> HarnessColumns<'a> {
+    fn new(row: &'a mut [f64]) -> Self {
+        HarnessColumns { row, at: 0 }
+    }
+
+    /// Every column written, none beyond.
+    fn complete(&self) -> bool {
+        self.at == self.row.len()
+    }
+}
+
+impl Recorder for HarnessColumns<'_> {
+    #[inline]
+    fn record(&mut self, _channel: &'static crate::record::Channel, values: &[f64]) {
+        let end = self.at + values.len();
+        if let Some(columns) = self.row.get_mut(self.at..end) {
+            columns.copy_from_slice(values);
+        }
+        self.at = end;
+    }
+}
+
 /// The recording stage's one-row lag: w = Md γ̈ + Cd γ̇ + Gd γ − f (13) needs γ̈, taken as the
 /// forward difference of the logged tip velocity to the next tick (backward at the last row), so
 /// each row goes to the sink when the next one exists.
@@ -357,6 +390,7 @@ where
     let mut declare = Declare::new();
     row_values.record(&mut declare);
     let harness_slots = declare.len();
+    let harness_width = declare.width();
     controller.record(&mut declare);
     let layout = declare.finish()?;
     let mut row = vec![0.0; layout.width()];
@@ -464,9 +498,15 @@ where
             f_raw: stages.sensing.reading().0,
             f_sensor: stages.sensing.tip_force_acting(),
         };
-        let mut fill = Fill::new(&layout, 0, &mut row);
-        row_values.record(&mut fill);
-        fill.finish()?;
+        let mut columns = HarnessColumns::new(&mut row[..harness_width]);
+        row_values.record(&mut columns);
+        if !columns.complete() {
+            // Not reached (the loop's channels are a fixed list): the checked fill says what
+            // changed.
+            let mut fill = Fill::new(&layout, 0, &mut row);
+            row_values.record(&mut fill);
+            fill.finish_all()?;
+        }
         let mut fill = Fill::new(&layout, harness_slots, &mut row);
         controller.record(&mut fill);
         fill.finish_all()?;
@@ -513,4 +553,65 @@ where
         abort,
         layout,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::VecN;
+
+    /// The loop's own channels land in the same columns through [`HarnessColumns`] as through
+    /// the checked [`Fill`], with and without the force sensor's channel.
+    #[test]
+    fn harness_columns_write_where_the_layout_declared() {
+        let mut k = 0.0;
+        let mut next = || {
+            k += 1.0;
+            k
+        };
+        let mut v2 = || Vector2::new(next(), next());
+        let pairs: Vec<Vector2<f64>> = (0..12).map(|_| v2()).collect();
+        let v3 = |i: f64| VecN::<3>::new(100.0 + i, 200.0 + i, 300.0 + i);
+        for sensor in [None, Some(Vector2::new(-1.0, -2.0))] {
+            let h = HarnessRow::<3> {
+                t: 0.5,
+                q: v3(1.0),
+                qd: v3(2.0),
+                x: pairs[0],
+                xd: pairs[1],
+                x_imp: pairs[2],
+                tau: v3(3.0),
+                tau_applied: v3(4.0),
+                tau_e: v3(5.0),
+                tau_e_measured: v3(6.0),
+                f_tip: pairs[3],
+                f_other: pairs[4],
+                f_filter: pairs[5],
+                q_measured: v3(7.0),
+                qd_measured: v3(8.0),
+                f_measured: pairs[6],
+                f_raw: pairs[7],
+                f_sensor: sensor,
+            };
+            let mut declare = Declare::new();
+            h.record(&mut declare);
+            let width = declare.width();
+            let layout = declare.finish().unwrap();
+            assert_eq!(width, layout.width());
+            let mut checked = vec![f64::NAN; width];
+            let mut fill = Fill::new(&layout, 0, &mut checked);
+            h.record(&mut fill);
+            fill.finish_all().unwrap();
+            let mut direct = vec![f64::NAN; width];
+            let mut columns = HarnessColumns::new(&mut direct);
+            h.record(&mut columns);
+            assert!(columns.complete());
+            assert_eq!(direct, checked);
+            // One column short: not complete.
+            let mut short = vec![0.0; width - 1];
+            let mut columns = HarnessColumns::new(&mut short);
+            h.record(&mut columns);
+            assert!(!columns.complete());
+        }
+    }
 }
