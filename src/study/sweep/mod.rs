@@ -317,6 +317,83 @@ pub fn run_sweep_with(
     req: &SweepRequest,
     progress: &dyn Progress,
 ) -> Result<SweepOutcome, SweepError> {
+    check_arguments(req)?;
+    let Prepared {
+        mut base,
+        resolved_base,
+        criteria,
+        tolerance,
+    } = prepare(req)?;
+    // The folder is checked, locked for the whole sweep and claimed before any case runs: no
+    // input and no file cosim did not write is replaced.
+    let _lock = crate::io::output::prepare(
+        &req.out,
+        "sweep",
+        &owns,
+        &[&req.scenario, &resolved_base.model_path],
+    )
+    .map_err(|e| SweepError::Output(e.to_string()))?;
+    let cases = match &req.sampling {
+        Some(s) => s.cases().map_err(|e| SweepError::Argument(e.0))?,
+        None => grid(&req.vary),
+    };
+    check_drawn_delays(&cases, &resolved_base)?;
+    let mut meta = SweepMeta {
+        scenario: req.scenario.display().to_string(),
+        vary: req.vary.clone(),
+        cases: cases.len(),
+        shard: req.shard,
+        tolerance,
+        controller: req.controller.clone(),
+        sampling: req.sampling.clone(),
+        criteria: (!criteria.is_empty()).then_some(criteria),
+        content: Some(journal::Content::of(&base, &resolved_base)),
+        probes_skipped: false,
+    };
+    // After the content hash (which is the user's scenario): the cases run without the probes.
+    if !req.probes.unwrap_or(req.sampling.is_none()) && base.analysis.any() {
+        base.analysis.realized_impedance = false;
+        base.analysis.null_space_audit = false;
+        meta.probes_skipped = true;
+    }
+    let meta_path = req.out.join("sweep-meta.json");
+    let stream_path = req.out.join(stream_name(req.shard));
+    let (done, file) = open_journal(req, &meta, &meta_path, &stream_path)?;
+    let done_ids: std::collections::HashSet<usize> = done.iter().map(|r| r.case).collect();
+    let todo: Vec<(usize, &Vec<(String, f64)>)> = cases
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| req.shard.is_none_or(|s| s.owns(*i)) && !done_ids.contains(i))
+        .collect();
+    let ctx = CaseContext {
+        base: &base,
+        scenario: &req.scenario,
+        speed_bound: meta.criteria().joint_speed_bound(),
+        stream_path: &stream_path,
+    };
+    run_cases(&ctx, &todo, file, req.threads, progress)?;
+    let mut rows = read_rows(&stream_path)?;
+    rows.sort_by_key(|r| r.case);
+    rows.dedup_by_key(|r| r.case);
+    let mut files = vec![meta_path, stream_path];
+    let mut summary = None;
+    if req.shard.is_none() {
+        files.extend(
+            write_table(&req.out, &meta, &rows).map_err(|e| SweepError::NotWritten(Box::new(e)))?,
+        );
+        summary = montecarlo::summarize(&meta, &rows, &table::metric_columns());
+    }
+    Ok(SweepOutcome {
+        rows,
+        files,
+        resumed: done_ids.len(),
+        summary,
+    })
+}
+
+/// The request's own arguments: a grid or a sample (not both, not neither), each parameter
+/// varied once, a sane thread count.
+fn check_arguments(req: &SweepRequest) -> Result<(), SweepError> {
     if req.vary.is_empty() && req.sampling.is_none() {
         return Err(SweepError::Argument(
             "give at least one --vary NAME=LO:HI:N, or --samples N with --dist NAME=KIND:A:B"
@@ -337,7 +414,25 @@ pub fn run_sweep_with(
             )));
         }
     }
-    crate::study::check_threads(req.threads).map_err(|e| SweepError::Argument(e.0))?;
+    crate::study::check_threads(req.threads).map_err(|e| SweepError::Argument(e.0))
+}
+
+/// The base scenario of every case, checked against the request before any case runs.
+struct Prepared {
+    /// The scenario as read, with the request's controller.
+    base: Scenario,
+    /// It resolved once (a broken scenario fails here, not in every case).
+    resolved_base: crate::scenario::Resolved,
+    /// The scenario's criteria, overridden by the request's file.
+    criteria: criteria::Criteria,
+    /// The steady-state tolerance (m).
+    tolerance: f64,
+}
+
+/// Reads and resolves the base scenario and checks the grid against it: no variants, law
+/// parameters the law reads, a grid that fits in memory, delays shorter than the run,
+/// criteria the cases can measure.
+fn prepare(req: &SweepRequest) -> Result<Prepared, SweepError> {
     let mut base = Scenario::from_file(&req.scenario)?;
     // A case runs the scenario's own forces: its variants would be dropped without a word.
     crate::study::check_no_variants(&base, &req.scenario, "sweep")
@@ -346,7 +441,6 @@ pub fn run_sweep_with(
         base.controller.kind = kind.clone();
     }
     check_law_params(&req.vary, &base)?;
-    // Resolve the base once so a broken scenario fails before any case runs.
     let resolved_base = base.clone().resolve(&req.scenario, None)?;
     params::check_grid_size(&req.vary).map_err(|e| SweepError::Argument(e.0))?;
     check_delays(&req.vary, &resolved_base)?;
@@ -359,63 +453,39 @@ pub fn run_sweep_with(
         .tolerance
         .or(criteria.steady_state)
         .unwrap_or(DEFAULT_TOLERANCE);
-    // The folder is checked, locked for the whole sweep and claimed before any case runs: no
-    // input and no file cosim did not write is replaced.
-    let _lock = crate::io::output::prepare(
-        &req.out,
-        "sweep",
-        &owns,
-        &[&req.scenario, &resolved_base.model_path],
-    )
-    .map_err(|e| SweepError::Output(e.to_string()))?;
-    let cases = match &req.sampling {
-        Some(s) => s.cases().map_err(|e| SweepError::Argument(e.0))?,
-        None => grid(&req.vary),
-    };
-    check_drawn_delays(&cases, &resolved_base)?;
-    let meta = SweepMeta {
-        scenario: req.scenario.display().to_string(),
-        vary: req.vary.clone(),
-        cases: cases.len(),
-        shard: req.shard,
+    Ok(Prepared {
+        base,
+        resolved_base,
+        criteria,
         tolerance,
-        controller: req.controller.clone(),
-        sampling: req.sampling.clone(),
-        criteria: (!criteria.is_empty()).then_some(criteria),
-        content: Some(journal::Content::of(&base, &resolved_base)),
-        probes_skipped: false,
-    };
-    let mut meta = meta;
-    // After the content hash (which is the user's scenario): the cases run without the probes.
-    if !req.probes.unwrap_or(req.sampling.is_none()) && base.analysis.any() {
-        base.analysis.realized_impedance = false;
-        base.analysis.null_space_audit = false;
-        meta.probes_skipped = true;
-    }
-    let meta_path = req.out.join("sweep-meta.json");
-    let stream_path = req.out.join(stream_name(req.shard));
+    })
+}
+
+/// Writes `sweep-meta.json` and starts the journal: with `--resume` (after checking that the
+/// folder holds this sweep) the complete rows already there, without a line an interruption
+/// cut short; else an empty one. Returns those rows and the journal's open descriptor.
+fn open_journal(
+    req: &SweepRequest,
+    meta: &SweepMeta,
+    meta_path: &Path,
+    stream_path: &Path,
+) -> Result<(Vec<CaseRow>, std::fs::File), SweepError> {
     if req.resume {
-        check_resume(&meta_path, &stream_path, &meta)?;
+        check_resume(meta_path, stream_path, meta)?;
     }
-    clean_stale(&req.out, req.resume, &stream_path)?;
+    clean_stale(&req.out, req.resume, stream_path)?;
     crate::io::output::write_atomically(
-        &meta_path,
-        serde_json::to_string_pretty(&meta)
+        meta_path,
+        serde_json::to_string_pretty(meta)
             .unwrap_or_default()
             .as_bytes(),
     )
-    .map_err(|e| io_err(&meta_path, e))?;
+    .map_err(|e| io_err(meta_path, e))?;
     let done: Vec<CaseRow> = if req.resume {
-        read_rows(&stream_path)?
+        read_rows(stream_path)?
     } else {
         Vec::new()
     };
-    let done_ids: std::collections::HashSet<usize> = done.iter().map(|r| r.case).collect();
-    let todo: Vec<(usize, &Vec<(String, f64)>)> = cases
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| req.shard.is_none_or(|s| s.owns(*i)) && !done_ids.contains(i))
-        .collect();
     // Start the stream afresh with only the complete rows: a line cut short by an interruption
     // would otherwise swallow the next row appended after it.
     let mut clean = String::new();
@@ -426,27 +496,47 @@ pub fn run_sweep_with(
     // Written to a fresh temporary (never through a link or into a FIFO at the journal's name)
     // renamed into place; the same descriptor takes the rows that follow.
     let (tmp, mut file) =
-        crate::io::files::temporary_beside(&stream_path).map_err(|e| io_err(&stream_path, e))?;
+        crate::io::files::temporary_beside(stream_path).map_err(|e| io_err(stream_path, e))?;
     file.write_all(clean.as_bytes())
-        .and_then(|()| std::fs::rename(&tmp, &stream_path))
+        .and_then(|()| std::fs::rename(&tmp, stream_path))
         .map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
-            io_err(&stream_path, e)
+            io_err(stream_path, e)
         })?;
-    crate::io::output::record_written(&stream_path);
+    crate::io::output::record_written(stream_path);
+    Ok((done, file))
+}
+
+/// What every case of a sweep shares.
+struct CaseContext<'a> {
+    base: &'a Scenario,
+    scenario: &'a Path,
+    speed_bound: f64,
+    stream_path: &'a Path,
+}
+
+/// Runs the cases `todo` on `threads` worker threads (all cores by default), appending each
+/// row to the journal `file` as it finishes (flushed); a panic inside a case becomes that
+/// case's row. A failed write stops nothing but is returned once every case finished.
+fn run_cases(
+    ctx: &CaseContext<'_>,
+    todo: &[(usize, &Vec<(String, f64)>)],
+    file: std::fs::File,
+    threads: Option<usize>,
+    progress: &dyn Progress,
+) -> Result<(), SweepError> {
     let writer = Mutex::new(std::io::BufWriter::new(file));
     let cache = PlantCache::default();
-    let speed_bound = meta.criteria().joint_speed_bound();
     progress.start(todo.len());
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(req.threads.unwrap_or(0))
+        .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| SweepError::Argument(format!("cannot start the worker threads: {e}")))?;
     let write_error: Mutex<Option<SweepError>> = Mutex::new(None);
     pool.install(|| {
         todo.par_iter().for_each(|(i, params)| {
             let row = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                run_case(&base, &req.scenario, *i, params, &cache, speed_bound)
+                run_case(ctx.base, ctx.scenario, *i, params, &cache, ctx.speed_bound)
             })) {
                 Ok(r) => r,
                 Err(p) => CaseRow {
@@ -470,7 +560,7 @@ pub fn run_sweep_with(
                 && let Err(e) = writeln!(w, "{line}").and_then(|_| w.flush())
                 && let Ok(mut we) = write_error.lock()
             {
-                we.get_or_insert(io_err(&stream_path, e));
+                we.get_or_insert(io_err(ctx.stream_path, e));
             }
             progress.case_done();
         });
@@ -479,24 +569,7 @@ pub fn run_sweep_with(
     if let Some(e) = write_error.into_inner().ok().flatten() {
         return Err(SweepError::NotWritten(Box::new(e)));
     }
-    drop(writer);
-    let mut rows = read_rows(&stream_path)?;
-    rows.sort_by_key(|r| r.case);
-    rows.dedup_by_key(|r| r.case);
-    let mut files = vec![meta_path, stream_path];
-    let mut summary = None;
-    if req.shard.is_none() {
-        files.extend(
-            write_table(&req.out, &meta, &rows).map_err(|e| SweepError::NotWritten(Box::new(e)))?,
-        );
-        summary = montecarlo::summarize(&meta, &rows, &table::metric_columns());
-    }
-    Ok(SweepOutcome {
-        rows,
-        files,
-        resumed: done_ids.len(),
-        summary,
-    })
+    Ok(())
 }
 
 /// `--resume` continues only the sweep whose journal is in `--out`: the same content (scenario
