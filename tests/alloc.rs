@@ -4,7 +4,13 @@
 //!
 //! Only allocations through Rust's global allocator are seen. MuJoCo's `mj_step` works in the
 //! `mjData` stack it reserved in `mj_makeData` and calls no allocator while stepping.
+//!
+//! A test binary of its own: the counting `#[global_allocator]` would be every test's allocator
+//! in a shared binary, and `cosim bench` and the README name it (`cargo test --release --test
+//! alloc`).
 #![allow(unsafe_code)]
+
+mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -19,7 +25,7 @@ use cosim::fixtures::{
     section_iv_controller as micro_controller,
 };
 use cosim::model::{ChainParams, PlanarChain, VecN};
-use cosim::scenario::{Resolved, Scenario};
+use cosim::scenario::Resolved;
 
 thread_local! {
     /// Allocations made by this thread. Per thread, so that tests running in parallel do not
@@ -74,9 +80,9 @@ fn allocations<T>(f: impl FnOnce() -> T) -> (usize, T) {
     (ALLOCATIONS.with(Cell::get) - before, r)
 }
 
+/// The paper scenario as shipped (analysis probes included), `duration` s, resolved.
 fn paper(duration: f64) -> Resolved {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.json");
-    let mut s = Scenario::from_file(&path).expect("paper scenario parses");
+    let (mut s, path) = common::paper_json();
     s.duration = duration;
     s.resolve(&path, None).expect("paper scenario resolves")
 }

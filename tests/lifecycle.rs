@@ -5,16 +5,20 @@
 //! `compile_fail` doc-tests in `src/mj/mod.rs`.
 //!
 //! RSS is process-wide and the test harness runs tests on parallel threads, so every test here
-//! takes [`LOCK`]: nothing else allocates while a measurement is running.
+//! takes [`LOCK`]: nothing else allocates while a measurement is running. For the same reason
+//! this file is a test binary of its own: a test of another file in the same process would
+//! allocate beside a measurement without taking the lock.
+
+mod common;
 
 use std::sync::Mutex;
 use std::time::Instant;
 
 use cosim::mj::{Data, MjError, Model, ObjKind};
 
-static LOCK: Mutex<()> = Mutex::new(());
+use common::PLANAR3;
 
-const PLANAR3: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/planar3.xml");
+static LOCK: Mutex<()> = Mutex::new(());
 
 /// A small two-link planar chain, compiled from memory.
 const SMALL: &str = r#"<mujoco model="small">

@@ -1,7 +1,9 @@
 //! Memory does not grow with the length of a run: a streamed run (metrics, the bounded figure
 //! copy, the CSV) of 2e6 ticks peaks under 200 MB resident, and within a few MB of a run a third
 //! as long. Each run is measured in a fresh process (this test binary run again as a
-//! child), because a process's peak resident size only ever grows.
+//! child), because a process's peak resident size only ever grows. Hence a test binary of its
+//! own: the child is started with this test's bare name and `--exact`, and its peak must be
+//! that of this run alone.
 //!
 //! The same number for the command line, with the CSV written: `bash scripts/peak-memory.sh`.
 
