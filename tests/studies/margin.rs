@@ -212,7 +212,7 @@ fn scan(s: &str, dir: &Path, lo: f64, hi: f64, n: usize) -> Vec<(f64, bool)> {
     let out = dir.join(format!("scan-{lo}-{hi}"));
     let vary = format!("force_scale={lo}:{hi}:{n}");
     let out_s = out.display().to_string();
-    cosim_ok(&[
+    cosim_ok([
         "sweep",
         "--scenario",
         s,
@@ -268,7 +268,7 @@ fn margin_over_a_range_of_1e15_brackets_to_the_precision_of_the_boundary() {
     std::fs::write(&sp, s.to_string()).unwrap();
     let sp = sp.display().to_string();
     let precision = 1e-3;
-    let printed = cosim_ok(&[
+    let printed = cosim_ok([
         "margin",
         "--scenario",
         &sp,
