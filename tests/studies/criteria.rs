@@ -9,7 +9,7 @@ use cosim::cosim::{PlantKind, run};
 use cosim::mj::Integrator;
 use cosim::scenario::Scenario;
 use cosim::study::sweep::criteria::{Criteria, TorqueBound};
-use cosim::study::sweep::{self, SweepRequest, Vary};
+use cosim::study::sweep::{self, SweepRequest};
 
 use crate::common::{self, temp_path};
 
@@ -23,17 +23,8 @@ fn scenario(dir: &Path, duration: f64) -> (PathBuf, Scenario) {
 
 fn req(sc: PathBuf, vary: &[&str], out: PathBuf, criteria: Option<Criteria>) -> SweepRequest {
     SweepRequest {
-        scenario: sc,
-        vary: vary.iter().map(|v| v.parse::<Vary>().unwrap()).collect(),
-        sampling: None,
         criteria,
-        threads: Some(2),
-        shard: None,
-        out,
-        resume: false,
-        tolerance: Some(1e-3),
-        controller: None,
-        probes: None,
+        ..crate::sweep_request(sc, vary, out)
     }
 }
 

@@ -40,6 +40,30 @@ fn euler_paper(dir: &std::path::Path) -> (std::path::PathBuf, cosim::scenario::S
     (p, s)
 }
 
+/// A sweep of `scenario` over `vary` (each `NAME=...` as `--vary` takes it) into `out`, on 2
+/// threads, with the 1e-3 m steady-state tolerance, and nothing else set (no sampling,
+/// criteria, shard, resume, controller or probe choice): the base the modules' requests
+/// change with `..`.
+fn sweep_request(
+    scenario: std::path::PathBuf,
+    vary: &[&str],
+    out: std::path::PathBuf,
+) -> cosim::study::sweep::SweepRequest {
+    cosim::study::sweep::SweepRequest {
+        scenario,
+        vary: vary.iter().map(|v| v.parse().unwrap()).collect(),
+        sampling: None,
+        criteria: None,
+        threads: Some(2),
+        shard: None,
+        out,
+        resume: false,
+        tolerance: Some(1e-3),
+        controller: None,
+        probes: None,
+    }
+}
+
 /// Registers the example law `computed-torque` once per process: tests share the process, the
 /// first one registers, the others find it there.
 fn registered() {

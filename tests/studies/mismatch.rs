@@ -154,17 +154,9 @@ fn sweep_req(
     shard: Option<Shard>,
 ) -> SweepRequest {
     SweepRequest {
-        scenario,
-        vary: vary.iter().map(|v| v.parse::<Vary>().unwrap()).collect(),
-        sampling: None,
-        criteria: None,
         threads: Some(threads),
         shard,
-        out,
-        resume: false,
-        tolerance: Some(1e-3),
-        controller: None,
-        probes: None,
+        ..crate::sweep_request(scenario, vary, out)
     }
 }
 

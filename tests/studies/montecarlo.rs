@@ -29,17 +29,10 @@ fn sampling(seed: u64) -> Sampling {
 
 fn req(scenario: &Path, out: PathBuf, threads: usize, shard: Option<Shard>) -> SweepRequest {
     SweepRequest {
-        scenario: scenario.to_path_buf(),
-        vary: Vec::new(),
         sampling: Some(sampling(11)),
-        criteria: None,
         threads: Some(threads),
         shard,
-        out,
-        resume: false,
-        tolerance: Some(1e-3),
-        controller: None,
-        probes: None,
+        ..crate::sweep_request(scenario.to_path_buf(), &[], out)
     }
 }
 
