@@ -36,6 +36,14 @@ pub fn temp_path(module: &str, name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("cosim-{module}-{}-{name}", std::process::id()))
 }
 
+/// [`temp_path`] emptied (left over from an earlier process with this pid) and created.
+pub fn fresh_dir(module: &str, name: &str) -> PathBuf {
+    let d = temp_path(module, name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
 /// The repository root (Cargo runs the tests there too).
 pub fn root() -> &'static Path {
     Path::new(ROOT)

@@ -8,13 +8,6 @@ use std::path::{Path, PathBuf};
 
 use crate::common::{self, ROOT};
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cosim-determinism-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
 /// `cosim ARGS` in `cwd`, which must succeed.
 fn cosim(cwd: &Path, args: &[&str]) {
     common::succeeded(&common::cosim_in(cwd, args));
@@ -93,7 +86,7 @@ fn assert_same_tree(a: &Path, b: &Path, journals: &[&str]) {
 }
 
 fn run_twice(name: &str, extra: &[&str]) {
-    let dir = temp_dir(name);
+    let dir = common::fresh_dir("determinism", name);
     let scenario = format!("{ROOT}/scenarios/paper.json");
     let (a, b) = (dir.join("a"), dir.join("b"));
     for out in [&a, &b] {
@@ -133,7 +126,7 @@ fn analytic_plant_is_bit_identical_run_to_run() {
 
 #[test]
 fn sweep_is_bit_identical_across_thread_counts() {
-    let dir = temp_dir("sweep");
+    let dir = common::fresh_dir("determinism", "sweep");
     let scenario = format!("{ROOT}/scenarios/paper.json");
     let mut outs = Vec::new();
     for threads in ["1", "2"] {

@@ -77,13 +77,6 @@ fn example() -> PathBuf {
     dir.join("examples").join("computed_torque")
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cosim-ct-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn cli(args: &[&str]) -> Output {
     Command::new(example())
         .args(args)
@@ -109,7 +102,7 @@ fn scenario(dir: &Path, duration: f64, edit: impl FnOnce(&mut serde_json::Value)
 
 #[test]
 fn a_users_law_gets_every_standard_output_under_its_name() {
-    let dir = temp("run");
+    let dir = common::fresh_dir("ct", "run");
     let sc = scenario(&dir, 6.0, |_| {});
     let out = dir.join("out");
     let o = cli(&[
@@ -154,7 +147,7 @@ fn a_users_law_gets_every_standard_output_under_its_name() {
 
 #[test]
 fn two_joint_arms_run_laws_that_need_no_redundancy() {
-    let dir = temp("planar2");
+    let dir = common::fresh_dir("ct", "planar2");
     let model = Path::new(ROOT).join("tests/models/planar2.xml");
     let sc = scenario(&dir, 2.0, |v| {
         v["plant"]["model"] = serde_json::json!(model);
@@ -196,7 +189,7 @@ fn two_joint_arms_run_laws_that_need_no_redundancy() {
 
 #[test]
 fn a_parameter_the_law_does_not_read_is_refused() {
-    let dir = temp("ignored");
+    let dir = common::fresh_dir("ct", "ignored");
     let sc = scenario(&dir, 0.2, |_| {});
     let out = dir.join("out");
     let out = out.to_str().unwrap();
