@@ -84,8 +84,8 @@ fn gravity_disabled_reaches_the_plant_and_the_controller_model() {
 #[test]
 fn strict_refuses_passive_disabled_against_a_controller_model_with_damping() {
     // Plant and controller model both say damping 5 N m s/rad at joint 1, but <flag passive="disable"/>
-    // means MuJoCo applies none: the controller's damping is not the plant's. (Before issue
-    // 21 the plant's damping was read as 5 and nothing was reported.)
+    // means MuJoCo applies none: the controller's damping is not the plant's. (Formerly
+    // the plant's damping was read as 5 and nothing was reported.)
     let c = Case::new("s_flag_passive_strict");
     let damped = c.planar3_with("damped.xml", r#"damping="0""#, r#"damping="5""#);
     let text = std::fs::read_to_string(&damped).unwrap();

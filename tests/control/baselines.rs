@@ -30,7 +30,7 @@ fn impedance_baselines_settle_at_the_targets_displacement() {
         let moved = last_tip(&out) - Vector2::from(r.scenario.controller.x0);
         let rel = (moved - target_displacement()).norm() / target_displacement().norm();
         println!("{}: relative error {rel:.3e}", kind);
-        // The bar is 1 %. Measured: osc 1.4e-11 (the settle after 60 s; the plant is
+        // The required bar is 1 %. Measured: osc 1.4e-11 (the settle after 60 s; the plant is
         // Table I exactly, its markers have zero mass), jt 1.8e-5 (the residue of its ringing).
         assert!(rel < 1e-2, "{kind:?}: {rel}");
     }

@@ -53,7 +53,7 @@ fn paper_scenario_follows_the_ideal_impedance() {
     let max_e = e[after..].iter().map(|v| v.norm()).fold(0.0, f64::max);
     let max_e_all = e.iter().map(|v| v.norm()).fold(0.0, f64::max);
     println!("max |x - x_imp|: {max_e_all:.3e} m overall, {max_e:.3e} m after 1 s");
-    // Issue bar: |x − x_imp| < 1e-3 m after the transient. Measured 8.0e-5 m after 1 s: the
+    // Required: |x − x_imp| < 1e-3 m after the transient. Measured 8.0e-5 m after 1 s: the
     // residue of the O(dt) sampling lag at the force ramp (docs/equations.md), decaying as (23).
     assert!(max_e < 1e-3, "{max_e}");
     // The transient itself stays at the sampling level (~1.4 mm at 1 ms, docs/equations.md §6.1).
@@ -116,7 +116,7 @@ fn steady_state_displacement_equals_gd_inverse_f_at_every_force_level() {
         println!(
             "{label:?}: measured {measured:?} vs Gd⁻¹f {predicted:?}: relative error {rel:.2e}"
         );
-        // Issue bar: 1 %. Measured 1.0e-11 to 1.8e-10: the matched model is the plant exactly
+        // Required: 1 %. Measured 1.0e-11 to 1.8e-10: the matched model is the plant exactly
         // (planar3's markers have zero mass; 1.6e-8 when they weighed 1e-6 kg); what is left
         // is the transient at 12 s.
         assert!(rel < 0.01, "{rel}");
@@ -143,7 +143,7 @@ fn elbow_push_moves_the_null_space_not_the_tip_and_the_posture_returns() {
     println!(
         "tip drift {tip_drift:.3e} m; joint motion during the push {during:.4} rad; |q − q*| at the end {after:.2e} rad"
     );
-    // Issue bars: joints move visibly, the tip < 1e-3 m (measured ~1e-7 m), and q returns to
+    // Required: joints move visibly, the tip < 1e-3 m (measured ~1e-7 m), and q returns to
     // q* (measured 6.5e-6 rad 11 s after release with Kq = 100 I, Kv = 344).
     assert!(during > 0.01, "{during}");
     assert!(tip_drift < 1e-3, "{tip_drift}");

@@ -259,10 +259,10 @@ fn a_sweep_report_renders_its_table_and_figure_with_no_console_error() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 21, class 1: a scenario whose folder is a Markdown image of a remote URL and whose
-/// name holds a `javascript:` link: the sweep page opened in the browser makes no request
-/// and has no link or picture but its own figure; a page with a real remote picture, loaded
-/// the same way, is seen by the proxy (the check works).
+/// No page loads what an input says: a scenario whose folder is a Markdown image of a remote
+/// URL and whose name holds a `javascript:` link: the sweep page opened in the browser makes no
+/// request and has no link or picture but its own figure; a page with a real remote picture,
+/// loaded the same way, is seen by the proxy (the check works).
 #[test]
 fn a_hostile_sweep_page_loads_nothing_with_the_network_denied() {
     let Some(browser) = chromium() else {

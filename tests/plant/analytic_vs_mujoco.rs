@@ -52,7 +52,7 @@ fn planar3_agrees_with_mujoco_to_roundoff() {
     assert_eq!(r.states, 100);
     assert_eq!(r.integrator, "RK4");
     assert_all_pass(&r);
-    // The bar for M, bias, J, J̇q̇ and x is 1e-9 absolute; the measured values are
+    // The required bar for M, bias, J, J̇q̇ and x is 1e-9 absolute; the measured values are
     // ~1e-13 and below, so a regression to "merely close" would show here.
     for c in &r.checks[..8] {
         assert!(

@@ -55,7 +55,7 @@ fn the_paper_scenario_gives_the_same_tip_in_the_x_z_plane_as_planar3() {
     // with the same scheme; the x-z arm is rotated by 90° in its plane at q = 0 (links along
     // +z), so the joint angles differ by the offsets and MuJoCo's 3-D arithmetic runs in
     // other components: the gap is round-off. Measured 1.4e-15 m max over the run (an
-    // offset of π/2 is not exact in binary); 1e-9 m is the bound.
+    // offset of π/2 is not exact in binary); 1e-9 m is the required bound.
     let a = paper_on(&root().join("models/planar3.xml"), 2.0);
     let b = paper_on(&root().join("tests/models/table1_xz.xml"), 2.0);
     let col = |o: &RunOutput, c: &str| o.log.column(c).unwrap().to_vec();

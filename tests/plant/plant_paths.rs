@@ -125,7 +125,7 @@ fn planar3_is_table1_exactly() {
         }
     }
     println!("planar3 vs exact Table I over 50 states: M {dm:.2e}, x {dx:.2e}, J {dj:.2e}");
-    // Issue 10's bar is 1e-12. Measured M 1.4e-13 kg m² (entries up to ~300), x and J 8.9e-16
+    // The required bar is 1e-12. Measured M 1.4e-13 kg m² (entries up to ~300), x and J 8.9e-16
     // m; with the former 1e-6 kg markers M differed by 1.5e-5.
     assert!(dm <= 1e-12 && dx <= 1e-12 && dj <= 1e-12, "{dm} {dx} {dj}");
 }
@@ -367,6 +367,6 @@ fn a_push_on_a_link_body_acts_at_every_stage_on_both_plants() {
     assert!(a.abort.is_none() && b.abort.is_none());
     let gap = max_gap(&a, &b);
     println!("elbow push, 14 s: MuJoCo vs analytic tip gap {gap:.2e} m");
-    // Measured 1.1e-15 m (round-off). The issue's bar for the tip force, 1e-9 m, applies here.
+    // Measured 1.1e-15 m (round-off). The required bar for the tip force, 1e-9 m, applies here.
     assert!(gap <= 1e-9, "{gap}");
 }

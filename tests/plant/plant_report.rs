@@ -46,7 +46,7 @@ fn a_weld_and_a_joint_equality_are_named_before_the_run_and_strict_refuses_them(
     let text: Vec<String> = r.unknowns.iter().map(ToString::to_string).collect();
     assert!(text[0].contains("pin") && text[0].contains("weld between link3 and the world"));
     assert!(text[1].contains("couple") && text[1].contains("joint between joint2 and joint1"));
-    // It runs (the issue: "completed", max e 3.67 m) and summary.json carries the report.
+    // It runs (as reported: "completed", max e 3.67 m) and summary.json carries the report.
     let out = run(&r, PlantKind::Mujoco).unwrap();
     let sum = summarize(&r, &out, PlantKind::Mujoco).unwrap();
     assert_eq!(sum.unknown_to_controller, r.unknowns);

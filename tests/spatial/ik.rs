@@ -34,7 +34,7 @@ fn within_limits(q: &V7, arm: &SpatialArm) -> bool {
     (0..7).all(|i| arm.ranges[i].is_none_or(|[lo, hi]| (lo..=hi).contains(&q[i])))
 }
 
-/// Bound 1e-10 m / rad (the issue's): the iteration stops as soon as |e| < 1e-12 (its
+/// Bound 1e-10 m / rad (required): the iteration stops as soon as |e| < 1e-12 (its
 /// tolerance; the last Gauss-Newton steps converge quadratically), measured ≤ 9.9e-13 m and
 /// ≤ 5.9e-13 rad over the five poses in ≤ 19 iterations (printed).
 #[test]

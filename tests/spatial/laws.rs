@@ -220,7 +220,7 @@ fn settle<C: Controller<7, 3>>(name: &str, ctrl: &mut C, chain: &SpatialChain<7>
 /// since J#ᵀ Nᵀ = 0; computed-torque tracks x_imp, which settles there). What remains after
 /// 4 s is the slowest transient: the target's ψ = 7.08 1/s gives e^{−7.08·3.9} ≈ 1e-12, the
 /// posture PD (ω ≈ 10 rad/s, ζ ≈ 1) couples into the tip only through the held torque's O(dt)
-/// lag; measured 7.6e-13 to 4.3e-12 (printed). Bound 1e-6 relative (the issue's); a model
+/// lag; measured 7.6e-13 to 4.3e-12 (printed). Bound 1e-6 relative (required); a model
 /// error shows up far above it (e.g. an unmeasured 1 % of f gives 1e-2 for jt-impedance).
 #[test]
 fn each_impedance_law_settles_at_x0_plus_gd_inverse_f_on_panda7() {

@@ -65,7 +65,7 @@ fn payload_margin_of_the_paper_law_is_its_inner_stiffness_times_the_tolerance() 
     );
     assert!(lo < hi && (hi - lo) <= 1e-3 * hi);
     // 1e-3: half the bracket (precision 1e-3 → ≤ 5e-4 relative) plus the 2e-5 left of the
-    // transient at 4 s. (The issue asks for 1 %.)
+    // transient at 4 s. (1 % is required.)
     assert!((est - m).abs() / m < 1e-3, "{est} vs {m}");
 }
 
@@ -88,13 +88,13 @@ fn payload_margin_of_jt_impedance_is_gd_times_the_tolerance() {
         r.runs
     );
     // 1 %: half the bracket (≤ 1e-3 relative) plus the 0.17 % of ringing left at 60 s, with
-    // room to spare. (The issue asks for 2 %.)
+    // room to spare. (2 % is required.)
     assert!((est - m).abs() / m < 1e-2, "{est} vs {m}");
 }
 
 #[test]
 fn without_a_duration_a_steady_state_margin_waits_for_the_law_to_settle() {
-    // The command of the issue, `cosim margin --param payload --criterion steady-state
+    // The documented command, `cosim margin --param payload --criterion steady-state
     // --tolerance 1e-3 --controller jt-impedance`, on the scenario's own 12 s: the nominal run
     // is 1.6 mm off (still ringing), so the runs are doubled until the nominal error is at
     // most a tenth of the tolerance: 24 s leave 2.6 mm (the ringing is not monotonic), 48 s
@@ -114,7 +114,7 @@ fn without_a_duration_a_steady_state_margin_waits_for_the_law_to_settle() {
     );
     assert!(r.nominal.holds, "{:?}", r.nominal);
     let (_, _, est) = boundary(&r);
-    // 2 % (the issue's bound): the bracket (≤ 2e-3) plus the 6 % of the tolerance the ringing
+    // 2 % (the required bound): the bracket (≤ 2e-3) plus the 6 % of the tolerance the ringing
     // still leaves at 48 s, which moves the boundary by at most ~0.6 % of it (measured
     // 0.020307 kg against 0.020387, −0.4 %).
     assert!((est - m).abs() / m < 2e-2, "{est} vs {m}");

@@ -47,7 +47,7 @@ fn payload_sag_matches_the_notes_prediction_and_grows_with_the_payload() {
             "payload {payload} kg: sag {:.4e} m (x error {:.2e}), predicted {predicted:.4e} m",
             -err.y, err.x
         );
-        // Issue bar: 5 %. Measured agreement 0.1 %: the sag is along −y to 1e-6 relative.
+        // Required: 5 %. Measured agreement 0.1 %: the sag is along −y to 1e-6 relative.
         assert!(
             (-err.y - predicted).abs() < 0.05 * predicted,
             "{} vs {predicted}",
