@@ -22,38 +22,36 @@ use cosim::model::{ChainParams, PlanarChain, VecN};
 
 use crate::common::{self, ROOT, read_json};
 
-struct Case {
-    dir: PathBuf,
+/// The shared case directory (`common::Case`: removed when the case passes, kept on failure),
+/// with this corpus's scenario and the run that must stop.
+struct Case(common::Case);
+
+impl std::ops::Deref for Case {
+    type Target = common::Case;
+    fn deref(&self) -> &common::Case {
+        &self.0
+    }
 }
 
 impl Case {
     fn new(name: &str) -> Case {
-        let dir = std::env::temp_dir().join(format!("cosim-faults-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        Case { dir }
-    }
-
-    fn path(&self, name: &str) -> String {
-        self.dir.join(name).display().to_string()
+        Case(common::Case::new(&format!("faults-{name}")))
     }
 
     /// scenarios/paper.json with an absolute model path and a 1 s duration, mutated by `f`.
     fn scenario(&self, name: &str, f: impl FnOnce(&mut Value)) -> String {
-        let mut v = read_json(common::root().join("scenarios/paper.json"));
-        v["plant"]["model"] = json!(format!("{ROOT}/models/planar3.xml"));
-        v["duration"] = json!(1.0);
-        // The stop times below were measured on the paper's sampled law (the default before the
-        // consistent one). What these cases test is how a run stops, not the discretisation, and
-        // under the consistent law the 1e9 gain trips the det Jm test one tick before MuJoCo's
-        // BADQVEL, so the corpus keeps the law it was calibrated on.
-        v["controller"]["discretisation"] = json!("sampled");
-        f(&mut v);
-        let p = self.path(name);
-        std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap()).unwrap();
-        p
+        self.0.scenario(name, |v| {
+            v["duration"] = json!(1.0);
+            // The stop times below were measured on the paper's sampled law (the default before
+            // the consistent one). What these cases test is how a run stops, not the
+            // discretisation, and under the consistent law the 1e9 gain trips the det Jm test
+            // one tick before MuJoCo's BADQVEL, so the corpus keeps the law it was calibrated on.
+            v["controller"]["discretisation"] = json!("sampled");
+            f(v);
+        })
     }
 
+    /// `cosim ARGS` in the case directory, its raw output.
     fn cosim(&self, args: &[&str]) -> Output {
         common::cosim_in(&self.dir, args)
     }
@@ -119,14 +117,6 @@ impl Case {
         };
         aborted.check_log();
         aborted
-    }
-}
-
-impl Drop for Case {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.dir);
-        }
     }
 }
 
