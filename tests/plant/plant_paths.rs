@@ -15,7 +15,7 @@ use cosim::model::ChainParams;
 use cosim::scenario::{Resolved, Scenario};
 use cosim::study::verify::{VerifyOptions, VerifyReport, verify};
 
-use crate::common::{ROOT, planar3_text};
+use crate::common::{self, ROOT, planar3_text};
 
 const ELBOW: &str = r#"      <body name="elbow" pos="1.6 0 0">
         <inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/>
@@ -36,25 +36,16 @@ fn planar3_without_markers() -> String {
     t.replace(ELBOW, "").replace(EE, "")
 }
 
-/// A scratch directory for this test process.
-struct Scratch(PathBuf);
+/// A scratch directory for this test process (`common::Case`: removed when the test passes,
+/// kept on failure) whose files are paths.
+struct Scratch(common::Case);
 
 impl Scratch {
     fn new(name: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!("cosim-plant-{}-{name}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        Scratch(dir)
+        Scratch(common::Case::new(&format!("plant-{name}")))
     }
     fn write(&self, name: &str, text: &str) -> PathBuf {
-        let p = self.0.join(name);
-        std::fs::write(&p, text).expect("write");
-        p
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+        PathBuf::from(self.0.write(name, text))
     }
 }
 
@@ -185,7 +176,7 @@ fn the_added_body_keeps_includes_resolving_and_takes_a_free_name() {
             r#"    <body name="cosim_tip" pos="3 3 0"><geom type="sphere" size="0.1"/></body>
   </worldbody>"#,
         );
-    std::fs::create_dir_all(s.0.join("parts")).unwrap();
+    std::fs::create_dir_all(s.0.dir.join("parts")).unwrap();
     s.write(
         "parts/motors.xml",
         r#"<mujoco><actuator><motor name="motor1" joint="joint1"/><motor name="motor2" joint="joint2"/><motor name="motor3" joint="joint3"/></actuator></mujoco>"#,
