@@ -3,7 +3,7 @@
 #   libmujoco-dev  MuJoCo 2.2.2 headers and libmujoco.so (the physics engine)
 #   libclang-dev   libclang, which bindgen uses to read those headers at build time
 #   python3-venv   venv for the Python package's environment (.venv, scripts/python-env.sh)
-# With --browser also Debian's chromium, which tests/report_browser.rs renders report.html in
+# With --browser also Debian's chromium, which tests/outputs/report_browser.rs renders report.html in
 # (the test is skipped where it is absent; .ci/run installs it).
 # Runs apt-get directly as root, through sudo otherwise. Then builds the Python package into
 # .venv (scripts/python-env.sh: maturin, NumPy and pytest from PyPI).

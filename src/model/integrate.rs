@@ -11,7 +11,7 @@
 //!   q̇; joint damping b is implicit: (M + h·diag(b)) q̈ = τ + τe − C q̇ − g − b∘q̇, then
 //!   q̇' = q̇ + h q̈, q' = q + h q̇'. (That is M (q̇' − q̇)/h = … − b∘q̇': the damping torque of
 //!   the new velocity.) Checked against MuJoCo 2.2.2 numerically, not assumed (`cosim
-//!   verify`'s 2 s open loop, tests/plant_paths.rs): this step is 6.7e-16 rad from MuJoCo on
+//!   verify`'s 2 s open loop, tests/plant/plant_paths.rs): this step is 6.7e-16 rad from MuJoCo on
 //!   planar3 and 1.8e-15 rad with damping 2 N m s/rad; explicit Euler (q advanced with the old
 //!   q̇) is 4.4e-3 rad off, and explicit damping 1.2e-4 rad.
 //! - [`Scheme::ImplicitVelocity`]: MuJoCo's `implicit`. Every velocity-dependent force is

@@ -139,7 +139,7 @@ impl<const N: usize> Plant<N> for MujocoPlant<'_, N> {
     fn applied_torque(&mut self) -> Result<VecN<N>, PlantError> {
         // What MuJoCo's actuation stage makes of the controls just written (ctrl clamped to
         // ctrlrange, force to forcerange, times the gear): qfrc_actuator, bit for bit
-        // (tests/actuators.rs); mj_step applies it from the same ctrl at every stage.
+        // (tests/plant/actuators.rs); mj_step applies it from the same ctrl at every stage.
         // With actuation disabled mj_fwdActuation zeroes qfrc_actuator: nothing is applied.
         if !self.actuation {
             return Ok(VecN::<N>::zeros());

@@ -29,7 +29,7 @@
 //!   a first-order (O(dt)) difference; the lever is taken instead where the body's rotation
 //!   ω carries it by mid-step, `r + (dt/2) ω × r`, the mean over RK4's stages (weights 1/6,
 //!   1/3, 1/3, 1/6 at s = 0, dt/2, dt/2, dt), which leaves an O(dt²) difference.
-//!   `tests/spatial_mujoco_plant.rs` measures both.
+//!   `tests/spatial/mujoco_plant.rs` measures both.
 //!
 //! `xfrc_applied` persists across steps in MuJoCo: this plant owns the rows of the arm's
 //! bodies and rewrites them all on every [`SpatialPlant::set_loads`]; rows of bodies off the

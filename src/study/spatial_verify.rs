@@ -19,7 +19,7 @@ use crate::mjcf::{OffChain, SpatialArm, SpatialMjcfError, Unmodelled, analytic_s
 use crate::model::State;
 use crate::model::spatial::{SpatialChain, step};
 
-/// Per-state tolerance, relative: measured ≤ 8e-15 on the shipped arms (tests/spatial.rs);
+/// Per-state tolerance, relative: measured ≤ 8e-15 on the shipped arms (tests/spatial/chain.rs);
 /// two double-precision codes differ by summation order only.
 const ROUNDOFF_TOL: f64 = 1e-12;
 /// Ṁ − 2C skew by central differences at h = 1e-6: truncation ~1e-12 and round-off ~ε|M|/h ≈
@@ -332,7 +332,7 @@ fn state_checks<const N: usize>(
     ])
 }
 
-/// One open-loop trajectory with `integrator` (see tests/spatial.rs for the excitation): the
+/// One open-loop trajectory with `integrator` (see tests/spatial/chain.rs for the excitation): the
 /// torque sequence is the analytic state's gravity torque plus a sinusoid per joint of
 /// 0.5 rad/s² at the initial pose, fed to both sides through `qfrc_applied` (so no actuator
 /// limit clamps it). The start is the model's first keyframe if it has one (a pose the

@@ -177,7 +177,7 @@ const ROUNDOFF_TOL: f64 = 1e-9;
 /// is round-off amplified by the chaotic dynamics: measured 8.9e-16 rad on planar3 with RK4
 /// (`cosim verify`, the model-sized excitation of `open_loop`; 6.7e-16 rad with the earlier
 /// fixed 20/k N m), and with the fixed excitation 6.7e-16 rad on an Euler copy, 1.8e-15 rad on an Euler copy with joint
-/// damping and 1.2e-15 rad on an implicit copy (tests/plant_paths.rs). 1e-9 rad
+/// damping and 1.2e-15 rad on an implicit copy (tests/plant/plant_paths.rs). 1e-9 rad
 /// leaves six orders of magnitude for more chaotic user chains, while any genuine modelling
 /// difference (a parameter off in its 9th digit) moves q by more within 2 s. Relative to the
 /// largest |q| of the trajectory (at least 1 rad), as every check's tolerance.

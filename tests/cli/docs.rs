@@ -24,7 +24,7 @@ use std::process::Command;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+use crate::common::ROOT;
 
 /// How a documented command is checked.
 #[derive(Debug, Clone, Copy)]
