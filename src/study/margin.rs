@@ -620,6 +620,71 @@ pub fn find_margins(
     req: &MarginRequest,
     progress: &dyn MarginProgress,
 ) -> Result<MarginReport, MarginError> {
+    let (mut base, tolerance) = margin_base(req)?;
+    let resolved = base.clone().resolve(&req.scenario, None)?;
+    let physics_dt = resolved.physics_dt;
+    let plan = search_plan(req, &base, &resolved)?;
+    let cache = PlantCache::default();
+    let Settled {
+        row: nominal_row,
+        extra_runs,
+        mut notes,
+    } = settle_nominal(req, &mut base, tolerance, &cache);
+    let search = Search {
+        base: &base,
+        path: &req.scenario,
+        cache: &cache,
+        criterion: req.criterion,
+        tolerance,
+        precision: req.precision,
+        progress,
+    };
+    let nominal = search
+        .verdict(&nominal_row)
+        .map_err(|e| MarginError::NotMeasurable(e.0))?;
+    if req.criterion == Criterion::SteadyState
+        && let Some(t) = nominal_row.metrics.settle_time
+        && t > 0.5 * base.duration
+    {
+        notes.push(format!(
+            "the nominal run settles (2 % band) only at {t:.2} s of {} s: its final error may still hold a transient; lengthen --duration until the margin stops changing",
+            base.duration
+        ));
+    }
+    let mut margins: Vec<Margin> = plan
+        .iter()
+        .map(|p| Margin {
+            param: p.name.clone(),
+            unit: p.unit,
+            nominal: p.nominal,
+            range: [p.lo, p.hi],
+            sides: Vec::new(),
+        })
+        .collect();
+    let mut runs = 1 + extra_runs;
+    if nominal.holds {
+        for (i, side) in search_sides(&search, &plan, physics_dt, req.threads)? {
+            runs += side.runs;
+            margins[i].sides.push(side);
+        }
+    }
+    Ok(MarginReport {
+        scenario: req.scenario.display().to_string(),
+        controller: base.controller.kind.clone(),
+        criterion: req.criterion,
+        tolerance: (req.criterion != Criterion::Stable).then_some(tolerance),
+        precision: req.precision,
+        duration: base.duration,
+        nominal,
+        margins,
+        runs,
+        notes,
+    })
+}
+
+/// The scenario every run of the search starts from (the request's controller and duration,
+/// the analysis probes off: no criterion reads them), checked, with the criterion's tolerance.
+fn margin_base(req: &MarginRequest) -> Result<(Scenario, f64), MarginError> {
     let tolerance = check_request(req)?;
     let mut base = Scenario::from_file(&req.scenario)?;
     crate::study::check_no_variants(&base, &req.scenario, "margin search")
@@ -644,14 +709,31 @@ pub fn find_margins(
     }
     base.analysis.realized_impedance = false;
     base.analysis.null_space_audit = false;
-    let resolved = base.clone().resolve(&req.scenario, None)?;
-    let physics_dt = resolved.physics_dt;
+    Ok((base, tolerance))
+}
+
+/// One parameter's search: its name and unit, nominal value and range.
+struct Planned {
+    name: String,
+    unit: &'static str,
+    nominal: f64,
+    lo: f64,
+    hi: f64,
+}
+
+/// Each parameter's nominal value and range (given or default); a delay's range ends before
+/// the run does.
+fn search_plan(
+    req: &MarginRequest,
+    base: &Scenario,
+    resolved: &crate::scenario::Resolved,
+) -> Result<Vec<Planned>, MarginError> {
     let mut plan = Vec::new();
     for (name, given) in &req.params {
         let (v0, (lo, hi)) = if name == "control_period" {
-            control_period_range(resolved.control_dt(), physics_dt, *given)?
+            control_period_range(resolved.control_dt(), resolved.physics_dt, *given)?
         } else {
-            let v0 = nominal(&base, name)?;
+            let v0 = nominal(base, name)?;
             let (lo, hi) = range_of(name, v0, *given)?;
             // A delay must be shorter than the run (the scenario refuses longer ones): the
             // default range ends one tick before the run's end, a given one must.
@@ -668,16 +750,38 @@ pub fn find_margins(
             }
         };
         let unit = crate::study::parameters::find(name).map_or("", |p| p.unit());
-        plan.push((name.clone(), unit, v0, lo, hi));
+        plan.push(Planned {
+            name: name.clone(),
+            unit,
+            nominal: v0,
+            lo,
+            hi,
+        });
     }
-    let cache = PlantCache::default();
-    let mut nominal_row = run_case(&base, &req.scenario, 0, &[], &cache, DEFAULT_JOINT_SPEED);
+    Ok(plan)
+}
+
+/// The nominal run, lengthened if need be, with the runs and notes that took.
+struct Settled {
+    row: CaseRow,
+    extra_runs: usize,
+    notes: Vec<String>,
+}
+
+/// Runs the nominal scenario. A steady-state margin needs a settled run: without --duration, a
+/// law that is still moving at the end of the scenario (jt-impedance rings for ~12 s at the
+/// paper's gains) gets its run length doubled (in `base`) until the nominal error is at most a
+/// tenth of the tolerance, so the transient left changes a margin by little; the lengths
+/// tried are noted.
+fn settle_nominal(
+    req: &MarginRequest,
+    base: &mut Scenario,
+    tolerance: f64,
+    cache: &PlantCache,
+) -> Settled {
+    let mut row = run_case(base, &req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
     let mut notes = Vec::new();
     let mut extra_runs = 0;
-    // A steady-state margin needs a settled run: without --duration, a law that is still moving
-    // at the end of the scenario (jt-impedance rings for ~12 s at the paper's gains) gets its
-    // run length doubled until the nominal error is at most a tenth of the tolerance, so the
-    // transient left changes a margin by little; the lengths tried are noted.
     if req.criterion == Criterion::SteadyState && req.duration.is_none() {
         let error = |row: &CaseRow| {
             (row.status == "ok")
@@ -685,18 +789,17 @@ pub fn find_margins(
                 .flatten()
         };
         let mut trail = Vec::new();
-        while let Some(e) = error(&nominal_row)
+        while let Some(e) = error(&row)
             && e > 0.1 * tolerance
             && extra_runs < AUTO_DOUBLINGS
         {
             trail.push(format!("{} s: {e:.3e} m", base.duration));
             base.duration *= 2.0;
             extra_runs += 1;
-            nominal_row = run_case(&base, &req.scenario, 0, &[], &cache, DEFAULT_JOINT_SPEED);
+            row = run_case(base, &req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
         }
         if extra_runs > 0 {
-            let last = error(&nominal_row)
-                .map_or("did not complete".to_string(), |e| format!("{e:.3e} m"));
+            let last = error(&row).map_or("did not complete".to_string(), |e| format!("{e:.3e} m"));
             trail.push(format!("{} s: {last}", base.duration));
             notes.push(format!(
                 "runs lengthened to {} s (nominal steady-state error by run length: {}) so that it is at most a tenth of the tolerance, or {AUTO_DOUBLINGS} doublings; --duration sets the length",
@@ -705,81 +808,48 @@ pub fn find_margins(
             ));
         }
     }
-    let search = Search {
-        base: &base,
-        path: &req.scenario,
-        cache: &cache,
-        criterion: req.criterion,
-        tolerance,
-        precision: req.precision,
-        progress,
-    };
-    let nominal = search
-        .verdict(&nominal_row)
-        .map_err(|e| MarginError::NotMeasurable(e.0))?;
-    if req.criterion == Criterion::SteadyState
-        && let Some(t) = nominal_row.metrics.settle_time
-        && t > 0.5 * base.duration
-    {
-        notes.push(format!(
-            "the nominal run settles (2 % band) only at {t:.2} s of {} s: its final error may still hold a transient; lengthen --duration until the margin stops changing",
-            base.duration
-        ));
+    Settled {
+        row,
+        extra_runs,
+        notes,
     }
-    let mut margins: Vec<Margin> = plan
+}
+
+/// Searches both sides of every parameter (toward each end of its range other than the
+/// nominal value) on `threads` worker threads; each side with its parameter's index.
+fn search_sides(
+    search: &Search<'_>,
+    plan: &[Planned],
+    physics_dt: f64,
+    threads: Option<usize>,
+) -> Result<Vec<(usize, Side)>, MarginError> {
+    let jobs: Vec<(usize, f64)> = plan
         .iter()
-        .map(|(name, unit, v0, lo, hi)| Margin {
-            param: name.clone(),
-            unit,
-            nominal: *v0,
-            range: [*lo, *hi],
-            sides: Vec::new(),
+        .enumerate()
+        .flat_map(|(i, p)| {
+            [(i, p.hi), (i, p.lo)]
+                .into_iter()
+                .filter(move |(_, end)| *end != p.nominal)
         })
         .collect();
-    let mut runs = 1 + extra_runs;
-    if nominal.holds {
-        let jobs: Vec<(usize, f64)> = plan
-            .iter()
-            .enumerate()
-            .flat_map(|(i, (_, _, v0, lo, hi))| {
-                [(i, *hi), (i, *lo)]
-                    .into_iter()
-                    .filter(move |(_, end)| end != v0)
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| MarginError::Argument(format!("cannot start the worker threads: {e}")))?;
+    let sides: Vec<Result<(usize, Side), MarginError>> = pool.install(|| {
+        jobs.par_iter()
+            .map(|(i, end)| {
+                let p = &plan[*i];
+                let quantum = if p.name == "control_period" {
+                    Some(physics_dt)
+                } else {
+                    (Domain::of(&p.name) == Some(Domain::Whole)).then_some(1.0)
+                };
+                search
+                    .side(&p.name, p.nominal, *end, quantum)
+                    .map(|s| (*i, s))
             })
-            .collect();
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(req.threads.unwrap_or(0))
-            .build()
-            .map_err(|e| MarginError::Argument(format!("cannot start the worker threads: {e}")))?;
-        let sides: Vec<Result<(usize, Side), MarginError>> = pool.install(|| {
-            jobs.par_iter()
-                .map(|(i, end)| {
-                    let (name, _, v0, _, _) = &plan[*i];
-                    let quantum = if name == "control_period" {
-                        Some(physics_dt)
-                    } else {
-                        (Domain::of(name) == Some(Domain::Whole)).then_some(1.0)
-                    };
-                    search.side(name, *v0, *end, quantum).map(|s| (*i, s))
-                })
-                .collect()
-        });
-        for s in sides {
-            let (i, side) = s?;
-            runs += side.runs;
-            margins[i].sides.push(side);
-        }
-    }
-    Ok(MarginReport {
-        scenario: req.scenario.display().to_string(),
-        controller: base.controller.kind.clone(),
-        criterion: req.criterion,
-        tolerance: (req.criterion != Criterion::Stable).then_some(tolerance),
-        precision: req.precision,
-        duration: base.duration,
-        nominal,
-        margins,
-        runs,
-        notes,
-    })
+            .collect()
+    });
+    sides.into_iter().collect()
 }
