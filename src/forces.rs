@@ -305,3 +305,97 @@ mod tests {
         );
     }
 }
+
+/// The time shape of a spatial load: a scale s(t) (0 to 1) multiplying its force and moment,
+/// the shapes of [`ForceProfile`] without their value.
+///
+/// JSON (tag `kind`): `{"kind": "constant", "rise": 0.1}` (0 → 1 over `rise` s from t = 0),
+/// `{"kind": "on_off", "times": [1, 3], "rise": 0.1}` (on during `[times[0], times[1])`, ...,
+/// each edge a ramp of `rise` s), `{"kind": "ramp", "start": 0.5, "duration": 2}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Envelope {
+    /// On from t = 0, ramped in over `rise`.
+    Constant {
+        /// Rise time (s).
+        #[serde(default)]
+        rise: f64,
+    },
+    /// Switched on and off at `times`.
+    OnOff {
+        /// Switching times (s), strictly increasing.
+        times: Vec<f64>,
+        /// Duration of each linear edge (s).
+        #[serde(default)]
+        rise: f64,
+    },
+    /// A linear ramp from `start` over `duration`, then held.
+    Ramp {
+        /// Start (s).
+        #[serde(default)]
+        start: f64,
+        /// Duration (s), > 0.
+        duration: f64,
+    },
+}
+
+impl Default for Envelope {
+    fn default() -> Self {
+        Envelope::Constant { rise: 0.0 }
+    }
+}
+
+impl Envelope {
+    /// The planar profile of the same shape with value [1, 0] (its checks and edges).
+    fn unit(&self) -> ForceProfile {
+        let value = [1.0, 0.0];
+        match self {
+            Envelope::Constant { rise } => ForceProfile::Constant { value, rise: *rise },
+            Envelope::OnOff { times, rise } => ForceProfile::OnOff {
+                value,
+                times: times.clone(),
+                rise: *rise,
+            },
+            Envelope::Ramp { start, duration } => ForceProfile::Ramp {
+                value,
+                start: *start,
+                duration: *duration,
+            },
+        }
+    }
+
+    /// The scale at time `t`.
+    #[inline]
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            Envelope::Constant { rise } => edge(t, 0.0, *rise),
+            Envelope::OnOff { times, rise } => {
+                let mut s = 0.0;
+                for (i, &ti) in times.iter().enumerate() {
+                    let e = edge(t, ti, *rise);
+                    s += if i % 2 == 0 { e } else { -e };
+                }
+                s
+            }
+            Envelope::Ramp { start, duration } => edge(t, *start, *duration),
+        }
+    }
+
+    /// The scale it settles to (1 on, 0 off).
+    pub fn final_value(&self) -> f64 {
+        self.unit().final_value().map_or(0.0, |v| v.x)
+    }
+
+    /// Where its transients are (s); see [`ForceProfile::edges`].
+    pub fn edges(&self) -> Vec<f64> {
+        self.unit().edges()
+    }
+
+    /// Checks every number.
+    ///
+    /// # Errors
+    /// A message naming the field (relative to the profile), its value and what was expected.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        self.unit().validate()
+    }
+}

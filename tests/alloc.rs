@@ -391,3 +391,176 @@ fn the_spatial_mujoco_plant_and_its_sensing_step_without_allocating() {
         "{n} allocations in {STEPS} ticks of the MuJoCo spatial plant and spatial sensing"
     );
 }
+
+/// The spatial loop (`sim::simulate_spatial`) with the paper's law on panda7 (m = 3) and with
+/// osc-impedance on the pose task (m = 6), on MuJoCo with the 6-axis sensor and a link load:
+/// a whole run allocates the same for 1200 and 3600 ticks (set-up only; the snapshots, more
+/// for the longer run, sit in buffers reserved once).
+#[test]
+fn a_spatial_loop_run_allocates_the_same_for_1200_and_3600_ticks() {
+    use cosim::control::{
+        ImpedanceController, ImpedanceTarget, OscImpedance, PaperSettings, SpatialPositionLaw7,
+        TaskLawSettings,
+    };
+    use cosim::forces::Envelope;
+    use cosim::model::{ArmModel, PoseTask};
+    use cosim::record::{Layout, RecordSink, SinkError};
+    use cosim::sim::{
+        Actuation, SpatialAppliedLoad, SpatialLoopSetup, SpatialMujocoPlant, SpatialNoise,
+        SpatialPoint, SpatialReference, SpatialSensing, SpatialStages, WrenchSource,
+        simulate_spatial,
+    };
+    use nalgebra::Vector3;
+
+    /// Counts rows, keeps nothing.
+    struct Rows(usize);
+    impl RecordSink for Rows {
+        fn begin(&mut self, _: &Layout, _: usize) -> Result<(), SinkError> {
+            Ok(())
+        }
+        fn row(&mut self, _: &[f64]) -> Result<(), SinkError> {
+            self.0 += 1;
+            Ok(())
+        }
+        fn end(&mut self) -> Result<(), SinkError> {
+            Ok(())
+        }
+    }
+
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/panda7.xml");
+    let pm = cosim::mjcf::load_spatial_plant(&path, "flange", None).expect("panda7 loads");
+    let arm = cosim::mjcf::spatial_from_mjcf(&pm.model, "panda7.xml", "flange", None)
+        .expect("panda7 is a serial chain");
+    let chain = cosim::model::spatial::SpatialChain::<7>::new(&arm.params).expect("valid");
+    let q0 = VecN::<7>::from([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]);
+    let loads = [
+        SpatialAppliedLoad {
+            at: SpatialPoint::Tip,
+            force: Vector3::new(5.0, -3.0, 4.0),
+            torque: Vector3::new(0.1, 0.0, -0.1),
+            profile: Envelope::Constant { rise: 0.1 },
+        },
+        SpatialAppliedLoad {
+            at: SpatialPoint::Link {
+                link: 3,
+                point: Vector3::zeros(),
+            },
+            force: Vector3::new(0.0, 5.0, 0.0),
+            torque: Vector3::zeros(),
+            profile: Envelope::OnOff {
+                times: vec![0.3, 0.9],
+                rise: 0.05,
+            },
+        },
+    ];
+    let target = ImpedanceTarget::<3>::uniform(0.5, 60.0, 400.0);
+    let x3 = ArmModel::<7, 3>::task_position(&chain, &q0);
+    let stages = |ticks: usize| SpatialStages {
+        sensing: SpatialSensing::new(
+            SpatialNoise {
+                seed: 1,
+                q: 1e-5,
+                qd: 1e-4,
+                force: 0.01,
+                torque: 0.001,
+            },
+            WrenchSource::sensor(Some(100.0), 1e-3),
+        ),
+        actuation: Actuation::new(1, ticks, Some(&[87.0; 7])),
+    };
+    let run3 = |ticks: usize| {
+        let snapshots: Vec<f64> = (0..ticks / 100).map(|i| i as f64 * 0.1).collect();
+        allocations(|| {
+            let mut plant =
+                SpatialMujocoPlant::<7>::new(&pm.model, &arm, &q0, &VecN::zeros()).expect("plant");
+            let mut law: SpatialPositionLaw7 = ImpedanceController::with_settings(
+                chain.clone(),
+                PaperSettings::section_iv(x3, 1.0),
+                &q0,
+                &VecN::zeros(),
+            )
+            .expect("regular start");
+            let reference = SpatialReference {
+                target,
+                factors: target.factorise().expect("valid"),
+                x0: x3,
+            };
+            let setup = SpatialLoopSetup {
+                physics_dt: 1e-3,
+                control_every: 1,
+                ticks,
+                loads: &loads,
+                geometry: &chain,
+                snapshots: &snapshots,
+            };
+            let mut sink = Rows(0);
+            let out = simulate_spatial(
+                &setup,
+                &reference,
+                &mut plant,
+                &mut law,
+                &mut stages(ticks),
+                &mut sink,
+            )
+            .expect("runs");
+            (sink.0, out.abort, out.poses.times.len())
+        })
+    };
+    let (a, (rows_a, abort_a, poses_a)) = run3(1200);
+    let (b, (rows_b, abort_b, poses_b)) = run3(3600);
+    assert_eq!((rows_a, rows_b), (1201, 3601));
+    assert_eq!((abort_a, abort_b), (None, None));
+    assert!(poses_b > poses_a, "{poses_a} {poses_b}");
+    assert_eq!(
+        a, b,
+        "spatial loop, m = 3: {a} allocations for 1200 ticks but {b} for 3600"
+    );
+    println!("spatial loop (paper, m = 3, MuJoCo): {a} allocations per run");
+
+    let pose = PoseTask::at(chain.clone(), &q0);
+    let x6 = pose.task_position(&q0);
+    let target6 = ImpedanceTarget::<6>::from_diagonals(
+        [0.5, 0.5, 0.5, 0.02, 0.02, 0.02],
+        [60.0, 60.0, 60.0, 2.4, 2.4, 2.4],
+        [400.0, 400.0, 400.0, 16.0, 16.0, 16.0],
+    );
+    let run6 = |ticks: usize| {
+        allocations(|| {
+            let mut plant =
+                SpatialMujocoPlant::<7>::new(&pm.model, &arm, &q0, &VecN::zeros()).expect("plant");
+            let mut law = OscImpedance::new(pose.clone(), &TaskLawSettings::new(target6, x6, q0))
+                .expect("ok");
+            let reference = SpatialReference {
+                target: target6,
+                factors: target6.factorise().expect("valid"),
+                x0: x6,
+            };
+            let setup = SpatialLoopSetup {
+                physics_dt: 1e-3,
+                control_every: 2,
+                ticks,
+                loads: &loads,
+                geometry: &pose,
+                snapshots: &[0.0, 0.5],
+            };
+            let mut sink = Rows(0);
+            let out = simulate_spatial(
+                &setup,
+                &reference,
+                &mut plant,
+                &mut law,
+                &mut stages(ticks),
+                &mut sink,
+            )
+            .expect("runs");
+            (sink.0, out.abort)
+        })
+    };
+    let (a, ra) = run6(600);
+    let (b, rb) = run6(1800);
+    assert_eq!((ra, rb), ((601, None), (1801, None)));
+    assert_eq!(
+        a, b,
+        "spatial loop, m = 6: {a} allocations for 600 ticks but {b} for 1800"
+    );
+}

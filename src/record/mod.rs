@@ -34,6 +34,8 @@ pub enum Columns {
     Pair(&'static str, &'static str),
     /// Any number of values (per joint, per null-space coordinate): key1, key2, …
     Indexed,
+    /// A fixed number of values with these column names (a spatial task's x, y, z, …).
+    Named(&'static [&'static str]),
 }
 
 /// One CSV column: its name, SI unit and meaning.
@@ -93,6 +95,21 @@ impl Channel {
         }
     }
 
+    /// A channel with one named column per value (a spatial task: `x`, `y`, `z`, …).
+    pub const fn named(
+        key: &'static str,
+        names: &'static [&'static str],
+        unit: &'static str,
+        doc: &'static str,
+    ) -> Self {
+        Channel {
+            key,
+            columns: Columns::Named(names),
+            unit,
+            doc,
+        }
+    }
+
     /// A channel with one column per index (joints, null-space coordinates).
     pub const fn indexed(key: &'static str, unit: &'static str, doc: &'static str) -> Self {
         Channel {
@@ -109,6 +126,7 @@ impl Channel {
             Columns::Scalar => vec![self.key.to_string()],
             Columns::Pair(x, y) => vec![x.to_string(), y.to_string()],
             Columns::Indexed => (1..=width).map(|i| format!("{}{i}", self.key)).collect(),
+            Columns::Named(names) => names.iter().map(|n| (*n).to_string()).collect(),
         }
     }
 }
@@ -269,6 +287,7 @@ impl Layout {
             Columns::Scalar => Some(1),
             Columns::Pair(..) => Some(2),
             Columns::Indexed => None,
+            Columns::Named(names) => Some(names.len()),
         };
         if let Some(expected) = expected.filter(|&e| e != width) {
             return Err(RecordError::Width {

@@ -20,6 +20,8 @@
 //!   6-axis sensor, the observer) on a spatial arm.
 //! - [`sensing`], [`actuation`], [`safety`]: one stage each.
 //! - [`stepping`]: the loop, [`simulate`].
+//! - [`spatial_stepping`]: the spatial loop, [`simulate_spatial`] (3-D loads, an m = 3 or 6
+//!   task).
 //! - [`snapshots`]: the arm and its forces at chosen moments, for pictures and the animation.
 
 pub mod actuation;
@@ -31,6 +33,7 @@ pub mod snapshots;
 pub mod spatial_mujoco_plant;
 pub mod spatial_plant;
 pub mod spatial_sensing;
+pub mod spatial_stepping;
 pub mod stepping;
 
 pub use actuation::Actuation;
@@ -43,6 +46,10 @@ pub use spatial_mujoco_plant::{SpatialMujocoPlant, SpatialPlantSetupError, Torqu
 pub use spatial_plant::{SpatialAnalyticPlant, SpatialLoad, SpatialPlant, SpatialPoint};
 pub use spatial_sensing::{
     SpatialMeasurement, SpatialNoise, SpatialSenseError, SpatialSensing, SpatialTruth, WrenchSource,
+};
+pub use spatial_stepping::{
+    MAX_LOADS, SpatialAppliedLoad, SpatialLoopSetup, SpatialOutcome, SpatialReference,
+    SpatialSnapshots, SpatialStages, TaskChannels, TaskGeometry, TaskKinematics, simulate_spatial,
 };
 pub use stepping::{
     Abort, AppliedForce, LoopError, LoopSetup, MAX_FORCES, Outcome, Reference, Stages, simulate,

@@ -125,6 +125,11 @@ impl<const N: usize> SpatialSensing<N> {
         }
     }
 
+    /// Where the measured wrench comes from.
+    pub fn source(&self) -> &WrenchSource<N> {
+        &self.source
+    }
+
     /// The last tick's raw wrench reading (noise included, before the low-pass).
     pub fn raw_reading(&self) -> Vector6<f64> {
         self.raw
