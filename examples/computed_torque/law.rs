@@ -18,6 +18,7 @@ pub fn law() -> Law {
         "task-space computed torque tracking x_imp (example law)",
         Factory,
     )
+    .with_spatial(Factory)
     .with_params(&[
         LawParam::number("kp", "1/s²", 400.0, "tracking stiffness Kp (× I)"),
         LawParam::number("kd", "1/s", 40.0, "tracking damping Kd (× I)"),
@@ -48,6 +49,28 @@ impl<const N: usize> LawFactory<N> for Factory {
             policy: ctx.param("singularity")?.unwrap_or_default(),
             e: Vector2::zeros(),
         }))
+    }
+}
+
+/// On spatial arms the library's m-dimensional form of the same law
+/// ([`cosim::control::ComputedTorque`]), with the same parameters.
+impl<const N: usize, const M: usize, A> SpatialLawFactory<N, M, A> for Factory
+where
+    A: ArmModel<N, M> + Clone + Send + Sync + 'static,
+{
+    fn build(
+        &self,
+        ctx: &SpatialLawContext<'_, N, M, A>,
+    ) -> Result<BoxedSpatialLaw<N, M>, LawError> {
+        let settings = cosim::control::laws::spatial::task_law_settings(ctx)?;
+        let c = cosim::control::ComputedTorque::new(
+            ctx.model.clone(),
+            &settings,
+            ctx.number("kp")?,
+            ctx.number("kd")?,
+        )
+        .map_err(|e| ctx.law_error(e))?;
+        Ok(boxed_spatial(c))
     }
 }
 

@@ -14,6 +14,7 @@ pub fn law() -> Law {
         "Jacobian-transpose impedance: no inertia shaping, no force measurement",
         Jt,
     )
+    .with_spatial(Jt)
     .with_params(&TASK_LAW_PARAMS)
     .with_compliance(compliance)
 }
@@ -30,5 +31,19 @@ impl<const N: usize> LawFactory<N> for Jt {
         let settings = TaskLawSettings::from_context(ctx)?;
         let c = JtImpedance::new(ctx.model.clone(), &settings).map_err(|e| ctx.law_error(e))?;
         Ok(boxed(c))
+    }
+}
+
+impl<const N: usize, const M: usize, A> super::SpatialLawFactory<N, M, A> for Jt
+where
+    A: crate::model::ArmModel<N, M> + Clone + Send + Sync + 'static,
+{
+    fn build(
+        &self,
+        ctx: &super::SpatialLawContext<'_, N, M, A>,
+    ) -> Result<super::BoxedSpatialLaw<N, M>, LawError> {
+        let settings = super::spatial::task_law_settings(ctx)?;
+        let c = JtImpedance::new(ctx.model.clone(), &settings).map_err(|e| ctx.law_error(e))?;
+        Ok(super::boxed_spatial(c))
     }
 }

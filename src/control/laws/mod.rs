@@ -25,6 +25,12 @@ pub mod jt_impedance;
 pub mod osc_impedance;
 pub mod paper;
 pub mod pd_gravity;
+pub mod spatial;
+
+pub use spatial::{
+    BoxedSpatialLaw, SPATIAL_SIZES, SpatialLawContext, SpatialLawFactory, SpatialSection,
+    SpatialSizes, boxed_spatial,
+};
 
 /// The shipped laws, in the order help and docs list them: one line per law.
 fn builtins() -> Vec<Law> {
@@ -63,7 +69,7 @@ pub struct ControllerSection {
     pub params: serde_json::Map<String, serde_json::Value>,
 }
 
-fn default_kind() -> String {
+pub(crate) fn default_kind() -> String {
     "paper".to_owned()
 }
 
@@ -378,6 +384,14 @@ pub enum LawError {
         /// Why.
         source: ControlError,
     },
+    /// The law has no spatial form (yet).
+    #[error("{law} does not run on spatial arms; the laws that do: {spatial}")]
+    NotSpatial {
+        /// The law.
+        law: String,
+        /// The registered laws that run on spatial arms, comma-separated.
+        spatial: String,
+    },
     /// A user law's own error.
     #[error("{0}")]
     Other(Box<dyn std::error::Error + Send + Sync + 'static>),
@@ -439,8 +453,8 @@ where
 }
 
 /// [`Controller`] with its error and recorder erased, so laws of different types share one
-/// entry point. Every `Controller` is one.
-pub trait DynController<const N: usize>: Send {
+/// entry point. Every `Controller` is one (M: the task dimension, 2 for planar arms).
+pub trait DynController<const N: usize, const M: usize = 2>: Send {
     /// [`Controller::start`].
     ///
     /// # Errors
@@ -450,21 +464,21 @@ pub trait DynController<const N: usize>: Send {
     ///
     /// # Errors
     /// The law's error, boxed.
-    fn tick_dyn(&mut self, sensed: &Sensed<N>) -> Result<VecN<N>, LawError>;
+    fn tick_dyn(&mut self, sensed: &Sensed<N, M>) -> Result<VecN<N>, LawError>;
     /// [`Controller::record`].
     fn record_dyn(&self, recorder: &mut dyn Recorder);
 }
 
-impl<const N: usize, C> DynController<N> for C
+impl<const N: usize, const M: usize, C> DynController<N, M> for C
 where
-    C: Controller<N> + Send,
+    C: Controller<N, M> + Send,
     C::Error: Send + Sync,
 {
     fn start_dyn(&mut self, q: &VecN<N>, qd: &VecN<N>) -> Result<(), LawError> {
         self.start(q, qd).map_err(|e| LawError::Other(Box::new(e)))
     }
     #[inline]
-    fn tick_dyn(&mut self, sensed: &Sensed<N>) -> Result<VecN<N>, LawError> {
+    fn tick_dyn(&mut self, sensed: &Sensed<N, M>) -> Result<VecN<N>, LawError> {
         self.tick(sensed).map_err(|e| LawError::Other(Box::new(e)))
     }
     #[inline]
@@ -483,14 +497,14 @@ impl Recorder for DynRecorder<'_> {
     }
 }
 
-impl<const N: usize> Controller<N> for BoxedLaw<N> {
+impl<const N: usize, const M: usize> Controller<N, M> for Box<dyn DynController<N, M>> {
     type Error = LawError;
 
     fn start(&mut self, q: &VecN<N>, qd: &VecN<N>) -> Result<(), LawError> {
         self.as_mut().start_dyn(q, qd)
     }
     #[inline]
-    fn tick(&mut self, sensed: &Sensed<N>) -> Result<VecN<N>, LawError> {
+    fn tick(&mut self, sensed: &Sensed<N, M>) -> Result<VecN<N>, LawError> {
         self.as_mut().tick_dyn(sensed)
     }
     #[inline]
@@ -521,6 +535,8 @@ pub struct Law {
     pub compliance: Option<Compliance>,
     /// `Arc<dyn LawFactory<N>>` at index N.
     factories: Vec<Option<Box<dyn Any + Send + Sync>>>,
+    /// The spatial factories ([`Law::with_spatial`]); empty: planar only.
+    spatial: spatial::SpatialFactories,
 }
 
 impl std::fmt::Debug for Law {
@@ -556,6 +572,7 @@ impl Law {
             needs: None,
             compliance: None,
             factories,
+            spatial: Vec::new(),
         }
     }
 

@@ -14,6 +14,7 @@ pub fn law() -> Law {
         "operational-space impedance: inertia shaping, force feedback, null-space posture PD",
         Osc,
     )
+    .with_spatial(Osc)
     .with_params(&TASK_LAW_PARAMS)
     .with_compliance(compliance)
 }
@@ -30,5 +31,19 @@ impl<const N: usize> LawFactory<N> for Osc {
         let settings = TaskLawSettings::from_context(ctx)?;
         let c = OscImpedance::new(ctx.model.clone(), &settings).map_err(|e| ctx.law_error(e))?;
         Ok(boxed(c))
+    }
+}
+
+impl<const N: usize, const M: usize, A> super::SpatialLawFactory<N, M, A> for Osc
+where
+    A: crate::model::ArmModel<N, M> + Clone + Send + Sync + 'static,
+{
+    fn build(
+        &self,
+        ctx: &super::SpatialLawContext<'_, N, M, A>,
+    ) -> Result<super::BoxedSpatialLaw<N, M>, LawError> {
+        let settings = super::spatial::task_law_settings(ctx)?;
+        let c = OscImpedance::new(ctx.model.clone(), &settings).map_err(|e| ctx.law_error(e))?;
+        Ok(super::boxed_spatial(c))
     }
 }

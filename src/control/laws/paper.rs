@@ -16,6 +16,7 @@ pub fn law() -> Law {
         "the paper's transferred-impedance law with null-space compliance, (13)-(27)",
         Paper,
     )
+    .with_spatial(Paper)
     .with_params(&[
         LawParam::gain("kp_ctrl", "N s/m", None, "controller gain Kp of (21), 2 × 2")
             .sized(GainSize::Task),
@@ -25,6 +26,10 @@ pub fn law() -> Law {
         LawParam::other(
             "singularity",
             "singularity policy: {\"policy\": \"stop\"} (default) or {\"policy\": \"damp\", \"lambda\": 0.05}",
+        ),
+        LawParam::other(
+            "jm_columns",
+            "spatial arms: the m columns of J (0-based) forming Jm of L = [−Jm⁻¹ Jr; I]; default the best-conditioned selection at q0",
         ),
         LawParam::other(
             "discretisation",
@@ -75,3 +80,68 @@ impl LawFactory<2> for Paper {
         })
     }
 }
+
+/// The paper's settings from a spatial section: `kp_ctrl` (m × m), `kv` ((N − m) × (N − m))
+/// and `kq` (N × N) required, as on planar arms; `singularity`, `discretisation` and
+/// `jm_columns` optional.
+fn spatial_settings<const N: usize, const R: usize, const M: usize, A>(
+    ctx: &super::SpatialLawContext<'_, N, M, A>,
+) -> Result<crate::control::PaperSettings<N, R, M>, LawError> {
+    use crate::control::{JmChoice, JmColumns};
+    let jm_columns = match ctx.param::<Vec<usize>>("jm_columns")? {
+        None => JmChoice::Default,
+        Some(c) => {
+            let cols: [usize; M] = c.as_slice().try_into().map_err(|_| LawError::Param {
+                law: ctx.law.name.to_owned(),
+                field: "jm_columns".to_owned(),
+                message: format!(
+                    "expected {M} column indices (0-based, one per task coordinate), got {}",
+                    c.len()
+                ),
+            })?;
+            JmChoice::Columns(JmColumns::new(cols).map_err(|e| ctx.law_error(e))?)
+        }
+    };
+    Ok(crate::control::PaperSettings {
+        target: ctx.target,
+        kp_ctrl: ctx.task_gain("kp_ctrl", Definiteness::Positive)?,
+        kv: ctx.gain::<R>(
+            "kv",
+            &format!("for a {N}-joint arm with a {M}-D task (null space of dimension {R})"),
+            Definiteness::Positive,
+        )?,
+        kq: ctx.joint_gain("kq", Definiteness::SemiPositive)?,
+        x0: ctx.x0,
+        posture: Some(ctx.posture),
+        policy: ctx.param("singularity")?.unwrap_or_default(),
+        discretisation: ctx.param("discretisation")?.unwrap_or_default(),
+        jm_columns,
+    })
+}
+
+/// One impl per spatial size: R = N − m.
+macro_rules! spatial_sizes {
+    ($($n:literal, $m:literal, $a:ty => $r:literal);*) => {$(
+        impl super::SpatialLawFactory<$n, $m, $a> for Paper {
+            fn build(
+                &self,
+                ctx: &super::SpatialLawContext<'_, $n, $m, $a>,
+            ) -> Result<super::BoxedSpatialLaw<$n, $m>, LawError> {
+                let settings = spatial_settings::<$n, $r, $m, $a>(ctx)?;
+                let c = ImpedanceController::<$n, $r, $m, $a>::with_settings(
+                    ctx.model.clone(),
+                    settings,
+                    &ctx.q0,
+                    &ctx.qd0,
+                )
+                .map_err(|e| ctx.law_error(e))?;
+                Ok(super::boxed_spatial(c))
+            }
+        }
+    )*};
+}
+spatial_sizes!(
+    7, 3, crate::model::spatial::SpatialChain<7> => 4;
+    7, 6, crate::model::PoseTask<7> => 1;
+    6, 3, crate::model::spatial::SpatialChain<6> => 3
+);
