@@ -25,7 +25,8 @@
 //!   the loop [`sim::simulate`]; [`cosim`] builds them from a resolved scenario.
 //! - [`record`]: channels declared and written by the same function, and the sinks rows go to.
 //! - [`io`]: the summary, the figures and the files of a run.
-//! - [`study`]: verify, perturbations, analysis and sweeps; [`runner`]: `cosim run`.
+//! - [`study`]: verify, perturbations, analysis and sweeps; [`runner`]: `cosim run`;
+//!   [`spatial_run`]: `cosim run` on a spatial scenario.
 //! - [`forces`]: external force profiles.
 //! - [`cli`]: the command line (argument parsing, progress bars, the benchmark); `src/bin/cosim.rs`
 //!   is `cli::main`, and a user's binary that registers its own laws is the same.
@@ -55,6 +56,7 @@ pub mod record;
 pub mod runner;
 pub mod scenario;
 pub mod sim;
+pub mod spatial_run;
 pub mod study;
 
 /// Runs `$body` with the const generic `$N` set to the runtime chain size `$n` (2 to 6 links);

@@ -29,6 +29,9 @@ pub enum RunError {
     /// directory removed under the run): no `summary.json` claims the run completed.
     #[error("simulated, but the outputs could not be written: {0}")]
     NotWritten(String),
+    /// A request this kind of scenario does not support (yet).
+    #[error("{0}")]
+    Unsupported(String),
     /// Several controllers asked of a scenario that already has variants.
     #[error(
         "{}: the scenario has {variants} variants; compare controllers on a scenario without variants (or run one controller)",

@@ -583,6 +583,9 @@ fn run_scenario(
             );
         }
     }
+    if crate::scenario::spatial::is_spatial_file(&req.scenario)? {
+        return run_spatial_scenario(&req, json);
+    }
     let resolved = runner::resolve_request(&req)?;
     print_unknowns(&resolved, json);
     let set = runner::execute_resolved(&req, resolved)?;
@@ -597,6 +600,59 @@ fn run_scenario(
         print_runs(&set);
     }
     Ok(if set.any_aborted() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// `cosim run` on a spatial scenario (a top-level `task`): one law, its outputs, a short report.
+fn run_spatial_scenario(req: &RunRequest, json: bool) -> Result<ExitCode> {
+    let rec = crate::spatial_run::execute_spatial(req)?;
+    let s = &rec.summary;
+    if json {
+        outln!("{}", serde_json::to_string_pretty(s)?);
+    } else {
+        outln!(
+            "{} — spatial arm, {} joints, {:?} task (m = {}), plant {:?} at dt = {} s, control every {} step(s)",
+            s.scenario,
+            s.joints,
+            s.task,
+            s.task_dimension,
+            s.plant,
+            s.physics_dt,
+            s.control_every
+        );
+        outln!("controller {}", s.controller);
+        for u in &s.unknowns {
+            outln!("  the controller does not know: {u}");
+        }
+        match &s.abort {
+            Some(a) => outln!(
+                "STOPPED at t = {:.4} s: {}\n  q = {:?}\n  q̇ = {:?}",
+                a.time,
+                a.reason,
+                a.q,
+                a.qd
+            ),
+            None => outln!("completed {:.3} s", s.simulated_time),
+        }
+        let st = &s.statics;
+        outln!(
+            "final x = {}; x0 + Gd⁻¹ f = {} (f = {}): |x − (x0 + Gd⁻¹ f)| = {:.3e}{}",
+            fmt_vec(&st.final_x),
+            fmt_vec(&st.predicted),
+            fmt_vec(&st.task_force),
+            st.error,
+            st.relative_error
+                .map_or_else(String::new, |r| format!(" ({r:.3e} of |Gd⁻¹ f|)"))
+        );
+        outln!("rms |e| = {:.3e}, max |e| = {:.3e}", s.rms_e, s.max_e);
+        for f in &rec.files {
+            outln!("wrote {}", crate::io::display::shell_quote(f.as_os_str()));
+        }
+    }
+    Ok(if s.abort.is_some() {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS

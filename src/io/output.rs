@@ -222,9 +222,10 @@ pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), OutputError> 
 /// Every file a run writes into its directory (and, for variants or several controllers, into
 /// `--out`): what [`remove_run_files`] removes before a new run, so no file of an earlier run
 /// sits beside the new one's.
-pub const RUN_FILES: [&str; 13] = [
+pub const RUN_FILES: [&str; 14] = [
     "summary.json",
     "timeseries.csv",
+    "timeseries.png",
     "probe-realized-impedance.csv",
     "probe-null-space-audit.csv",
     "errors.png",

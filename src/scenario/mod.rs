@@ -6,6 +6,8 @@
 //! - [`resolve`]: checking a scenario against its model and building a [`Resolved`] run.
 //! - [`cache`]: [`PlantCache`], plant models shared read-only between the cases of a sweep.
 //! - [`unknowns`]: the pre-run report of what the controller does not know about the plant.
+//! - [`spatial`]: spatial scenarios (a top-level `task`: 3-D position or 6-D pose on a 6- or
+//!   7-joint arm) and their resolution.
 //! - [`spatial_model`]: the controller's model of a spatial arm (`from-mjcf` or a parameter
 //!   file) and its pre-run report, `strict` refusing it.
 //!
@@ -17,6 +19,7 @@ pub mod criteria;
 pub mod error;
 pub mod resolve;
 pub mod schema;
+pub mod spatial;
 pub mod spatial_model;
 pub mod unknowns;
 

@@ -385,6 +385,13 @@ impl Scenario {
     /// # Errors
     /// [`ScenarioError::Parse`].
     pub fn from_json(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+        if super::spatial::is_spatial(text) {
+            return Err(ScenarioError::Invalid {
+                path: path.to_path_buf(),
+                field: "task".to_owned(),
+                message: "a spatial scenario (docs/spatial.md): `cosim run` runs it; this command runs planar scenarios only so far".to_owned(),
+            });
+        }
         parse_json(text, path)
     }
 }

@@ -628,13 +628,25 @@ impl Law {
     /// # Errors
     /// [`LawError::Param`] naming the field and the law's known ones.
     pub fn check_section(&self, section: &ControllerSection) -> Result<(), LawError> {
+        self.check_params(&section.params)
+    }
+
+    /// [`Law::check_section`] on a section's law fields (`params`, without `kind`, `target`,
+    /// `x0`, `posture`), planar or spatial.
+    ///
+    /// # Errors
+    /// As [`Law::check_section`].
+    pub fn check_params(
+        &self,
+        params: &serde_json::Map<String, serde_json::Value>,
+    ) -> Result<(), LawError> {
         let known = || {
             let mut k: Vec<&str> = vec!["kind", "target", "x0", "posture"];
             k.extend(self.params.iter().map(|p| p.name));
             k.join(", ")
         };
         let everyone = all();
-        for field in section.params.keys() {
+        for field in params.keys() {
             if !everyone.iter().any(|l| l.param(field).is_some()) {
                 return Err(LawError::Param {
                     law: self.name.to_owned(),
@@ -645,7 +657,7 @@ impl Law {
         }
         for p in &self.params {
             let required = p.kind == ParamKind::Gain && p.default.is_none();
-            if required && !section.params.contains_key(p.name) {
+            if required && !params.contains_key(p.name) {
                 return Err(LawError::Param {
                     law: self.name.to_owned(),
                     field: p.name.to_owned(),

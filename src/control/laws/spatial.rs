@@ -38,8 +38,9 @@ pub struct SpatialSection {
     pub kind: String,
     /// The impedance target (12), checked once the task dimension is known.
     pub target: serde_json::Value,
-    /// The task target x0 (m values).
-    pub x0: Vec<f64>,
+    /// The task target x0 (m values); default the task coordinates at the initial state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x0: Option<Vec<f64>>,
     /// The posture q* of the null-space (or joint) posture term, rad; default q0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub posture: Option<Vec<f64>>,

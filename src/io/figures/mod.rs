@@ -25,6 +25,7 @@ mod panels;
 mod poses;
 mod response;
 mod run;
+pub mod spatial;
 mod sweep;
 
 pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
