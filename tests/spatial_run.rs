@@ -247,7 +247,7 @@ fn the_elbow_push_moves_the_null_space_and_the_tip_holds() {
     let x0 = x0_ready();
     let rows = cols[0].len();
     let (mut max_tip, mut max_joint): (f64, f64) = (0.0, 0.0);
-    for r in 0..rows {
+    for (r, _) in cols[0].iter().enumerate() {
         let x = [cols[0][r], cols[1][r], cols[2][r]];
         max_tip = max_tip.max(distance(&x, &x0));
         let dq = (0..7)
@@ -316,7 +316,8 @@ fn vectors_that_do_not_fit_are_refused_by_field() {
         let text = std::fs::read_to_string(case.dir.join("panda7-paper.json")).expect("written");
         case.write(name, &text)
     };
-    let cases: Vec<(&str, Box<dyn Fn(&mut Value)>, Vec<&str>)> = vec![
+    type Edit = Box<dyn Fn(&mut Value)>;
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
         (
             "x0.json",
             Box::new(|v| v["controller"]["x0"] = json!([0.3, 0.0])),
@@ -392,4 +393,36 @@ fn vectors_that_do_not_fit_are_refused_by_field() {
     let file = scenario(&case, "panda7-paper.json", |_| {});
     case.cosim(&["compare", "--scenario", &file, "--out", &case.path("cmp")])
         .rejects(&["task: a spatial scenario"]);
+}
+
+/// The wall (scenarios/panda7-wall.json, models/panda7_wall.xml: the wall's face at
+/// x = 0.33 m, a 0.01 m contact sphere at the flange, which starts at x = 0.30689 m):
+/// jt-impedance pushing 20 N along +x would settle 50 mm out free (x0 + Gd⁻¹ f); the wall
+/// stops the sphere's centre at x = 0.32 m plus MuJoCo's soft-contact penetration (default
+/// solref 0.02 s: measured 0.19 mm under the ≈ 14.7 N the wall carries, printed). Asserted:
+/// the tip rests at the wall within 1 mm of penetration (it cannot be 36 mm further, where the
+/// free law would put it), and the unmeasured contact force its statics imply,
+/// f − Gd (x − x0) along x, presses on the wall (> 0).
+#[test]
+fn the_wall_stops_the_tip_where_jt_impedance_would_pass_it() {
+    let case = Case::new("spatial-wall");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/panda7-wall.json"))
+        .expect("shipped");
+    let mut v: Value = serde_json::from_str(&text).expect("parses");
+    v["plant"]["model"] = json!(format!("{ROOT}/models/panda7_wall.xml"));
+    let file = case.write("wall.json", &v.to_string());
+    let s = run(&case, &file, "out", &[]);
+    assert_eq!(s["status"], "completed", "{s}");
+    let x = vec_of(&s["statics"]["final_x"]);
+    let x0 = x0_ready();
+    let penetration = x[0] - (0.33 - 0.01);
+    let contact = 20.0 - GD * (x[0] - x0[0]);
+    println!(
+        "wall: tip at x = {:.5} m (free prediction {:.5}), penetration {:.2} mm, contact force {contact:.2} N",
+        x[0],
+        x0[0] + 20.0 / GD,
+        penetration * 1e3
+    );
+    assert!((0.0..1e-3).contains(&penetration), "{penetration}");
+    assert!(contact > 10.0, "{contact}");
 }
