@@ -389,6 +389,12 @@ fn vectors_that_do_not_fit_are_refused_by_field() {
         let file = bad(name, &*edit);
         case.run_scenario(&file).rejects(&needles);
     }
+    // The paper's `jm_columns` is for spatial arms; a planar scenario naming it is refused.
+    let planar = case.scenario("planar-jm.json", |v| {
+        v["controller"]["jm_columns"] = json!([0, 1]);
+    });
+    case.run_scenario(&planar)
+        .rejects(&["controller.jm_columns: for spatial arms only"]);
     // A planar command on a spatial file names what it is.
     let file = scenario(&case, "panda7-paper.json", |_| {});
     case.cosim(&["compare", "--scenario", &file, "--out", &case.path("cmp")])

@@ -54,11 +54,24 @@ fn compliance(section: &ControllerSection, _lambda_inv: &Matrix2<f64>) -> Option
 
 struct Paper;
 
+/// `jm_columns` is for spatial arms: a planar arm's Jm is the paper's (the first two columns).
+fn planar_jm(section: &ControllerSection) -> Result<(), LawError> {
+    if section.params.contains_key("jm_columns") {
+        return Err(LawError::Param {
+            law: "paper".to_owned(),
+            field: "jm_columns".to_owned(),
+            message: "for spatial arms only; on a planar arm Jm is the first two columns of J (the paper's choice)".to_owned(),
+        });
+    }
+    Ok(())
+}
+
 /// One impl per arm size: the law's second size is R = N − 2.
 macro_rules! sizes {
     ($($n:literal => $r:literal),*) => {$(
         impl LawFactory<$n> for Paper {
             fn build(&self, ctx: &LawContext<'_, $n>) -> Result<BoxedLaw<$n>, LawError> {
+                planar_jm(ctx.section)?;
                 let config = ControllerConfig::from_section(ctx.section).map_err(|e| ctx.law_error(e))?;
                 let c = ImpedanceController::<$n, $r>::new(ctx.model.clone(), config, &ctx.q0, &ctx.qd0)
                     .map_err(|e| ctx.law_error(e))?;
