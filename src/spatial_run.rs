@@ -102,8 +102,9 @@ pub struct SpatialSummary {
     pub control_every: usize,
     /// The timeseries.csv columns.
     pub columns: Vec<String>,
-    /// The statics against the law's prediction.
-    pub statics: Statics,
+    /// The statics against the law's prediction (none for a run that stopped early: its last
+    /// state is not a rest).
+    pub statics: Option<Statics>,
     /// RMS of |e| = |x − x_imp| over the run.
     pub rms_e: f64,
     /// Largest |e|.
@@ -473,7 +474,7 @@ pub fn execute_spatial(req: &RunRequest) -> Result<SpatialRunRecord, RunError> {
         output::draw_atomically(&p, |tmp| {
             crate::io::figures::spatial::spatial_timeseries_figure(
                 &log,
-                &summary.statics.x0,
+                &run.statics.x0,
                 &format!(
                     "{} on {} ({:?} task, m = {}): {}",
                     summary.controller,
@@ -544,7 +545,7 @@ fn summarize(
         physics_dt: r.physics_dt,
         control_every: r.control_every,
         columns: run.outcome.layout.column_names(),
-        statics: run.statics.clone(),
+        statics: run.outcome.abort.is_none().then(|| run.statics.clone()),
         rms_e: if metrics.rows > 0 {
             (metrics.sum_e2 / metrics.rows as f64).sqrt()
         } else {

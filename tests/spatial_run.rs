@@ -143,7 +143,8 @@ fn each_impedance_law_settles_at_x0_plus_gd_inverse_f_on_mujoco() {
         tip_site: None,
     };
     let rec = cosim::spatial_run::execute_spatial(&req).expect("computed-torque runs");
-    let rel = distance(&rec.summary.statics.final_x, &predicted) / scale;
+    let statics = rec.summary.statics.as_ref().expect("completed");
+    let rel = distance(&statics.final_x, &predicted) / scale;
     println!(
         "{:>16}: |x − (x0 + Gd⁻¹ f)| / |Gd⁻¹ f| = {rel:.2e}",
         "computed-torque"
@@ -431,4 +432,50 @@ fn the_wall_stops_the_tip_where_jt_impedance_would_pass_it() {
     );
     assert!((0.0..1e-3).contains(&penetration), "{penetration}");
     assert!(contact > 10.0, "{contact}");
+}
+
+/// A run that goes unstable says when and why: the planar arms' default posture gains
+/// (Kn = 100, Dn = 300 N m s/rad) on panda7's ~5 g m² wrist make the held-torque loop unstable
+/// at 1 ms (Dn dt / M_77 ≈ 60 ≫ 2). On the analytic plant (no motor range to clamp it) the
+/// state diverges within milliseconds: the run stops with the reason, exit code 1, the rows up
+/// to then in timeseries.csv, and no static prediction claimed for a state that is not a rest.
+#[test]
+fn an_unstable_spatial_run_stops_saying_when_and_why() {
+    let case = Case::new("spatial-unstable");
+    let file = scenario(&case, "panda7-paper.json", |v| {
+        v["controller"]["kind"] = json!("osc-impedance");
+        let c = v["controller"].as_object_mut().expect("object");
+        c.remove("kq");
+        c.remove("dn");
+    });
+    let out = case.path("out");
+    let r = case.cosim(&[
+        "run",
+        "--scenario",
+        &file,
+        "--out",
+        &out,
+        "--no-figures",
+        "--json",
+        "--plant",
+        "analytic",
+    ]);
+    assert_eq!(r.output.status.code(), Some(1), "{r:?}", r = r.output);
+    let s: Value = serde_json::from_slice(&r.output.stdout).expect("summary");
+    assert_eq!(s["status"], "stopped", "{s}");
+    let a = &s["abort"];
+    let t = a["time"].as_f64().expect("time");
+    let reason = a["reason"].as_str().expect("reason");
+    println!("unstable: stopped at t = {t} s: {reason}");
+    assert!(t > 0.0 && t < 0.5, "{t}");
+    assert!(
+        reason.contains("non-finite") || reason.contains("not positive definite"),
+        "{reason}"
+    );
+    assert!(s["statics"].is_null(), "{s}");
+    let rows = std::fs::read_to_string(case.dir.join("out/timeseries.csv"))
+        .expect("csv")
+        .lines()
+        .count();
+    assert!(rows > 1, "{rows}");
 }

@@ -637,16 +637,17 @@ fn run_spatial_scenario(req: &RunRequest, json: bool) -> Result<ExitCode> {
             ),
             None => outln!("completed {:.3} s", s.simulated_time),
         }
-        let st = &s.statics;
-        outln!(
-            "final x = {}; x0 + Gd⁻¹ f = {} (f = {}): |x − (x0 + Gd⁻¹ f)| = {:.3e}{}",
-            fmt_vec(&st.final_x),
-            fmt_vec(&st.predicted),
-            fmt_vec(&st.task_force),
-            st.error,
-            st.relative_error
-                .map_or_else(String::new, |r| format!(" ({r:.3e} of |Gd⁻¹ f|)"))
-        );
+        if let Some(st) = &s.statics {
+            outln!(
+                "final x = {}; x0 + Gd⁻¹ f = {} (f = {}): |x − (x0 + Gd⁻¹ f)| = {:.3e}{}",
+                fmt_vec(&st.final_x),
+                fmt_vec(&st.predicted),
+                fmt_vec(&st.task_force),
+                st.error,
+                st.relative_error
+                    .map_or_else(String::new, |r| format!(" ({r:.3e} of |Gd⁻¹ f|)"))
+            );
+        }
         outln!("rms |e| = {:.3e}, max |e| = {:.3e}", s.rms_e, s.max_e);
         for f in &rec.files {
             outln!("wrote {}", crate::io::display::shell_quote(f.as_os_str()));
