@@ -479,3 +479,49 @@ fn an_unstable_spatial_run_stops_saying_when_and_why() {
         .count();
     assert!(rows > 1, "{rows}");
 }
+
+/// A registered law without a spatial factory is refused on a spatial scenario by name,
+/// listing the laws that do run there (one registry: the same entries).
+#[test]
+fn a_planar_only_law_says_so_by_name() {
+    use cosim::prelude::*;
+    struct PlanarOnly;
+    impl<const N: usize> LawFactory<N> for PlanarOnly {
+        fn build(&self, ctx: &LawContext<'_, N>) -> Result<BoxedLaw<N>, LawError> {
+            Err(LawError::Param {
+                law: ctx.law.name.to_owned(),
+                field: "kind".to_owned(),
+                message: "never built in this test".to_owned(),
+            })
+        }
+    }
+    let _ = cosim::control::register(Law::new(
+        "planar-only-test",
+        "a planar law without a spatial form",
+        PlanarOnly,
+    ));
+    let law = cosim::control::laws::find("planar-only-test").expect("registered");
+    assert!(!law.runs_spatially());
+    for name in ["paper", "osc-impedance", "jt-impedance", "pd-gravity"] {
+        assert!(
+            cosim::control::laws::find(name)
+                .expect("shipped")
+                .runs_spatially(),
+            "{name}"
+        );
+    }
+    let case = Case::new("spatial-planar-only");
+    let file = scenario(&case, "panda7-paper.json", |v| {
+        v["controller"]["kind"] = json!("planar-only-test");
+    });
+    let err = cosim::scenario::spatial::SpatialScenario::from_file(Path::new(&file))
+        .expect("parses")
+        .resolve(Path::new(&file), None)
+        .expect_err("not spatial");
+    let msg = err.to_string();
+    println!("{msg}");
+    assert!(
+        msg.contains("controller.kind: planar-only-test does not run on spatial arms; the laws that do: paper, osc-impedance, jt-impedance, pd-gravity"),
+        "{msg}"
+    );
+}
