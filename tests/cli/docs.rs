@@ -150,6 +150,29 @@ const PLANS: &[(&str, Plan)] = &[
         Run(0),
     ),
     ("cargo run --release --bin cosim -- bench", Skip(TIMING)),
+    // Spatial scenarios.
+    (
+        "cosim run --scenario scenarios/panda7-paper.json --out out/panda7-paper",
+        Run(0),
+    ),
+    (
+        "cosim run --scenario scenarios/panda7-paper.json --controller osc-impedance --out out/panda7-osc",
+        Run(0),
+    ),
+    (
+        "cosim run --scenario scenarios/panda7-elbow-push.json",
+        Run(0),
+    ),
+    ("cosim run --scenario scenarios/panda7-payload.json", Run(0)),
+    ("cosim run --scenario scenarios/panda7-wall.json", Run(0)),
+    (
+        "cosim run --scenario scenarios/panda7-paper.json --plant analytic",
+        Run(0),
+    ),
+    (
+        "cargo run --release --bin cosim -- run --scenario scenarios/panda7-paper.json",
+        Run(0),
+    ),
     // Studies.
     (
         "cargo run --release --bin cosim -- sweep --vary payload=0:2:9 --vary friction=0:2:5 --out out/sweep-payload-friction",

@@ -2,7 +2,8 @@
 //! against MuJoCo 2.2.2 and its own identities (`chain`), the analytic and the MuJoCo spatial
 //! plants (`analytic_plant`, `mujoco_plant`, `tip`), inverse kinematics (`ik`), the laws in m
 //! dimensions (`laws`), the momentum observer (`observer`), sensing and actuation (`sensing`)
-//! and 3-D perturbations (`perturb`). Most run on the shipped 7-DOF `models/panda7.xml`.
+//! and 3-D perturbations (`perturb`), and the shipped spatial scenarios through `cosim run`
+//! (`run`). Most run on the shipped 7-DOF `models/panda7.xml`.
 //!
 //! One test binary, one module per theme; `common` is what every test binary shares. Every
 //! comparison prints its measured numbers: `cargo test --release --test spatial -- --nocapture`,
@@ -18,6 +19,7 @@ mod laws;
 mod mujoco_plant;
 mod observer;
 mod perturb;
+mod run;
 mod sensing;
 mod tip;
 

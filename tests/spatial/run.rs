@@ -4,17 +4,17 @@
 //! from a run), the elbow push against the null-space compliance, an unmodelled payload, and
 //! the field-named errors of vectors that do not fit the arm or the task.
 //!
-//! Measured numbers are printed: `cargo test --release --test spatial_run -- --nocapture`.
+//! Measured numbers are printed: `cargo test --release --test spatial -- run:: --nocapture`. It registers
+//! laws of its own (the example's `computed-torque`, a planar-only one) in the process-wide
+//! registry; no module of this binary lists the registry.
 
-mod common;
-
-#[path = "../examples/computed_torque/law.rs"]
+#[path = "../../examples/computed_torque/law.rs"]
 #[allow(dead_code)]
 mod ct_law;
 
 use std::path::{Path, PathBuf};
 
-use common::{Case, ROOT};
+use crate::common::{Case, ROOT};
 use serde_json::{Value, json};
 
 /// The "ready" keyframe of models/panda7.xml (the shipped scenarios' start).
