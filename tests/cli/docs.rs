@@ -175,10 +175,6 @@ const PLANS: &[(&str, Plan)] = &[
     ),
     // Studies.
     (
-        "cargo run --release --bin cosim -- sweep --vary payload=0:2:9 --vary friction=0:2:5 --out out/sweep-payload-friction",
-        Run(0),
-    ),
-    (
         "cargo run --release --bin cosim -- sweep --scenario scenarios/paper.json --vary payload=0:2:9 --vary friction=0:2:5 --out out/sweep-payload-friction",
         Run(0),
     ),
@@ -191,19 +187,11 @@ const PLANS: &[(&str, Plan)] = &[
         Run(0),
     ),
     (
-        "cargo run --release --bin cosim -- sweep --samples 200 --seed 1 --dist mass_scale=lognormal:0:0.1 --dist delay=uniform-int:0:30 --out out/mc",
-        Run(0),
-    ),
-    (
         "cargo run --release --bin cosim -- sweep --samples 200 --seed 1 --dist mass_scale=lognormal:0:0.1 --dist com_shift_x=normal:0:0.02 --dist delay=uniform-int:0:30 --out out/mc",
         Run(0),
     ),
     (
         "cargo run --release --bin cosim -- sweep --vary delay=0:25:6 --criteria scenarios/criteria-transient.json --out out/sweep-delay",
-        Run(0),
-    ),
-    (
-        "cargo run --release --bin cosim -- margin --param payload --criterion steady-state --tolerance 1e-3",
         Run(0),
     ),
     (

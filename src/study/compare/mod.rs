@@ -436,125 +436,16 @@ fn one_law(
     let mut law = base.clone();
     law.controller.kind = name.clone();
     let applies = criterion_applies(kind, req.criterion);
-    let mut runs = 0;
-    let mut notes = Vec::new();
-    // The duration (module docs).
-    progress.stage(&name, "choosing the duration");
-    let mut trail = Vec::new();
-    if let Some(d) = req.duration {
-        law.duration = d;
-    }
-    let mut nominal = run_verdict(&law, req, cache, req.criterion, tolerance, progress)?;
-    runs += 1;
-    let duration_rule = if let Some(d) = req.duration {
-        format!("--duration {d} s")
-    } else if req.criterion == Criterion::SteadyState && applies {
-        let settled = |v: &Verdict| v.holds && v.value.is_some_and(|e| e <= tolerance / 10.0);
-        let mut doublings = 0;
-        trail.push(format!("{} s: {}", law.duration, nominal.why));
-        while !settled(&nominal) && doublings < MAX_DOUBLINGS {
-            law.duration *= 2.0;
-            doublings += 1;
-            nominal = run_verdict(&law, req, cache, req.criterion, tolerance, progress)?;
-            runs += 1;
-            trail.push(format!("{} s: {}", law.duration, nominal.why));
-        }
-        if !settled(&nominal) {
-            notes.push(format!(
-                "the nominal steady-state error is still above a tenth of the tolerance after {MAX_DOUBLINGS} doublings of the duration ({}): its margins may hold an unsettled transient",
-                nominal.why
-            ));
-        }
-        if doublings == 0 {
-            format!(
-                "the scenario's duration: the nominal steady-state error is already ≤ tolerance/10 ({})",
-                trail.join("; ")
-            )
-        } else {
-            format!(
-                "the scenario's duration doubled {doublings}× until the nominal steady-state error ≤ tolerance/10 ({})",
-                trail.join("; ")
-            )
-        }
-    } else {
-        format!("the scenario's {} s", law.duration)
-    };
-    if !applies {
-        notes.push(format!(
-            "{name} is a joint-space PD with gravity compensation: it does not implement the target impedance Gd, Cd, Md, so '{}' is not applicable (for reference its nominal {}); it is compared on stability only and ranks after the laws the criterion applies to",
-            req.criterion.name(),
-            nominal.why
-        ));
-    }
-    let forward = Forward(progress);
-    let search = |criterion: Criterion| -> Result<margin::MarginReport, CompareError> {
-        let mreq = MarginRequest {
-            scenario: req.scenario.clone(),
-            params: req.params.iter().map(|p| (p.clone(), None)).collect(),
-            criterion,
-            tolerance: (criterion != Criterion::Stable).then_some(tolerance),
-            precision: req.precision,
-            controller: Some(name.clone()),
-            duration: Some(law.duration),
-            threads: req.threads,
-        };
-        margin::find_margins(&mreq, &forward).map_err(|error| CompareError::Margin {
-            controller: name.clone(),
-            error,
-        })
-    };
-    let to_margins = |r: &margin::MarginReport| -> Vec<ParamMargin> {
-        r.margins
-            .iter()
-            .map(|m| {
-                let side = |dir: &str| m.sides.iter().find(|s| s.direction == dir).cloned();
-                ParamMargin {
-                    param: m.param.clone(),
-                    unit: m.unit,
-                    nominal: m.nominal,
-                    range: m.range,
-                    reference: reference_of(&m.param).unwrap_or(1.0),
-                    status: if r.nominal.holds {
-                        "measured"
-                    } else {
-                        "fails-at-nominal"
-                    },
-                    why: (!r.nominal.holds).then(|| r.nominal.why.clone()),
-                    down: side("down"),
-                    up: side("up"),
-                }
-            })
-            .collect()
-    };
-    let mut margins = Vec::new();
-    let mut stable_margins = Vec::new();
-    if applies {
-        progress.stage(&name, &format!("margins on {}", req.criterion.name()));
-        let r = search(req.criterion)?;
-        runs += r.runs;
-        notes.extend(r.notes.iter().cloned());
-        margins = to_margins(&r);
-    }
-    if req.criterion != Criterion::Stable {
-        progress.stage(&name, "margins on stable");
-        let r = search(Criterion::Stable)?;
-        runs += r.runs;
-        stable_margins = to_margins(&r);
-        if !applies {
-            margins = stable_margins
-                .iter()
-                .map(|m| ParamMargin {
-                    status: "not-applicable",
-                    why: Some(format!(
-                        "{name} does not implement the target impedance the criterion measures against"
-                    )),
-                    down: None,
-                    up: None,
-                    ..m.clone()
-                })
-                .collect();
-        }
-    }
+    let Nominal {
+        verdict: nominal,
+        rule: duration_rule,
+        mut runs,
+        mut notes,
+    } = choose_duration(req, &mut law, applies, tolerance, cache, progress)?;
+    let found = law_margins(req, &law, applies, tolerance, progress)?;
+    runs += found.runs;
+    notes.extend(found.notes);
+    let (margins, stable_margins) = (found.margins, found.stable_margins);
     progress.stage(&name, &format!("Monte-Carlo, {} cases", cases.len()));
     let mc = draws::run(&law, req, applies, tolerance, cases, pool, cache, progress);
     runs += mc.runs;
@@ -594,6 +485,183 @@ fn one_law(
         runs,
         notes,
     })
+}
+
+/// A law's nominal run at the duration chosen for it, and how it was chosen.
+struct Nominal {
+    verdict: Verdict,
+    /// How the duration was chosen (the report's `duration_rule`).
+    rule: String,
+    runs: usize,
+    notes: Vec<String>,
+}
+
+/// The duration (module docs): `--duration`, or for a steady-state criterion that applies the
+/// scenario's doubled until the nominal error is at most a tenth of the tolerance (at most
+/// [`MAX_DOUBLINGS`] times), else the scenario's; `law.duration` is set to it.
+fn choose_duration(
+    req: &CompareRequest,
+    law: &mut Scenario,
+    applies: bool,
+    tolerance: f64,
+    cache: &PlantCache,
+    progress: &dyn CompareProgress,
+) -> Result<Nominal, CompareError> {
+    let name = law.controller.kind.clone();
+    let mut runs = 0;
+    let mut notes = Vec::new();
+    progress.stage(&name, "choosing the duration");
+    let mut trail = Vec::new();
+    if let Some(d) = req.duration {
+        law.duration = d;
+    }
+    let mut nominal = run_verdict(law, req, cache, req.criterion, tolerance, progress)?;
+    runs += 1;
+    let rule = if let Some(d) = req.duration {
+        format!("--duration {d} s")
+    } else if req.criterion == Criterion::SteadyState && applies {
+        let settled = |v: &Verdict| v.holds && v.value.is_some_and(|e| e <= tolerance / 10.0);
+        let mut doublings = 0;
+        trail.push(format!("{} s: {}", law.duration, nominal.why));
+        while !settled(&nominal) && doublings < MAX_DOUBLINGS {
+            law.duration *= 2.0;
+            doublings += 1;
+            nominal = run_verdict(law, req, cache, req.criterion, tolerance, progress)?;
+            runs += 1;
+            trail.push(format!("{} s: {}", law.duration, nominal.why));
+        }
+        if !settled(&nominal) {
+            notes.push(format!(
+                "the nominal steady-state error is still above a tenth of the tolerance after {MAX_DOUBLINGS} doublings of the duration ({}): its margins may hold an unsettled transient",
+                nominal.why
+            ));
+        }
+        if doublings == 0 {
+            format!(
+                "the scenario's duration: the nominal steady-state error is already ≤ tolerance/10 ({})",
+                trail.join("; ")
+            )
+        } else {
+            format!(
+                "the scenario's duration doubled {doublings}× until the nominal steady-state error ≤ tolerance/10 ({})",
+                trail.join("; ")
+            )
+        }
+    } else {
+        format!("the scenario's {} s", law.duration)
+    };
+    if !applies {
+        notes.push(format!(
+            "{name} is a joint-space PD with gravity compensation: it does not implement the target impedance Gd, Cd, Md, so '{}' is not applicable (for reference its nominal {}); it is compared on stability only and ranks after the laws the criterion applies to",
+            req.criterion.name(),
+            nominal.why
+        ));
+    }
+    Ok(Nominal {
+        verdict: nominal,
+        rule,
+        runs,
+        notes,
+    })
+}
+
+/// A law's margins on the criterion (when it applies) and on stability, with the runs and notes
+/// of their searches.
+struct LawMargins {
+    margins: Vec<ParamMargin>,
+    stable_margins: Vec<ParamMargin>,
+    runs: usize,
+    notes: Vec<String>,
+}
+
+/// Searches every parameter's margin for the law of `law` at its chosen duration: on the
+/// criterion when it applies, and on stability (a law the criterion does not apply to gets
+/// its stability margins' rows marked not applicable in the criterion's place).
+fn law_margins(
+    req: &CompareRequest,
+    law: &Scenario,
+    applies: bool,
+    tolerance: f64,
+    progress: &dyn CompareProgress,
+) -> Result<LawMargins, CompareError> {
+    let name = law.controller.kind.clone();
+    let forward = Forward(progress);
+    let search = |criterion: Criterion| -> Result<margin::MarginReport, CompareError> {
+        let mreq = MarginRequest {
+            scenario: req.scenario.clone(),
+            params: req.params.iter().map(|p| (p.clone(), None)).collect(),
+            criterion,
+            tolerance: (criterion != Criterion::Stable).then_some(tolerance),
+            precision: req.precision,
+            controller: Some(name.clone()),
+            duration: Some(law.duration),
+            threads: req.threads,
+        };
+        margin::find_margins(&mreq, &forward).map_err(|error| CompareError::Margin {
+            controller: name.clone(),
+            error,
+        })
+    };
+    let mut out = LawMargins {
+        margins: Vec::new(),
+        stable_margins: Vec::new(),
+        runs: 0,
+        notes: Vec::new(),
+    };
+    if applies {
+        progress.stage(&name, &format!("margins on {}", req.criterion.name()));
+        let r = search(req.criterion)?;
+        out.runs += r.runs;
+        out.notes.extend(r.notes.iter().cloned());
+        out.margins = to_margins(&r);
+    }
+    if req.criterion != Criterion::Stable {
+        progress.stage(&name, "margins on stable");
+        let r = search(Criterion::Stable)?;
+        out.runs += r.runs;
+        out.stable_margins = to_margins(&r);
+        if !applies {
+            out.margins = out
+                .stable_margins
+                .iter()
+                .map(|m| ParamMargin {
+                    status: "not-applicable",
+                    why: Some(format!(
+                        "{name} does not implement the target impedance the criterion measures against"
+                    )),
+                    down: None,
+                    up: None,
+                    ..m.clone()
+                })
+                .collect();
+        }
+    }
+    Ok(out)
+}
+
+/// The leaderboard's rows of one margin search.
+fn to_margins(r: &margin::MarginReport) -> Vec<ParamMargin> {
+    r.margins
+        .iter()
+        .map(|m| {
+            let side = |dir: &str| m.sides.iter().find(|s| s.direction == dir).cloned();
+            ParamMargin {
+                param: m.param.clone(),
+                unit: m.unit,
+                nominal: m.nominal,
+                range: m.range,
+                reference: reference_of(&m.param).unwrap_or(1.0),
+                status: if r.nominal.holds {
+                    "measured"
+                } else {
+                    "fails-at-nominal"
+                },
+                why: (!r.nominal.holds).then(|| r.nominal.why.clone()),
+                down: side("down"),
+                up: side("up"),
+            }
+        })
+        .collect()
 }
 
 fn draw_text(c: &[(String, f64)]) -> String {
