@@ -263,12 +263,7 @@ impl<const N: usize> LawContext<'_, N> {
     /// # Errors
     /// [`LawError::Param`] naming the field and serde's reason.
     pub fn param<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<Option<T>, LawError> {
-        match self.section.params.get(name) {
-            None => Ok(None),
-            Some(v) => T::deserialize(v)
-                .map(Some)
-                .map_err(|e| self.param_error(name, e.to_string())),
-        }
+        self.reader().param(name)
     }
 
     /// A number parameter (its registered default when absent), checked finite.
@@ -276,19 +271,7 @@ impl<const N: usize> LawContext<'_, N> {
     /// # Errors
     /// [`LawError::Param`] naming the field.
     pub fn number(&self, name: &str) -> Result<f64, LawError> {
-        let v = match self.param::<f64>(name)? {
-            Some(v) => v,
-            None => self
-                .law
-                .param(name)
-                .and_then(|p| p.default)
-                .ok_or_else(|| self.param_error(name, "missing; this law requires it".into()))?,
-        };
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.param_error(name, format!("{v}: expected a finite number")))
-        }
+        self.reader().number(name)
     }
 
     /// A D × D gain parameter (`default` × I when absent), checked for size, symmetry and
@@ -302,17 +285,7 @@ impl<const N: usize> LawContext<'_, N> {
         context: &str,
         definiteness: Definiteness,
     ) -> Result<SMatrix<f64, D, D>, LawError> {
-        let gain = match self.param::<Gain>(name)? {
-            Some(g) => g,
-            None => match self.law.param(name).and_then(|p| p.default) {
-                Some(d) => Gain::Scalar(d),
-                None => {
-                    return Err(self.param_error(name, "missing; this law requires it".into()));
-                }
-            },
-        };
-        gain.to_matrix::<D>(name, context, definiteness)
-            .map_err(|e| self.law_error(e))
+        self.reader().gain(name, context, definiteness)
     }
 
     /// A joint-space gain (N × N, one per joint).
@@ -334,20 +307,94 @@ impl<const N: usize> LawContext<'_, N> {
     /// `error` (from building the law) attributed to this law; a configuration error names
     /// its field of the `controller` section.
     pub fn law_error(&self, error: ControlError) -> LawError {
+        self.reader().law_error(error)
+    }
+
+    fn param_error(&self, field: &str, message: String) -> LawError {
+        self.reader().param_error(field, message)
+    }
+
+    fn reader(&self) -> ParamReader<'_> {
+        ParamReader {
+            law: self.law,
+            params: &self.section.params,
+        }
+    }
+}
+
+/// Reads a law's own fields out of its scenario section, with the registered defaults and
+/// errors naming the law and the field: what the planar and the spatial build contexts share.
+#[derive(Clone, Copy)]
+pub(crate) struct ParamReader<'a> {
+    /// The law being built.
+    pub(crate) law: &'a Law,
+    /// The section's law fields, as written.
+    pub(crate) params: &'a serde_json::Map<String, serde_json::Value>,
+}
+
+impl ParamReader<'_> {
+    pub(crate) fn param_error(&self, field: &str, message: String) -> LawError {
+        LawError::Param {
+            law: self.law.name.to_owned(),
+            field: field.to_owned(),
+            message,
+        }
+    }
+
+    pub(crate) fn param<T: serde::de::DeserializeOwned>(
+        &self,
+        name: &str,
+    ) -> Result<Option<T>, LawError> {
+        match self.params.get(name) {
+            None => Ok(None),
+            Some(v) => T::deserialize(v)
+                .map(Some)
+                .map_err(|e| self.param_error(name, e.to_string())),
+        }
+    }
+
+    pub(crate) fn number(&self, name: &str) -> Result<f64, LawError> {
+        let v = match self.param::<f64>(name)? {
+            Some(v) => v,
+            None => self
+                .law
+                .param(name)
+                .and_then(|p| p.default)
+                .ok_or_else(|| self.param_error(name, "missing; this law requires it".into()))?,
+        };
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.param_error(name, format!("{v}: expected a finite number")))
+        }
+    }
+
+    pub(crate) fn gain<const D: usize>(
+        &self,
+        name: &str,
+        context: &str,
+        definiteness: Definiteness,
+    ) -> Result<SMatrix<f64, D, D>, LawError> {
+        let gain = match self.param::<Gain>(name)? {
+            Some(g) => g,
+            None => match self.law.param(name).and_then(|p| p.default) {
+                Some(d) => Gain::Scalar(d),
+                None => {
+                    return Err(self.param_error(name, "missing; this law requires it".into()));
+                }
+            },
+        };
+        gain.to_matrix::<D>(name, context, definiteness)
+            .map_err(|e| self.law_error(e))
+    }
+
+    pub(crate) fn law_error(&self, error: ControlError) -> LawError {
         match error {
             ControlError::Config { field, message } => self.param_error(&field, message),
             error => LawError::Control {
                 law: self.law.name.to_owned(),
                 source: error,
             },
-        }
-    }
-
-    fn param_error(&self, field: &str, message: String) -> LawError {
-        LawError::Param {
-            law: self.law.name.to_owned(),
-            field: field.to_owned(),
-            message,
         }
     }
 }

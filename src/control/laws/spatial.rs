@@ -82,11 +82,10 @@ impl<const N: usize, const M: usize, A> std::fmt::Debug for SpatialLawContext<'_
 }
 
 impl<const N: usize, const M: usize, A> SpatialLawContext<'_, N, M, A> {
-    fn param_error(&self, field: &str, message: String) -> LawError {
-        LawError::Param {
-            law: self.law.name.to_owned(),
-            field: field.to_owned(),
-            message,
+    fn reader(&self) -> super::ParamReader<'_> {
+        super::ParamReader {
+            law: self.law,
+            params: &self.section.params,
         }
     }
 
@@ -95,12 +94,7 @@ impl<const N: usize, const M: usize, A> SpatialLawContext<'_, N, M, A> {
     /// # Errors
     /// [`LawError::Param`] naming the field.
     pub fn param<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<Option<T>, LawError> {
-        match self.section.params.get(name) {
-            None => Ok(None),
-            Some(v) => T::deserialize(v)
-                .map(Some)
-                .map_err(|e| self.param_error(name, e.to_string())),
-        }
+        self.reader().param(name)
     }
 
     /// A number parameter (its registered default when absent), checked finite.
@@ -108,19 +102,7 @@ impl<const N: usize, const M: usize, A> SpatialLawContext<'_, N, M, A> {
     /// # Errors
     /// [`LawError::Param`] naming the field.
     pub fn number(&self, name: &str) -> Result<f64, LawError> {
-        let v = match self.param::<f64>(name)? {
-            Some(v) => v,
-            None => self
-                .law
-                .param(name)
-                .and_then(|p| p.default)
-                .ok_or_else(|| self.param_error(name, "missing; this law requires it".into()))?,
-        };
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.param_error(name, format!("{v}: expected a finite number")))
-        }
+        self.reader().number(name)
     }
 
     /// A D × D gain (`context` says where D comes from), its registered default × I when
@@ -134,17 +116,7 @@ impl<const N: usize, const M: usize, A> SpatialLawContext<'_, N, M, A> {
         context: &str,
         definiteness: Definiteness,
     ) -> Result<SMatrix<f64, D, D>, LawError> {
-        let gain = match self.param::<Gain>(name)? {
-            Some(g) => g,
-            None => match self.law.param(name).and_then(|p| p.default) {
-                Some(d) => Gain::Scalar(d),
-                None => {
-                    return Err(self.param_error(name, "missing; this law requires it".into()));
-                }
-            },
-        };
-        gain.to_matrix::<D>(name, context, definiteness)
-            .map_err(|e| self.law_error(e))
+        self.reader().gain(name, context, definiteness)
     }
 
     /// A joint-space gain (N × N).
@@ -177,13 +149,7 @@ impl<const N: usize, const M: usize, A> SpatialLawContext<'_, N, M, A> {
 
     /// `error` from building the law, attributed to it; a configuration error names its field.
     pub fn law_error(&self, error: ControlError) -> LawError {
-        match error {
-            ControlError::Config { field, message } => self.param_error(&field, message),
-            error => LawError::Control {
-                law: self.law.name.to_owned(),
-                source: error,
-            },
-        }
+        self.reader().law_error(error)
     }
 }
 
