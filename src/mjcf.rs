@@ -23,6 +23,7 @@
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
 mod actuators;
+mod includes;
 pub mod spatial;
 mod spatial_tip;
 mod tip_body;

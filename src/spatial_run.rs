@@ -23,7 +23,9 @@ use crate::model::{ArmModel, PoseTask, VecN};
 use crate::record::channels::TAU;
 use crate::record::{CsvSink, Layout, MemorySink, RecordSink, SinkError, TimeSeries};
 use crate::runner::{RunError, RunRequest};
-use crate::scenario::spatial::{SpatialMeasurement, SpatialResolved, SpatialScenario, SpatialTask};
+use crate::scenario::spatial::{
+    ActuatorInput, SpatialMeasurement, SpatialResolved, SpatialScenario, SpatialTask,
+};
 use crate::sim::{
     Abort, Actuation, SpatialAnalyticPlant, SpatialLoopSetup, SpatialMujocoPlant, SpatialNoise,
     SpatialOutcome, SpatialPoint, SpatialReference, SpatialSensing, SpatialStages, TaskGeometry,
@@ -329,8 +331,13 @@ fn run_nm<const N: usize, const M: usize, A: SpatialTaskModel<N, M>, S: RecordSi
     };
     let (outcome, q_end) = match plant {
         PlantKind::Mujoco => {
-            let mut p = SpatialMujocoPlant::<N>::new(&r.model, &r.arm, &q0, &qd0)
-                .map_err(|e| fail(e.to_string()))?;
+            let mut p = match r.scenario.plant.actuators {
+                ActuatorInput::Model => SpatialMujocoPlant::<N>::new(&r.model, &r.arm, &q0, &qd0),
+                ActuatorInput::Ideal => {
+                    SpatialMujocoPlant::<N>::with_ideal_torques(&r.model, &r.arm, &q0, &qd0)
+                }
+            }
+            .map_err(|e| fail(e.to_string()))?;
             let out = simulate_spatial(
                 &setup,
                 &reference,

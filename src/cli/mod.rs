@@ -614,12 +614,15 @@ fn run_spatial_scenario(req: &RunRequest, json: bool) -> Result<ExitCode> {
         outln!("{}", serde_json::to_string_pretty(s)?);
     } else {
         outln!(
-            "{} — spatial arm, {} joints, {:?} task (m = {}), plant {:?} at dt = {} s, control every {} step(s)",
+            "{} — spatial arm, {} joints, {} task (m = {}), plant {} at dt = {} s, control every {} step(s)",
             s.scenario,
             s.joints,
-            s.task,
+            s.task.label(),
             s.task_dimension,
-            s.plant,
+            match s.plant {
+                PlantKind::Mujoco => "MuJoCo",
+                PlantKind::Analytic => "analytic",
+            },
             s.physics_dt,
             s.control_every
         );

@@ -432,23 +432,22 @@ impl Model {
     /// A constraint kind (equality, frictionloss, limit, contact) also needs `"constraint"`:
     /// see [`Model::constraint_enabled`].
     pub fn enabled(&self, flag: &str) -> bool {
-        let bit = match flag {
-            "constraint" => sys::mjDSBL_CONSTRAINT,
-            "frictionloss" => sys::mjDSBL_FRICTIONLOSS,
-            "warmstart" => sys::mjDSBL_WARMSTART,
-            "refsafe" => sys::mjDSBL_REFSAFE,
-            "sensor" => sys::mjDSBL_SENSOR,
-            "equality" => sys::mjDSBL_EQUALITY,
-            "limit" => sys::mjDSBL_LIMIT,
-            "contact" => sys::mjDSBL_CONTACT,
-            "passive" => sys::mjDSBL_PASSIVE,
-            "gravity" => sys::mjDSBL_GRAVITY,
-            "clampctrl" => sys::mjDSBL_CLAMPCTRL,
-            "filterparent" => sys::mjDSBL_FILTERPARENT,
-            "actuation" => sys::mjDSBL_ACTUATION,
-            _ => return true,
-        } as c_int;
-        self.m().opt.disableflags & bit == 0
+        disable_bit(flag).is_none_or(|bit| self.m().opt.disableflags & bit == 0)
+    }
+    /// Turns `flag` (a name [`Model::enabled`] knows) on or off in `opt.disableflags`, in
+    /// memory, as `<flag NAME="enable|disable"/>` would. Returns false (and changes nothing)
+    /// for a name that is not one of 2.2.2's disable flags.
+    pub fn set_enabled(&mut self, flag: &str, on: bool) -> bool {
+        let Some(bit) = disable_bit(flag) else {
+            return false;
+        };
+        let m = self.m_mut();
+        if on {
+            m.opt.disableflags &= !bit;
+        } else {
+            m.opt.disableflags |= bit;
+        }
+        true
     }
     /// Whether MuJoCo builds constraints of `kind` (`"equality"`, `"frictionloss"`,
     /// `"limit"`, `"contact"`): its own flag and the whole solver's (`"constraint"`) are on.
@@ -756,4 +755,25 @@ impl Model {
     pub const SENSOR_FORCE: i32 = sys::mjSENS_FORCE as i32;
     /// `mjtSensor` code of a torque sensor (for matching `sensor_type`).
     pub const SENSOR_TORQUE: i32 = sys::mjSENS_TORQUE as i32;
+}
+
+/// The `mjtDisableBit` of a `<flag>` name.
+fn disable_bit(flag: &str) -> Option<c_int> {
+    let bit = match flag {
+        "constraint" => sys::mjDSBL_CONSTRAINT,
+        "frictionloss" => sys::mjDSBL_FRICTIONLOSS,
+        "warmstart" => sys::mjDSBL_WARMSTART,
+        "refsafe" => sys::mjDSBL_REFSAFE,
+        "sensor" => sys::mjDSBL_SENSOR,
+        "equality" => sys::mjDSBL_EQUALITY,
+        "limit" => sys::mjDSBL_LIMIT,
+        "contact" => sys::mjDSBL_CONTACT,
+        "passive" => sys::mjDSBL_PASSIVE,
+        "gravity" => sys::mjDSBL_GRAVITY,
+        "clampctrl" => sys::mjDSBL_CLAMPCTRL,
+        "filterparent" => sys::mjDSBL_FILTERPARENT,
+        "actuation" => sys::mjDSBL_ACTUATION,
+        _ => return None,
+    };
+    Some(bit as c_int)
 }

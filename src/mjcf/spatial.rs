@@ -13,11 +13,13 @@
 //! arrive normalised.
 //!
 //! Refused, with every problem in one message that names the file and the body or joint: a
-//! slide, ball or free joint on the path, a body on the path with more than one joint, a
-//! jointed body hanging off a link of the arm (a tree: the analytic chain would not know the
-//! branch's reaction forces), a base body that moves, no hinge between base and tip. Bodies
-//! and joints that are not on the arm (a target on slide joints, objects, a table) are allowed
-//! and listed in [`SpatialArm::off_chain`] for the pre-run report.
+//! slide, ball or free joint on the path, a body on the path with more than one joint, a base
+//! body that moves, no hinge between base and tip. A jointed branch hanging off a link (a
+//! gripper's fingers) is merged into that link at its reference position `qpos0` and listed:
+//! the analytic chain holds it there, while MuJoCo moves it and its reaction pushes on the
+//! link (a mismatch of the size of the branch's mass; `strict` refuses it). Bodies and joints
+//! that are not on the arm (a target on slide joints, objects, a table) are allowed and listed
+//! in [`SpatialArm::off_chain`] for the pre-run report.
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -62,7 +64,8 @@ pub enum SpatialMjcfError {
 /// A body or joint MuJoCo simulates that is not part of the arm the controller models.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct OffChain {
-    /// "body" or "joint".
+    /// "body", "joint" (off the arm) or "branch joint" (a joint of a branch hanging off a
+    /// link, held at qpos0 by the controller's model).
     pub kind: &'static str,
     /// Its name (or `#id`).
     pub name: String,
@@ -170,170 +173,46 @@ pub fn spatial_from_mjcf(
         Some(b) => model.id(ObjKind::Body, b).map_err(name_err)?,
         None => 0,
     };
-    let body_name = |b: usize| {
-        if b == 0 {
-            "world".to_string()
+    let names = Names(model);
+    let refused = |problems| SpatialMjcfError::NotSerialChain {
+        source_name: source_name.to_owned(),
+        base: if base == 0 {
+            "the world".to_string()
         } else {
-            model
-                .name(ObjKind::Body, b)
-                .unwrap_or_else(|| format!("#{b}"))
-        }
+            format!("base body '{}'", names.body(base))
+        },
+        tip_site: tip_site.to_owned(),
+        problems,
     };
-    let joint_name = |j: usize| {
-        model
-            .name(ObjKind::Joint, j)
-            .unwrap_or_else(|| format!("#{j}"))
-    };
-    let parent = model.body_parentid();
-    let jntnum = model.body_jntnum();
-    let jntadr = model.body_jntadr();
-    let nbody = model.nbody();
-    let mut problems = Vec::new();
-
-    // The path base → tip body (base excluded).
     let tip_body = model.site_bodyid()[site] as usize;
-    let mut path = Vec::new();
-    let mut b = tip_body;
-    while b != base {
-        if b == 0 {
-            return Err(SpatialMjcfError::NotSerialChain {
-                source_name: source_name.to_owned(),
-                base: format!("base body '{}'", body_name(base)),
-                tip_site: tip_site.to_owned(),
-                problems: vec![format!(
-                    "site '{tip_site}' is on body '{}', which does not hang below base body '{}'",
-                    body_name(tip_body),
-                    body_name(base)
-                )],
-            });
-        }
-        path.push(b);
-        b = parent[b] as usize;
-    }
-    path.reverse();
-    // The base must not move: no joint on it or above it.
-    let mut a = base;
-    while a != 0 {
-        for j in jntadr[a]..jntadr[a] + jntnum[a] {
-            problems.push(format!(
-                "base body '{}' moves: its ancestor-or-self '{}' has {} joint '{}'; the base \
-                 of the arm must be fixed to the world",
-                body_name(base),
-                body_name(a),
-                model.joint_kind(j as usize).label(),
-                joint_name(j as usize)
-            ));
-        }
-        a = parent[a] as usize;
-    }
-
-    // link_of[b]: the link (index into link_bodies) a body moves with, for bodies on the arm.
-    let mut on_path = vec![false; nbody];
-    for &b in &path {
-        on_path[b] = true;
-    }
-    let mut link_of: Vec<Option<usize>> = vec![None; nbody];
-    let mut link_bodies = Vec::new();
-    let mut joint_ids = Vec::new();
-    for &b in &path {
-        match jntnum[b] {
-            0 => link_of[b] = link_bodies.len().checked_sub(1),
-            1 => {
-                let j = jntadr[b] as usize;
-                let kind = model.joint_kind(j);
-                if kind != JointKind::Hinge {
-                    problems.push(format!(
-                        "joint '{}' on body '{}' is a {} joint; the arm must be hinges only",
-                        joint_name(j),
-                        body_name(b),
-                        kind.label()
-                    ));
-                }
-                link_of[b] = Some(link_bodies.len());
-                link_bodies.push(b);
-                joint_ids.push(j);
-            }
-            k => problems.push(format!(
-                "body '{}' has {k} joints ({}); each link of the arm must have exactly one hinge",
-                body_name(b),
-                (jntadr[b]..jntadr[b] + k)
-                    .map(|j| format!("'{}'", joint_name(j as usize)))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )),
-        }
-    }
-    if link_bodies.is_empty() && problems.is_empty() {
+    let path = path_to_tip(model, base, tip_body).ok_or_else(|| {
+        refused(vec![format!(
+            "site '{tip_site}' is on body '{}', which does not hang below base body '{}'",
+            names.body(tip_body),
+            names.body(base)
+        )])
+    })?;
+    let mut problems = base_moves(&names, base);
+    let mut links = path_links(&names, &path, &mut problems);
+    if links.link_bodies.is_empty() && problems.is_empty() {
         problems.push(format!(
             "no hinge between {} and body '{}' of site '{tip_site}'",
-            body_name(base),
-            body_name(tip_body)
+            names.body(base),
+            names.body(tip_body)
         ));
     }
-    // Bodies off the path: welded to a link (merged), a jointed branch of the arm (refused), or
-    // not on the arm at all (listed). Bodies come in topological order (parents first).
-    let mut off_chain = Vec::new();
-    let mut fixed_base = vec![false; nbody];
-    let mut a = base;
-    while a != 0 {
-        fixed_base[a] = true;
-        a = parent[a] as usize;
-    }
-    for b in 1..nbody {
-        if on_path[b] || fixed_base[b] {
-            continue;
-        }
-        let p = parent[b] as usize;
-        match (link_of[p], jntnum[b]) {
-            (Some(l), 0) => link_of[b] = Some(l),
-            (Some(_), _) => {
-                for j in jntadr[b]..jntadr[b] + jntnum[b] {
-                    problems.push(format!(
-                        "body '{}' with {} joint '{}' branches off the arm at body '{}': the \
-                         arm must be a serial chain (a tree's branch pushes on the links)",
-                        body_name(b),
-                        model.joint_kind(j as usize).label(),
-                        joint_name(j as usize),
-                        body_name(p)
-                    ));
-                }
-            }
-            (None, _) => {
-                off_chain.push(OffChain {
-                    kind: "body",
-                    name: body_name(b),
-                    what: format!("body hanging from '{}', not on the arm", body_name(p)),
-                });
-                for j in jntadr[b]..jntadr[b] + jntnum[b] {
-                    off_chain.push(OffChain {
-                        kind: "joint",
-                        name: joint_name(j as usize),
-                        what: format!(
-                            "{} joint on body '{}', not on the arm",
-                            model.joint_kind(j as usize).label(),
-                            body_name(b)
-                        ),
-                    });
-                }
-            }
-        }
-    }
+    let off_chain = off_path_bodies(&names, base, &path, &mut links);
     if !problems.is_empty() {
-        return Err(SpatialMjcfError::NotSerialChain {
-            source_name: source_name.to_owned(),
-            base: if base == 0 {
-                "the world".to_string()
-            } else {
-                format!("base body '{}'", body_name(base))
-            },
-            tip_site: tip_site.to_owned(),
-            problems,
-        });
+        return Err(refused(problems));
     }
-
+    let PathLinks {
+        link_of,
+        link_bodies,
+        joint_ids,
+    } = links;
     let (params, in_link) =
         read_params(model, &path, base, &link_bodies, &joint_ids, &link_of, site);
-    let bodies = (1..nbody)
+    let bodies = (1..model.nbody())
         .filter_map(|b| {
             let (link, t) = (link_of[b]?, in_link[b]?);
             Some(ArmBody {
@@ -348,6 +227,7 @@ pub fn spatial_from_mjcf(
         source_name: source_name.to_owned(),
         message: e.to_string(),
     })?;
+    let joints: Vec<String> = joint_ids.iter().map(|&j| names.joint(j)).collect();
     let dofs: Vec<usize> = joint_ids
         .iter()
         .map(|&j| model.jnt_dofadr()[j] as usize)
@@ -360,25 +240,8 @@ pub fn spatial_from_mjcf(
         .iter()
         .map(|&j| (model.jnt_limited()[j] != 0).then(|| model.jnt_range()[j]))
         .collect();
-    let joints: Vec<String> = joint_ids.iter().map(|&j| joint_name(j)).collect();
     let (actuators, actuator_problems) = chain_actuators(model, &joint_ids, &joints);
-    let mut unmodelled = Vec::new();
-    for (l, &j) in joint_ids.iter().enumerate() {
-        let joint = &joints[l];
-        for (property, value) in [
-            ("frictionloss", model.dof_frictionloss()[dofs[l]]),
-            ("stiffness", model.jnt_stiffness()[j]),
-            ("range (limited)", f64::from(model.jnt_limited()[j] != 0)),
-        ] {
-            if value != 0.0 {
-                unmodelled.push(Unmodelled {
-                    joint: joint.clone(),
-                    property,
-                    value,
-                });
-            }
-        }
-    }
+    let unmodelled = unmodelled_joint_properties(model, &joint_ids, &joints, &dofs);
     Ok(SpatialArm {
         params,
         joints,
@@ -394,6 +257,210 @@ pub fn spatial_from_mjcf(
         off_chain,
         bodies,
     })
+}
+
+/// Body and joint names for messages (`#id` for an unnamed one, `world` for body 0).
+struct Names<'m>(&'m Model);
+
+impl Names<'_> {
+    fn body(&self, b: usize) -> String {
+        if b == 0 {
+            "world".to_string()
+        } else {
+            self.0
+                .name(ObjKind::Body, b)
+                .unwrap_or_else(|| format!("#{b}"))
+        }
+    }
+
+    fn joint(&self, j: usize) -> String {
+        self.0
+            .name(ObjKind::Joint, j)
+            .unwrap_or_else(|| format!("#{j}"))
+    }
+
+    /// The joints of body `b`, as `(id, kind label, name)`.
+    fn joints_of(&self, b: usize) -> Vec<(usize, &'static str, String)> {
+        let (adr, num) = (self.0.body_jntadr()[b], self.0.body_jntnum()[b]);
+        (adr..adr + num)
+            .map(|j| {
+                let j = j as usize;
+                (j, self.0.joint_kind(j).label(), self.joint(j))
+            })
+            .collect()
+    }
+}
+
+/// The bodies from `base` (excluded) down to `tip_body`, base first; `None` when the tip
+/// body does not hang below the base.
+fn path_to_tip(model: &Model, base: usize, tip_body: usize) -> Option<Vec<usize>> {
+    let parent = model.body_parentid();
+    let mut path = Vec::new();
+    let mut b = tip_body;
+    while b != base {
+        if b == 0 {
+            return None;
+        }
+        path.push(b);
+        b = parent[b] as usize;
+    }
+    path.reverse();
+    Some(path)
+}
+
+/// The base must not move: one problem per joint on it or above it.
+fn base_moves(names: &Names<'_>, base: usize) -> Vec<String> {
+    let parent = names.0.body_parentid();
+    let mut problems = Vec::new();
+    let mut a = base;
+    while a != 0 {
+        for (_, kind, joint) in names.joints_of(a) {
+            problems.push(format!(
+                "base body '{}' moves: its ancestor-or-self '{}' has {kind} joint '{joint}'; \
+                 the base of the arm must be fixed to the world",
+                names.body(base),
+                names.body(a),
+            ));
+        }
+        a = parent[a] as usize;
+    }
+    problems
+}
+
+/// The links along the path: which link each body moves with, each link's jointed body and
+/// hinge.
+struct PathLinks {
+    /// The link (index into `link_bodies`) each body moves with, for bodies on the arm.
+    link_of: Vec<Option<usize>>,
+    /// The jointed body of each link, base to tip.
+    link_bodies: Vec<usize>,
+    /// The hinge of each link, base to tip.
+    joint_ids: Vec<usize>,
+}
+
+/// Each path body is a link (one hinge) or welded to the previous one (no joint); anything
+/// else is a problem naming the body and joint.
+fn path_links(names: &Names<'_>, path: &[usize], problems: &mut Vec<String>) -> PathLinks {
+    let mut links = PathLinks {
+        link_of: vec![None; names.0.nbody()],
+        link_bodies: Vec::new(),
+        joint_ids: Vec::new(),
+    };
+    for &b in path {
+        let joints = names.joints_of(b);
+        match joints.as_slice() {
+            [] => links.link_of[b] = links.link_bodies.len().checked_sub(1),
+            [(j, kind, joint)] => {
+                if names.0.joint_kind(*j) != JointKind::Hinge {
+                    problems.push(format!(
+                        "joint '{joint}' on body '{}' is a {kind} joint; the arm must be hinges only",
+                        names.body(b),
+                    ));
+                }
+                links.link_of[b] = Some(links.link_bodies.len());
+                links.link_bodies.push(b);
+                links.joint_ids.push(*j);
+            }
+            many => problems.push(format!(
+                "body '{}' has {} joints ({}); each link of the arm must have exactly one hinge",
+                names.body(b),
+                many.len(),
+                many.iter()
+                    .map(|(_, _, n)| format!("'{n}'"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
+    }
+    links
+}
+
+/// Sorts the bodies off the path (in topological order, parents first): welded to a link
+/// (merged into it); a jointed branch of the arm, such as a gripper's fingers (merged into the
+/// link at its reference position qpos0, and listed: the controller's model holds it there,
+/// while MuJoCo moves it and its reaction pushes on the link); or not on the arm at all
+/// (listed). Returns the listed ones.
+fn off_path_bodies(
+    names: &Names<'_>,
+    base: usize,
+    path: &[usize],
+    links: &mut PathLinks,
+) -> Vec<OffChain> {
+    let (link_of, link_bodies) = (&mut links.link_of, &links.link_bodies);
+    let model = names.0;
+    let (parent, nbody) = (model.body_parentid(), model.nbody());
+    let mut skip = vec![false; nbody];
+    for &b in path {
+        skip[b] = true;
+    }
+    let mut a = base;
+    while a != 0 {
+        skip[a] = true;
+        a = parent[a] as usize;
+    }
+    let mut off_chain = Vec::new();
+    for b in (1..nbody).filter(|&b| !skip[b]) {
+        let p = parent[b] as usize;
+        let joints = names.joints_of(b);
+        match link_of[p] {
+            Some(l) => {
+                link_of[b] = Some(l);
+                let link = names.body(link_bodies[l]);
+                for (_, kind, joint) in joints {
+                    off_chain.push(OffChain {
+                        kind: "branch joint",
+                        name: joint,
+                        what: format!(
+                            "{kind} joint on body '{}', a branch of the arm at body '{}': the controller's model holds it at its reference position (qpos0), with the branch's mass in link '{link}'",
+                            names.body(b),
+                            names.body(p),
+                        ),
+                    });
+                }
+            }
+            None => {
+                off_chain.push(OffChain {
+                    kind: "body",
+                    name: names.body(b),
+                    what: format!("body hanging from '{}', not on the arm", names.body(p)),
+                });
+                for (_, kind, joint) in joints {
+                    off_chain.push(OffChain {
+                        kind: "joint",
+                        name: joint,
+                        what: format!("{kind} joint on body '{}', not on the arm", names.body(b)),
+                    });
+                }
+            }
+        }
+    }
+    off_chain
+}
+
+/// Properties of the arm's joints MuJoCo simulates that the analytic chain lacks.
+fn unmodelled_joint_properties(
+    model: &Model,
+    joint_ids: &[usize],
+    joints: &[String],
+    dofs: &[usize],
+) -> Vec<Unmodelled> {
+    let mut unmodelled = Vec::new();
+    for (l, &j) in joint_ids.iter().enumerate() {
+        for (property, value) in [
+            ("frictionloss", model.dof_frictionloss()[dofs[l]]),
+            ("stiffness", model.jnt_stiffness()[j]),
+            ("range (limited)", f64::from(model.jnt_limited()[j] != 0)),
+        ] {
+            if value != 0.0 {
+                unmodelled.push(Unmodelled {
+                    joint: joints[l].clone(),
+                    property,
+                    value,
+                });
+            }
+        }
+    }
+    unmodelled
 }
 
 /// The numbers, once the structure is known to be a serial chain of hinges, and each arm

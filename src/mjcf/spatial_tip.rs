@@ -144,6 +144,13 @@ pub fn add_spatial_tip(
         path: shown.clone(),
         message: format!("cannot read it as UTF-8 text: {e}"),
     })?;
+    // A site in an included file (a scene including the robot's file) is edited in the
+    // expanded text; the faithfulness check below compares its compile with MuJoCo's.
+    let text =
+        super::includes::expand_includes(&text, path).map_err(|message| TipBodyError::Xml {
+            path: shown.clone(),
+            message,
+        })?;
     let body = unique_body_name(&model);
     let ft = unique_site_name(&model);
     // {:?} is Rust's shortest representation that parses back to the same f64.

@@ -49,9 +49,9 @@ pub enum TipBodyError {
         /// Why.
         message: String,
     },
-    /// The tip site is not written in the model file itself (it comes from an included file).
+    /// The tip site is not written in the model file or in the files it includes.
     #[error(
-        "{path}: cannot add the tip force body: no <site name=\"{site}\"> in this file (is it in an included file?); {hint}"
+        "{path}: cannot add the tip force body: no <site name=\"{site}\"> in this file or the files it includes; {hint}"
     )]
     SiteNotInFile {
         /// Model file.
@@ -131,6 +131,13 @@ pub fn add_tip_body(model: Model, path: &Path, tip_site: &str) -> Result<PlantMo
         path: shown.clone(),
         message: format!("cannot read it as UTF-8 text: {e}"),
     })?;
+    // A site in an included file (a scene including the robot's file) is edited in the
+    // expanded text; the faithfulness check below compares its compile with MuJoCo's.
+    let text =
+        super::includes::expand_includes(&text, path).map_err(|message| TipBodyError::Xml {
+            path: shown.clone(),
+            message,
+        })?;
     let name = unique_body_name(&model);
     let xml = insert_after_site(&text, tip_site, &name, pos).map_err(|e| match e {
         InsertError::Parse(message) => TipBodyError::Xml {

@@ -60,7 +60,8 @@ pub fn plant_features(model: &Model, chain: &MjcfChain) -> Vec<Unknown> {
 
 /// [`plant_features`] for a spatial arm, then every body and joint off the arm (MuJoCo
 /// simulates them; the controller's model has none of them): feature `off-arm body` or
-/// `off-arm joint`.
+/// `off-arm joint`, and `jointed branch` for a joint of a branch of the arm (a gripper's
+/// finger) that the controller's model holds at its reference position.
 pub fn spatial_plant_features(model: &Model, arm: &super::SpatialArm) -> Vec<Unknown> {
     let on_arm = |b: usize| arm.bodies.iter().any(|ab| ab.body == b);
     let mut out = features(
@@ -75,10 +76,10 @@ pub fn spatial_plant_features(model: &Model, arm: &super::SpatialArm) -> Vec<Unk
     );
     for o in &arm.off_chain {
         out.push(Unknown {
-            feature: if o.kind == "joint" {
-                "off-arm joint"
-            } else {
-                "off-arm body"
+            feature: match o.kind {
+                "joint" => "off-arm joint",
+                "branch joint" => "jointed branch",
+                _ => "off-arm body",
             },
             item: o.name.clone(),
             detail: format!("{}: MuJoCo simulates it", o.what),

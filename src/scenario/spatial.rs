@@ -37,6 +37,14 @@ pub enum SpatialTask {
 }
 
 impl SpatialTask {
+    /// Its name in a scenario file (`position`, `pose`).
+    pub fn label(self) -> &'static str {
+        match self {
+            SpatialTask::Position => "position",
+            SpatialTask::Pose => "pose",
+        }
+    }
+
     /// The task dimension m.
     pub fn dimension(self) -> usize {
         match self {
@@ -133,6 +141,30 @@ pub struct SpatialPlantSpec {
     /// The body the arm is mounted on (default: the world).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base_body: Option<String>,
+    /// How the law's torques reach the joints (default `model`).
+    #[serde(default, skip_serializing_if = "ActuatorInput::is_model")]
+    pub actuators: ActuatorInput,
+}
+
+/// How the law's joint torques reach a spatial plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActuatorInput {
+    /// Through the model's actuators (one `<motor>` per hinge, with MuJoCo's control and force
+    /// limits), or through `qfrc_applied` when the model has no actuator.
+    #[default]
+    Model,
+    /// MuJoCo's actuation disabled in memory and the torques applied as an ideal source
+    /// through `qfrc_applied`: for arms whose actuators are position servos (MuJoCo
+    /// Menagerie's), which would otherwise add their own feedback. `torque_limit` defaults to
+    /// each hinge actuator's `forcerange` times its gear.
+    Ideal,
+}
+
+impl ActuatorInput {
+    fn is_model(&self) -> bool {
+        *self == ActuatorInput::Model
+    }
 }
 
 /// The initial state: exactly one of `q` and `tip`.
@@ -343,7 +375,7 @@ impl SpatialScenario {
     /// # Errors
     /// A [`ScenarioError`] naming the file and the field.
     pub fn resolve(
-        self,
+        mut self,
         path: &Path,
         model_override: Option<&Path>,
     ) -> Result<SpatialResolved, ScenarioError> {
@@ -405,6 +437,10 @@ impl SpatialScenario {
         let mut model = crate::mjcf::load_spatial_plant(&model_path, site, base)
             .map_err(|e| model_err(e.to_string()))?
             .model;
+        if self.plant.actuators == ActuatorInput::Ideal {
+            // The servos must apply nothing: the torques go through qfrc_applied.
+            model.set_enabled("actuation", false);
+        }
         if model.id(ObjKind::Site, site).is_err() {
             return Err(invalid(
                 path,
@@ -450,8 +486,12 @@ impl SpatialScenario {
             &self.controller_perturbation,
         )
         .map_err(|e| invalid(path, "controller_model", e.to_string()))?;
-        let unknowns =
+        let mut unknowns =
             super::spatial_model::spatial_controller_unknowns(&model, &arm, &controller_params);
+        if self.plant.actuators == ActuatorInput::Ideal {
+            // Disabled on purpose: the torques reach the joints through qfrc_applied.
+            unknowns.retain(|u| u.feature != "actuation disabled");
+        }
         super::spatial_model::refuse_if_strict(&unknowns, self.strict)
             .map_err(|e| invalid(path, "strict", e.to_string()))?;
 
@@ -460,6 +500,9 @@ impl SpatialScenario {
         let (q0, qd0) = self.initial_state(path, &model, &arm)?;
         let loads = self.loads(path, &model, &arm)?;
         self.check_controller(path, n)?;
+        if self.torque_limit.is_none() && self.plant.actuators == ActuatorInput::Ideal {
+            self.torque_limit = servo_force_limits(&arm);
+        }
         if let Some(l) = &self.torque_limit {
             let ok = l.iter().all(|v| v.is_finite() && *v > 0.0);
             if !(l.len() == 1 || l.len() == n) || !ok {
@@ -755,4 +798,19 @@ fn solve_tip(
             format!("{n} hinges: spatial scenarios run arms of 6 or 7 joints"),
         )),
     }
+}
+
+/// Each hinge's torque limit from its actuator's `forcerange` times its gear (the smaller of
+/// the two bounds' magnitudes), for ideal torques on an arm of position servos; `None` unless
+/// every hinge has a force-limited actuator.
+fn servo_force_limits(arm: &SpatialArm) -> Option<Vec<f64>> {
+    arm.actuators
+        .iter()
+        .map(|a| {
+            let a = a.as_ref()?;
+            let [lo, hi] = a.force_range?;
+            Some((a.gear * lo.abs().min(hi.abs())).abs())
+        })
+        .collect::<Option<Vec<f64>>>()
+        .filter(|l| l.iter().all(|v| v.is_finite() && *v > 0.0))
 }

@@ -56,7 +56,8 @@ use crate::model::VecN;
 pub enum TorqueInput {
     /// Through each hinge's actuator (`ctrl`), with MuJoCo's control and force limits.
     Actuators,
-    /// Through `qfrc_applied`: an ideal torque source (the model has no actuators).
+    /// Through `qfrc_applied`: an ideal torque source (the model has no actuators, or
+    /// MuJoCo's actuation is disabled: [`SpatialMujocoPlant::with_ideal_torques`]).
     Applied,
 }
 
@@ -77,12 +78,20 @@ pub enum SpatialPlantSetupError {
     },
     /// Some hinges have a usable actuator and some do not: neither input drives them all.
     #[error(
-        "the arm's hinges cannot all be driven: {}; expected one <motor> per hinge (or no actuator at all, for ideal torques through qfrc_applied)",
+        "the arm's hinges cannot all be driven: {}; expected one <motor> per hinge (or no actuator at all, or the scenario's \"plant\": {{\"actuators\": \"ideal\"}}, for ideal torques through qfrc_applied)",
         .problems.join("; ")
     )]
     Actuators {
         /// Every problem, naming the hinge or actuator.
         problems: Vec<String>,
+    },
+    /// Ideal torques were asked for while MuJoCo's actuators still act.
+    #[error(
+        "ideal torques through qfrc_applied need MuJoCo's actuation disabled (the model's {nu} actuator(s) would act as well)"
+    )]
+    ActuationOn {
+        /// The model's actuators.
+        nu: usize,
     },
 }
 
@@ -154,10 +163,6 @@ impl<'m, const N: usize> SpatialMujocoPlant<'m, N> {
         q: &VecN<N>,
         qd: &VecN<N>,
     ) -> Result<Self, SpatialPlantSetupError> {
-        let got = arm.params.links.len();
-        if got != N || arm.qpos.len() != N || arm.dofs.len() != N {
-            return Err(SpatialPlantSetupError::Size { got, n: N });
-        }
         let input = if arm.actuator_problems.is_empty() && arm.actuators.iter().all(Option::is_some)
         {
             TorqueInput::Actuators
@@ -168,6 +173,41 @@ impl<'m, const N: usize> SpatialMujocoPlant<'m, N> {
                 problems: arm.actuator_problems.clone(),
             });
         };
+        Self::build(model, arm, q, qd, input)
+    }
+
+    /// As [`SpatialMujocoPlant::new`], the torques applied as an ideal source through
+    /// `qfrc_applied` whatever actuators the model has: for a model whose actuators the harness
+    /// cannot drive (the position servos of MuJoCo Menagerie's arms), once MuJoCo's actuation
+    /// is disabled in memory (`Model::set_enabled("actuation", false)`), so that the servos
+    /// apply nothing.
+    ///
+    /// # Errors
+    /// [`SpatialPlantSetupError::ActuationOn`] when the model has actuators and actuation is
+    /// on; otherwise as [`SpatialMujocoPlant::new`].
+    pub fn with_ideal_torques(
+        model: &'m Model,
+        arm: &SpatialArm,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+    ) -> Result<Self, SpatialPlantSetupError> {
+        if model.nu() > 0 && model.enabled("actuation") {
+            return Err(SpatialPlantSetupError::ActuationOn { nu: model.nu() });
+        }
+        Self::build(model, arm, q, qd, TorqueInput::Applied)
+    }
+
+    fn build(
+        model: &'m Model,
+        arm: &SpatialArm,
+        q: &VecN<N>,
+        qd: &VecN<N>,
+        input: TorqueInput,
+    ) -> Result<Self, SpatialPlantSetupError> {
+        let got = arm.params.links.len();
+        if got != N || arm.qpos.len() != N || arm.dofs.len() != N {
+            return Err(SpatialPlantSetupError::Size { got, n: N });
+        }
         let mut data = Data::new(model)?;
         let qpos_adr: [usize; N] = std::array::from_fn(|l| arm.qpos[l]);
         let dofs: [usize; N] = std::array::from_fn(|l| arm.dofs[l]);

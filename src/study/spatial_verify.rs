@@ -4,6 +4,9 @@
 //! dynamics), its own identities (Ṁ − 2C skew by central differences of M), and 2 s open-loop
 //! trajectories per integrator (MuJoCo's three) against the analytic step of the same scheme.
 //!
+//! Torques reach MuJoCo through `qfrc_applied` with its actuation disabled in memory: the checks
+//! are about the arm, and a position servo at ctrl = 0 would pull every joint toward 0.
+//!
 //! The library entry point for `cosim verify --spatial`. Rows are the planar verify's [`Check`]s, tolerances relative to max(|MuJoCo|, 1).
 
 use std::path::Path;
@@ -168,6 +171,10 @@ pub fn verify_spatial(
     opts: &SpatialVerifyOptions,
 ) -> Result<SpatialVerifyReport, SpatialVerifyError> {
     let mut model = Model::from_xml(path)?;
+    // Every check drives the arm through qfrc_applied; MuJoCo's actuators are the controller's
+    // side, not the arm's dynamics. A motor at ctrl = 0 applies nothing anyway, but a position
+    // servo (MuJoCo Menagerie's arms) at ctrl = 0 pulls every joint toward 0.
+    model.set_enabled("actuation", false);
     let shown = path.display().to_string();
     let arm =
         crate::mjcf::spatial_from_mjcf(&model, &shown, &opts.tip_site, opts.base_body.as_deref())?;
@@ -237,6 +244,7 @@ fn state_checks<const N: usize>(
     let pi = std::f64::consts::PI;
     let site = arm.tip_site;
     let mut acc = [Acc::default(); 10];
+    let mut constrained = 0;
     for _ in 0..opts.states {
         // Inside each limited range by 1 % of its width, so no limit constraint is active;
         // (−π, π) for unlimited joints.
@@ -298,6 +306,12 @@ fn state_checks<const N: usize>(
             d.qfrc_applied_mut()[arm.dofs[l]] = tau[l];
         }
         d.forward()?;
+        // MuJoCo's constraint forces on the arm (a contact, a limit, an equality: none is in
+        // the analytic chain) or a jointed branch moving (a gripper's fingers) explain a
+        // dynamics difference; counted for the rows' note.
+        if arm.dofs.iter().any(|&v| d.qfrc_constraint()[v] != 0.0) {
+            constrained += 1;
+        }
         let qacc = chain
             .forward_dynamics(&q, &qd, &tau)
             .unwrap_or(SVector::from_element(f64::NAN));
@@ -314,6 +328,25 @@ fn state_checks<const N: usize>(
         );
         acc[9].max_mag = acc[9].max_mag.max(mdot.amax());
     }
+    let mut inverse = acc[7].check("inverse dynamics vs qfrc_inverse", ROUNDOFF_TOL, "N m");
+    let mut forward = acc[8].check("forward dynamics q̈ vs qacc", ROUNDOFF_TOL, "rad/s²");
+    let branches = arm.off_chain.iter().any(|o| o.kind == "branch joint");
+    for c in [&mut inverse, &mut forward].into_iter().filter(|c| !c.pass) {
+        let mut why = Vec::new();
+        if constrained > 0 {
+            why.push(format!(
+                "at {constrained} of {} states MuJoCo's constraint forces (contacts, limits, equalities; not in the analytic chain) act on the arm",
+                opts.states
+            ));
+        }
+        if branches {
+            why.push(
+                "a jointed branch (listed below) moves in MuJoCo and is held in the analytic chain"
+                    .to_owned(),
+            );
+        }
+        c.note = (!why.is_empty()).then(|| why.join("; "));
+    }
     Ok(vec![
         acc[0].check(
             "mass matrix M(q) (armature included)",
@@ -326,8 +359,8 @@ fn state_checks<const N: usize>(
         acc[4].check("tip site rotation", ROUNDOFF_TOL, "1"),
         acc[5].check("6×N tip Jacobian (mj_jacSite)", ROUNDOFF_TOL, "m, 1"),
         acc[6].check("classical J̇ q̇ of the tip", ROUNDOFF_TOL, "m/s², rad/s²"),
-        acc[7].check("inverse dynamics vs qfrc_inverse", ROUNDOFF_TOL, "N m"),
-        acc[8].check("forward dynamics q̈ vs qacc", ROUNDOFF_TOL, "rad/s²"),
+        inverse,
+        forward,
         acc[9].check("Ṁ − 2C skew (central differences of M)", FD_TOL, "kg m²/s"),
     ])
 }

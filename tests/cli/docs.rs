@@ -47,6 +47,11 @@ const TIMING: &str = "a timing run of about a minute, not a correctness check; t
     `bench --steps 1000 --reps 3 --sweep-steps 100` runs here";
 
 /// Every command the pages show, exactly as written (whitespace collapsed), and its plan.
+/// The two steps of the Menagerie-style arm share a folder, and each command here runs in a
+/// directory of its own.
+const MENAGERIE: &str =
+    "tests/spatial/menagerie.rs runs both steps in one directory and checks what they print";
+
 const PLANS: &[(&str, Plan)] = &[
     // Set-up, build and tests.
     (
@@ -165,6 +170,14 @@ const PLANS: &[(&str, Plan)] = &[
     ),
     ("cosim run --scenario scenarios/panda7-payload.json", Run(0)),
     ("cosim run --scenario scenarios/panda7-wall.json", Run(0)),
+    (
+        "python3 scripts/strip-meshes.py models/menagerie-style/franka_panda out/panda-nomesh",
+        Skip(MENAGERIE),
+    ),
+    (
+        "cosim run --scenario scenarios/menagerie-panda.json --model out/panda-nomesh/scene.xml",
+        Skip(MENAGERIE),
+    ),
     (
         "cosim run --scenario scenarios/panda7-paper.json --plant analytic",
         Run(0),

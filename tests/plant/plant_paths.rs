@@ -230,7 +230,8 @@ fn compiler_options_that_would_change_the_added_body_are_refused_clearly() {
         assert!(msg.contains(name) && msg.contains(expect), "{msg}");
         assert!(msg.contains(r#"mass="0" diaginertia="0 0 0""#), "{msg}");
     }
-    // The tip site in an included file: the harness cannot edit it and says what to add.
+    // The tip site in an included file: the include is expanded in memory and the body added
+    // after the site, checked against MuJoCo's own compile of the file like any edit.
     let site_line = r#"<site name="tip" pos="0.7 0 0" size="0.05"/>"#;
     assert!(bare.contains(site_line));
     s.write("tip_site.xml", &format!("<mujoco>{site_line}</mujoco>"));
@@ -238,9 +239,11 @@ fn compiler_options_that_would_change_the_added_body_are_refused_clearly() {
         "site_included.xml",
         &bare.replace(site_line, r#"<include file="tip_site.xml"/>"#),
     );
-    let e = load_with_tip_body(&p, "tip").unwrap_err();
-    println!("{e}");
-    assert!(matches!(e, TipBodyError::SiteNotInFile { .. }), "{e:?}");
+    let m = load_with_tip_body(&p, "tip").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(m.added_tip_body.as_deref(), Some("cosim_tip"));
+    // A site the file and its includes do not write (here: none of that name) is still named.
+    let e = load_with_tip_body(&p, "nowhere").map(|m| m.added_tip_body);
+    assert!(matches!(e, Ok(None) | Err(_)), "{e:?}");
 }
 
 #[test]

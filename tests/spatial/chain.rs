@@ -526,18 +526,20 @@ fn the_reader_refuses_what_is_not_a_serial_chain_of_hinges_in_one_message() {
     let e = spatial_from_mjcf(&model, "bad.xml", "tip", None).expect_err("refused");
     let m = e.to_string();
     println!("{m}");
+    // The ball-jointed 'finger' hanging off 'b' is a branch of the arm (as a gripper's
+    // fingers): not a problem, merged at qpos0 and listed (tests/spatial/menagerie.rs).
     assert!(
-        matches!(e, SpatialMjcfError::NotSerialChain { ref problems, .. } if problems.len() == 3),
+        matches!(e, SpatialMjcfError::NotSerialChain { ref problems, .. } if problems.len() == 2),
         "{m}"
     );
     for needle in [
         "bad.xml: the arm from the world to site 'tip'",
         "joint 'slider' on body 'b' is a slide joint",
         "body 'c' has 2 joints ('jc1', 'jc2')",
-        "body 'finger' with ball joint 'finger_ball' branches off the arm at body 'b'",
     ] {
         assert!(m.contains(needle), "missing {needle:?} in: {m}");
     }
+    assert!(!m.contains("finger"), "{m}");
     let m = spatial_from_mjcf(&model, "bad.xml", "nope", None)
         .expect_err("no site")
         .to_string();

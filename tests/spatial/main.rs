@@ -16,6 +16,7 @@ mod analytic_plant;
 mod chain;
 mod ik;
 mod laws;
+mod menagerie;
 mod mujoco_plant;
 mod observer;
 mod perturb;
