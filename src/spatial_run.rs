@@ -117,15 +117,36 @@ pub struct SpatialSummary {
     pub reproduce: String,
 }
 
-/// RMS and max of |e| and the peak torques, streamed.
+/// RMS and max of |e| and the peak torques, streamed (a run's summary, a study's case).
 #[derive(Debug, Default)]
-struct Metrics {
+pub(crate) struct Metrics {
     e: (usize, usize),
     tau: (usize, usize),
     sum_e2: f64,
     max_e: f64,
     rows: usize,
     peak_tau: Vec<f64>,
+}
+
+impl Metrics {
+    /// RMS of |e| over the rows seen (0 without rows).
+    pub(crate) fn rms_e(&self) -> f64 {
+        if self.rows > 0 {
+            (self.sum_e2 / self.rows as f64).sqrt()
+        } else {
+            0.0
+        }
+    }
+
+    /// The largest |e| seen.
+    pub(crate) fn max_e(&self) -> f64 {
+        self.max_e
+    }
+
+    /// The largest |τ_i| commanded on any joint, once a row was seen.
+    pub(crate) fn peak_torque(&self) -> Option<f64> {
+        self.peak_tau.iter().copied().reduce(f64::max)
+    }
 }
 
 impl RecordSink for Metrics {
@@ -546,11 +567,7 @@ fn summarize(
         control_every: r.control_every,
         columns: run.outcome.layout.column_names(),
         statics: run.outcome.abort.is_none().then(|| run.statics.clone()),
-        rms_e: if metrics.rows > 0 {
-            (metrics.sum_e2 / metrics.rows as f64).sqrt()
-        } else {
-            0.0
-        },
+        rms_e: metrics.rms_e(),
         max_e: metrics.max_e,
         peak_tau: metrics.peak_tau.clone(),
         unknowns: r.unknowns.iter().map(ToString::to_string).collect(),

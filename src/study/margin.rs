@@ -10,7 +10,9 @@
 //! the run; `stable` the run does not stop early (divergence, singularity, engine warning).
 //! A diverged run, or one whose joints pass the sweep's joint-speed bound
 //! ([`super::sweep::criteria::DEFAULT_JOINT_SPEED`]), fails every criterion. Each run is one sweep case ([`super::sweep::apply`]
-//! then the sweep's case runner) without the analysis probes.
+//! then the sweep's case runner) without the analysis probes. A spatial scenario (a top-level
+//! `task`) is searched the same way, its cases run by the spatial case runner
+//! ([`super::sweep::spatial_case`]) with the parameters that apply to spatial arms.
 //!
 //! The bisection finds *a* boundary inside the bracket: if the criterion changes more than
 //! once between two samples of the outward walk, the boundary found may not be the nearest.
@@ -20,9 +22,10 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::base::{StudyBase, Timing};
 use super::sweep::criteria::DEFAULT_JOINT_SPEED;
 use super::sweep::journal::CaseRow;
-use super::sweep::{Domain, PARAMETERS, run_case};
+use super::sweep::{Domain, PARAMETERS};
 use crate::scenario::{PlantCache, Scenario, ScenarioError};
 
 /// Why a margin search cannot run or finish.
@@ -220,6 +223,28 @@ impl MarginProgress for Quiet {}
 /// # Errors
 /// A parameter that has no single value there (a non-scalar gain) or cannot be searched.
 pub fn nominal(s: &Scenario, name: &str) -> Result<f64, MarginError> {
+    let p = searchable(name)?;
+    p.nominal(s).map_err(|why| nominal_error(name, &why))
+}
+
+/// The value of `name` in a planar or spatial base scenario, as [`nominal`].
+fn nominal_of(base: &StudyBase, name: &str) -> Result<f64, MarginError> {
+    let p = searchable(name)?;
+    if let StudyBase::Spatial(_) = base {
+        p.applies_spatially()
+            .map_err(|e| MarginError::Argument(format!("--param {name}: {e}")))?;
+    }
+    base.nominal(&p).map_err(|why| nominal_error(name, &why))
+}
+
+fn nominal_error(name: &str, why: &crate::invalid::Invalid) -> MarginError {
+    MarginError::Argument(format!(
+        "--param {name}: the scenario's {name}: {why} to search from"
+    ))
+}
+
+/// The parameter `name` means, if a margin can be searched for it.
+fn searchable(name: &str) -> Result<crate::study::parameters::Param, MarginError> {
     let searchable = || {
         let names: Vec<&str> = PARAMETERS
             .iter()
@@ -243,15 +268,11 @@ pub fn nominal(s: &Scenario, name: &str) -> Result<f64, MarginError> {
             searchable()
         )));
     }
-    p.nominal(s).map_err(|why| {
-        MarginError::Argument(format!(
-            "--param {name}: the scenario's {name}: {why} to search from"
-        ))
-    })
+    Ok(p)
 }
 
 struct Search<'a> {
-    base: &'a Scenario,
+    base: &'a StudyBase,
     path: &'a Path,
     cache: &'a PlantCache,
     criterion: Criterion,
@@ -337,8 +358,7 @@ impl Search<'_> {
     }
 
     fn run(&self, param: &str, value: f64) -> Result<(Verdict, CaseRow), MarginError> {
-        let row = run_case(
-            self.base,
+        let row = self.base.run_case(
             self.path,
             0,
             &[(param.to_string(), value)],
@@ -621,9 +641,9 @@ pub fn find_margins(
     progress: &dyn MarginProgress,
 ) -> Result<MarginReport, MarginError> {
     let (mut base, tolerance) = margin_base(req)?;
-    let resolved = base.clone().resolve(&req.scenario, None)?;
-    let physics_dt = resolved.physics_dt;
-    let plan = search_plan(req, &base, &resolved)?;
+    let timing = base.timing(&req.scenario)?;
+    let physics_dt = timing.physics_dt;
+    let plan = search_plan(req, &base, &timing)?;
     let cache = PlantCache::default();
     let Settled {
         row: nominal_row,
@@ -644,11 +664,11 @@ pub fn find_margins(
         .map_err(|e| MarginError::NotMeasurable(e.0))?;
     if req.criterion == Criterion::SteadyState
         && let Some(t) = nominal_row.metrics.settle_time
-        && t > 0.5 * base.duration
+        && t > 0.5 * base.duration()
     {
         notes.push(format!(
             "the nominal run settles (2 % band) only at {t:.2} s of {} s: its final error may still hold a transient; lengthen --duration until the margin stops changing",
-            base.duration
+            base.duration()
         ));
     }
     let mut margins: Vec<Margin> = plan
@@ -670,11 +690,11 @@ pub fn find_margins(
     }
     Ok(MarginReport {
         scenario: req.scenario.display().to_string(),
-        controller: base.controller.kind.clone(),
+        controller: base.kind().to_owned(),
         criterion: req.criterion,
         tolerance: (req.criterion != Criterion::Stable).then_some(tolerance),
         precision: req.precision,
-        duration: base.duration,
+        duration: base.duration(),
         nominal,
         margins,
         runs,
@@ -684,9 +704,36 @@ pub fn find_margins(
 
 /// The scenario every run of the search starts from (the request's controller and duration,
 /// the analysis probes off: no criterion reads them), checked, with the criterion's tolerance.
-fn margin_base(req: &MarginRequest) -> Result<(Scenario, f64), MarginError> {
-    let tolerance = check_request(req)?;
-    let mut base = Scenario::from_file(&req.scenario)?;
+fn margin_base(req: &MarginRequest) -> Result<(StudyBase, f64), MarginError> {
+    let checked = check_request(req)?;
+    let mut base = match StudyBase::from_file(&req.scenario)? {
+        StudyBase::Planar(s) => {
+            let (s, tolerance) = planar_margin_base(req, *s, checked)?;
+            return Ok((StudyBase::Planar(Box::new(s)), tolerance));
+        }
+        spatial => spatial,
+    };
+    // A spatial scenario has no variants, criteria or probes: the tolerance is the flag's
+    // or the default.
+    if let Some(k) = &req.controller {
+        base.set_kind(k);
+    }
+    for (name, _) in &req.params {
+        super::sweep::params::check_law_reads("--param", name, &[base.kind().to_owned()])
+            .map_err(|e| MarginError::Argument(e.0))?;
+    }
+    if let Some(d) = req.duration {
+        base.set_duration(d);
+    }
+    Ok((base, checked))
+}
+
+/// [`margin_base`] for a planar scenario `base`, with the tolerance `tolerance` checked.
+fn planar_margin_base(
+    req: &MarginRequest,
+    mut base: Scenario,
+    tolerance: f64,
+) -> Result<(Scenario, f64), MarginError> {
     crate::study::check_no_variants(&base, &req.scenario, "margin search")
         .map_err(|e| MarginError::Argument(e.0))?;
     base.criteria.check().map_err(|e| {
@@ -725,15 +772,15 @@ struct Planned {
 /// the run does.
 fn search_plan(
     req: &MarginRequest,
-    base: &Scenario,
-    resolved: &crate::scenario::Resolved,
+    base: &StudyBase,
+    resolved: &Timing,
 ) -> Result<Vec<Planned>, MarginError> {
     let mut plan = Vec::new();
     for (name, given) in &req.params {
         let (v0, (lo, hi)) = if name == "control_period" {
-            control_period_range(resolved.control_dt(), resolved.physics_dt, *given)?
+            control_period_range(resolved.control_dt, resolved.physics_dt, *given)?
         } else {
-            let v0 = nominal(base, name)?;
+            let v0 = nominal_of(base, name)?;
             let (lo, hi) = range_of(name, v0, *given)?;
             // A delay must be shorter than the run (the scenario refuses longer ones): the
             // default range ends one tick before the run's end, a given one must.
@@ -775,11 +822,11 @@ struct Settled {
 /// tried are noted.
 fn settle_nominal(
     req: &MarginRequest,
-    base: &mut Scenario,
+    base: &mut StudyBase,
     tolerance: f64,
     cache: &PlantCache,
 ) -> Settled {
-    let mut row = run_case(base, &req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
+    let mut row = base.run_case(&req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
     let mut notes = Vec::new();
     let mut extra_runs = 0;
     if req.criterion == Criterion::SteadyState && req.duration.is_none() {
@@ -793,17 +840,17 @@ fn settle_nominal(
             && e > 0.1 * tolerance
             && extra_runs < AUTO_DOUBLINGS
         {
-            trail.push(format!("{} s: {e:.3e} m", base.duration));
-            base.duration *= 2.0;
+            trail.push(format!("{} s: {e:.3e} m", base.duration()));
+            base.set_duration(base.duration() * 2.0);
             extra_runs += 1;
-            row = run_case(base, &req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
+            row = base.run_case(&req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
         }
         if extra_runs > 0 {
             let last = error(&row).map_or("did not complete".to_string(), |e| format!("{e:.3e} m"));
-            trail.push(format!("{} s: {last}", base.duration));
+            trail.push(format!("{} s: {last}", base.duration()));
             notes.push(format!(
                 "runs lengthened to {} s (nominal steady-state error by run length: {}) so that it is at most a tenth of the tolerance, or {AUTO_DOUBLINGS} doublings; --duration sets the length",
-                base.duration,
+                base.duration(),
                 trail.join(", ")
             ));
         }

@@ -10,9 +10,11 @@
 //! - [`margin`]: how far one parameter can move before a criterion stops holding.
 //! - [`compare`]: the leaderboard of control laws (margins and Monte-Carlo success).
 //! - [`benchmark`]: the versioned robustness suite and its leaderboard.
-//! - [`parameters`]: the registry of what a study can vary.
+//! - [`parameters`]: the registry of what a study can vary; `base`: the planar or spatial
+//!   scenario a margin search or a sweep varies, and one case run on it.
 
 pub mod analysis;
+pub(crate) mod base;
 pub mod benchmark;
 pub mod compare;
 pub mod margin;

@@ -11,6 +11,7 @@ use crate::control::{Gain, laws};
 use crate::forces::ForceProfile;
 use crate::invalid::Invalid;
 use crate::scenario::Scenario;
+use crate::scenario::spatial::SpatialScenario;
 pub use crate::study::sweep::sample::Domain;
 
 /// The search range of a parameter when `--range` is not given.
@@ -58,6 +59,32 @@ pub struct StudyParam {
     pub apply: fn(&mut Scenario, f64),
     /// Its value in a scenario (`Err`: it has none there, and why).
     pub nominal: fn(&Scenario) -> Result<f64, Invalid>,
+    /// How it changes a spatial scenario (docs/spatial.md); `None`: it means nothing on a
+    /// spatial arm (a planar-only quantity), and a study there refuses it by name.
+    pub spatial: Option<SpatialApply>,
+}
+
+/// How a study parameter is set on, and read from, a spatial scenario.
+#[derive(Debug, Clone, Copy)]
+pub struct SpatialApply {
+    /// Sets it on a spatial scenario.
+    pub apply: fn(&mut SpatialScenario, f64),
+    /// Its value in a spatial scenario (`Err`: it has none there, and why).
+    pub nominal: fn(&SpatialScenario) -> Result<f64, Invalid>,
+}
+
+impl StudyParam {
+    /// The same entry, meaningful on spatial arms too.
+    const fn spatial(
+        self,
+        apply: fn(&mut SpatialScenario, f64),
+        nominal: fn(&SpatialScenario) -> Result<f64, Invalid>,
+    ) -> StudyParam {
+        StudyParam {
+            spatial: Some(SpatialApply { apply, nominal }),
+            ..self
+        }
+    }
 }
 
 /// Every study parameter beside the laws' own, in the order help lists them.
@@ -71,6 +98,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Some(0.5),
         |s, v| s.plant_perturbation.payload = v,
         |s| Ok(s.plant_perturbation.payload),
+    )
+    .spatial(
+        |s, v| s.plant_perturbation.payload = v,
+        |s| Ok(s.plant_perturbation.payload),
     ),
     plant(
         "mass_scale",
@@ -79,6 +110,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Domain::Positive,
         (0.01, 100.0),
         Some(0.1),
+        |s, v| s.plant_perturbation.mass_scale = v,
+        |s| Ok(s.plant_perturbation.mass_scale),
+    )
+    .spatial(
         |s, v| s.plant_perturbation.mass_scale = v,
         |s| Ok(s.plant_perturbation.mass_scale),
     ),
@@ -91,6 +126,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Some(0.1),
         |s, v| s.plant_perturbation.inertia_scale = v,
         |s| Ok(s.plant_perturbation.inertia_scale),
+    )
+    .spatial(
+        |s, v| s.plant_perturbation.inertia_scale = v,
+        |s| Ok(s.plant_perturbation.inertia_scale),
     ),
     plant(
         "com_shift_x",
@@ -99,6 +138,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Domain::Real,
         (-1.0, 1.0),
         Some(0.02),
+        |s, v| s.plant_perturbation.com_shift[0] = v,
+        |s| Ok(s.plant_perturbation.com_shift[0]),
+    )
+    .spatial(
         |s, v| s.plant_perturbation.com_shift[0] = v,
         |s| Ok(s.plant_perturbation.com_shift[0]),
     ),
@@ -111,6 +154,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Some(0.02),
         |s, v| s.plant_perturbation.com_shift[1] = v,
         |s| Ok(s.plant_perturbation.com_shift[1]),
+    )
+    .spatial(
+        |s, v| s.plant_perturbation.com_shift[1] = v,
+        |s| Ok(s.plant_perturbation.com_shift[1]),
     ),
     plant(
         "damping",
@@ -119,6 +166,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Domain::NonNegative,
         (0.0, 1e4),
         Some(1.0),
+        |s, v| s.plant_perturbation.damping = v,
+        |s| Ok(s.plant_perturbation.damping),
+    )
+    .spatial(
         |s, v| s.plant_perturbation.damping = v,
         |s| Ok(s.plant_perturbation.damping),
     ),
@@ -131,6 +182,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Some(1.0),
         |s, v| s.plant_perturbation.friction = v,
         |s| Ok(s.plant_perturbation.friction),
+    )
+    .spatial(
+        |s, v| s.plant_perturbation.friction = v,
+        |s| Ok(s.plant_perturbation.friction),
     ),
     plant(
         "armature",
@@ -139,6 +194,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         Domain::NonNegative,
         (0.0, 1e3),
         Some(0.1),
+        |s, v| s.plant_perturbation.armature = v,
+        |s| Ok(s.plant_perturbation.armature),
+    )
+    .spatial(
         |s, v| s.plant_perturbation.armature = v,
         |s| Ok(s.plant_perturbation.armature),
     ),
@@ -151,6 +210,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         None,
         |s, v| s.plant_perturbation.gravity_scale = v,
         |s| Ok(s.plant_perturbation.gravity_scale),
+    )
+    .spatial(
+        |s, v| s.plant_perturbation.gravity_scale = v,
+        |s| Ok(s.plant_perturbation.gravity_scale),
     ),
     StudyParam {
         side: Side::ControllerModel,
@@ -161,6 +224,10 @@ pub const PARAMETERS: &[StudyParam] = &[
             Domain::NonNegative,
             (0.0, 100.0),
             None,
+            |s, v| s.controller_perturbation.payload = v,
+            |s| Ok(s.controller_perturbation.payload),
+        )
+        .spatial(
             |s, v| s.controller_perturbation.payload = v,
             |s| Ok(s.controller_perturbation.payload),
         )
@@ -177,6 +244,10 @@ pub const PARAMETERS: &[StudyParam] = &[
             |s, v| s.controller_perturbation.mass_scale = v,
             |s| Ok(s.controller_perturbation.mass_scale),
         )
+        .spatial(
+            |s, v| s.controller_perturbation.mass_scale = v,
+            |s| Ok(s.controller_perturbation.mass_scale),
+        )
     },
     StudyParam {
         side: Side::ControllerModel,
@@ -187,6 +258,10 @@ pub const PARAMETERS: &[StudyParam] = &[
             Domain::Positive,
             (0.01, 100.0),
             None,
+            |s, v| s.controller_perturbation.inertia_scale = v,
+            |s| Ok(s.controller_perturbation.inertia_scale),
+        )
+        .spatial(
             |s, v| s.controller_perturbation.inertia_scale = v,
             |s| Ok(s.controller_perturbation.inertia_scale),
         )
@@ -203,6 +278,7 @@ pub const PARAMETERS: &[StudyParam] = &[
             scale_forces,
             |_| Ok(1.0),
         )
+        .spatial(scale_spatial_forces, |_| Ok(1.0))
     },
     target(
         "gd",
@@ -210,6 +286,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         "target stiffness Gd (× I)",
         |s, v| s.controller.target.gd = Matrix2::identity() * v,
         |s| scalar_matrix(&s.controller.target.gd),
+    )
+    .spatial(
+        |s, v| set_spatial_target(s, "gd", v),
+        |s| spatial_target(s, "gd"),
     ),
     target(
         "cd",
@@ -217,6 +297,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         "target damping Cd (× I)",
         |s, v| s.controller.target.cd = Matrix2::identity() * v,
         |s| scalar_matrix(&s.controller.target.cd),
+    )
+    .spatial(
+        |s, v| set_spatial_target(s, "cd", v),
+        |s| spatial_target(s, "cd"),
     ),
     target(
         "md",
@@ -224,6 +308,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         "target inertia Md (× I)",
         |s, v| s.controller.target.md = Matrix2::identity() * v,
         |s| scalar_matrix(&s.controller.target.md),
+    )
+    .spatial(
+        |s, v| set_spatial_target(s, "md", v),
+        |s| spatial_target(s, "md"),
     ),
     StudyParam {
         name: "control_period",
@@ -241,6 +329,14 @@ pub const PARAMETERS: &[StudyParam] = &[
                 "its nominal value is the resolved scenario's".into(),
             ))
         },
+        spatial: Some(SpatialApply {
+            apply: |s, v| s.control_period = Some(v),
+            nominal: |_| {
+                Err(Invalid(
+                    "its nominal value is the resolved scenario's".into(),
+                ))
+            },
+        }),
     },
     StudyParam {
         domain: Domain::Whole,
@@ -253,6 +349,10 @@ pub const PARAMETERS: &[StudyParam] = &[
             |s, v| s.delay_ticks = v as usize,
             |s| Ok(s.delay_ticks as f64),
         )
+        .spatial(
+            |s, v| s.delay_ticks = v as usize,
+            |s| Ok(s.delay_ticks as f64),
+        )
     },
     run(
         "noise_q",
@@ -262,7 +362,8 @@ pub const PARAMETERS: &[StudyParam] = &[
         Some(1e-4),
         |s, v| s.noise.q = v,
         |s| Ok(s.noise.q),
-    ),
+    )
+    .spatial(|s, v| s.noise.q = v, |s| Ok(s.noise.q)),
     run(
         "noise_qd",
         "rad/s",
@@ -271,7 +372,8 @@ pub const PARAMETERS: &[StudyParam] = &[
         Some(1e-3),
         |s, v| s.noise.qd = v,
         |s| Ok(s.noise.qd),
-    ),
+    )
+    .spatial(|s, v| s.noise.qd = v, |s| Ok(s.noise.qd)),
     run(
         "noise_f",
         "N",
@@ -280,7 +382,8 @@ pub const PARAMETERS: &[StudyParam] = &[
         Some(0.5),
         |s, v| s.noise.force = v,
         |s| Ok(s.noise.force),
-    ),
+    )
+    .spatial(|s, v| s.noise.force = v, |s| Ok(s.noise.force)),
     plant(
         "torque_gain",
         "",
@@ -319,6 +422,10 @@ pub const PARAMETERS: &[StudyParam] = &[
                 )),
             },
         )
+        .spatial(
+            |s, v| s.torque_limit = Some(vec![v]),
+            |s| single_limit(s.torque_limit.as_deref()),
+        )
     },
     StudyParam {
         name: "seed",
@@ -330,6 +437,10 @@ pub const PARAMETERS: &[StudyParam] = &[
         reference: None,
         apply: |s, v| s.noise.seed = v as u64,
         nominal: |_| Err(Invalid("a seed is not a continuous quantity".into())),
+        spatial: Some(SpatialApply {
+            apply: |s, v| s.noise.seed = v as u64,
+            nominal: |_| Err(Invalid("a seed is not a continuous quantity".into())),
+        }),
     },
     StudyParam {
         name: "controller",
@@ -347,6 +458,14 @@ pub const PARAMETERS: &[StudyParam] = &[
             }
         },
         nominal: |_| Err(Invalid("it is a name".into())),
+        spatial: Some(SpatialApply {
+            apply: |s, v| {
+                if let Some(name) = laws::names().get(v as usize) {
+                    s.controller.kind = (*name).to_owned();
+                }
+            },
+            nominal: |_| Err(Invalid("it is a name".into())),
+        }),
     },
 ];
 
@@ -371,6 +490,7 @@ const fn plant(
         reference,
         apply,
         nominal,
+        spatial: None,
     }
 }
 
@@ -415,6 +535,7 @@ const fn target(
         reference: None,
         apply,
         nominal,
+        spatial: None,
     }
 }
 
@@ -434,6 +555,49 @@ fn scale_forces(s: &mut Scenario, k: f64) {
     for var in &mut s.variants {
         var.forces.iter_mut().for_each(|f| scale(&mut f.profile));
     }
+}
+
+/// A torque limit's single value (`torque_limit: [v]`), or why there is none.
+fn single_limit(limit: Option<&[f64]>) -> Result<f64, Invalid> {
+    match limit {
+        Some([v]) => Ok(*v),
+        Some(_) => Err(Invalid(
+            "the scenario's torque_limit has one value per joint; give --range".into(),
+        )),
+        None => Err(Invalid(
+            "the scenario has no torque_limit (unlimited); give --range".into(),
+        )),
+    }
+}
+
+/// Every spatial load's force and moment × `k` (the profile keeps its shape).
+fn scale_spatial_forces(s: &mut SpatialScenario, k: f64) {
+    for f in &mut s.forces {
+        f.force.iter_mut().for_each(|x| *x *= k);
+        if let Some(t) = f.torque.as_mut() {
+            t.iter_mut().for_each(|x| *x *= k);
+        }
+    }
+}
+
+/// Sets the spatial target's `name` (`md`, `cd`, `gd`) to `v` × I.
+fn set_spatial_target(s: &mut SpatialScenario, name: &str, v: f64) {
+    if let Some(t) = s.controller.target.as_object_mut() {
+        t.insert(name.to_owned(), serde_json::json!(v));
+    }
+}
+
+/// The spatial target's `name` as one number: written as a number, or as equal diagonal
+/// values.
+fn spatial_target(s: &SpatialScenario, name: &str) -> Result<f64, Invalid> {
+    let v = s
+        .controller
+        .target
+        .get(name)
+        .ok_or_else(|| Invalid(format!("the scenario has no controller.target.{name}")))?;
+    let g: Gain = serde_json::from_value(v.clone())
+        .map_err(|e| Invalid(format!("controller.target.{name}: {e}")))?;
+    scalar_gain(&g)
 }
 
 fn scalar_matrix(m: &Matrix2<f64>) -> Result<f64, Invalid> {
@@ -547,23 +711,96 @@ impl Param {
     pub fn nominal(&self, s: &Scenario) -> Result<f64, Invalid> {
         match self {
             Param::Entry(p) => (p.nominal)(s),
-            Param::Law { field, .. } => match s.controller.params.get(*field) {
-                Some(v) => {
-                    let g: Gain = serde_json::from_value(v.clone())
-                        .map_err(|e| Invalid(format!("controller.{field}: {e}")))?;
-                    scalar_gain(&g)
-                }
-                None => laws::find(&s.controller.kind)
-                    .ok()
-                    .and_then(|l| l.param(field).and_then(|p| p.default))
-                    .ok_or_else(|| {
-                        Invalid(format!(
-                            "the scenario has no controller.{field} and {} has no default for it",
-                            s.controller.kind
-                        ))
-                    }),
-            },
+            Param::Law { field, .. } => {
+                law_nominal(&s.controller.params, &s.controller.kind, field)
+            }
         }
+    }
+}
+
+impl Param {
+    /// Sets it on a spatial scenario `s` (a law parameter as a number, × I for a gain).
+    ///
+    /// # Errors
+    /// It does not apply to spatial arms (the message names it and lists those that do).
+    pub fn apply_spatial(&self, s: &mut SpatialScenario, v: f64) -> Result<(), Invalid> {
+        match self {
+            Param::Entry(p) => (p.spatial.ok_or_else(|| not_spatial(p))?.apply)(s, v),
+            Param::Law { field, .. } => {
+                s.controller
+                    .params
+                    .insert((*field).to_owned(), serde_json::json!(v));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether it applies to spatial arms (a law parameter does: its law checks it).
+    ///
+    /// # Errors
+    /// It does not (the message names it and lists those that do).
+    pub fn applies_spatially(&self) -> Result<(), Invalid> {
+        match self {
+            Param::Entry(p) if p.spatial.is_none() => Err(not_spatial(p)),
+            _ => Ok(()),
+        }
+    }
+
+    /// Its value in a spatial scenario `s` (for a law parameter the section's, else the law's
+    /// default).
+    ///
+    /// # Errors
+    /// It does not apply to spatial arms, or has no single value there, and why.
+    pub fn nominal_spatial(&self, s: &SpatialScenario) -> Result<f64, Invalid> {
+        match self {
+            Param::Entry(p) => (p.spatial.ok_or_else(|| not_spatial(p))?.nominal)(s),
+            Param::Law { field, .. } => {
+                law_nominal(&s.controller.params, &s.controller.kind, field)
+            }
+        }
+    }
+}
+
+/// `p` means nothing on a spatial arm: say so, naming it and those that apply.
+fn not_spatial(p: &StudyParam) -> Invalid {
+    Invalid(format!(
+        "{} ({}) does not apply to spatial arms; the parameters that do: {}, controller.NAME",
+        p.name,
+        p.meaning,
+        spatial_names().join(", ")
+    ))
+}
+
+/// The entries that apply to spatial arms, in registry order.
+pub fn spatial_names() -> Vec<&'static str> {
+    PARAMETERS
+        .iter()
+        .filter(|p| p.spatial.is_some())
+        .map(|p| p.name)
+        .collect()
+}
+
+/// A law parameter's value in a `controller` section's fields (a gain must be a multiple of
+/// the identity), else law `kind`'s default.
+fn law_nominal(
+    params: &serde_json::Map<String, serde_json::Value>,
+    kind: &str,
+    field: &str,
+) -> Result<f64, Invalid> {
+    match params.get(field) {
+        Some(v) => {
+            let g: Gain = serde_json::from_value(v.clone())
+                .map_err(|e| Invalid(format!("controller.{field}: {e}")))?;
+            scalar_gain(&g)
+        }
+        None => laws::find(kind)
+            .ok()
+            .and_then(|l| l.param(field).and_then(|p| p.default))
+            .ok_or_else(|| {
+                Invalid(format!(
+                    "the scenario has no controller.{field} and {kind} has no default for it"
+                ))
+            }),
     }
 }
 

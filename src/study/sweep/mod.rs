@@ -22,6 +22,7 @@
 //! - [`watch`]: what a case watches beside the metrics (overshoot, torque use, joint speed)
 //!   and the cause of a divergence;
 //! - [`criteria`]: the classification of a case and the criteria it failed;
+//! - [`spatial_case`]: one case on a spatial scenario (a 6- or 7-DOF arm);
 //! - [`table`]: the table, the figure and the report.
 
 pub mod criteria;
@@ -30,6 +31,7 @@ pub mod journal;
 pub mod montecarlo;
 pub mod params;
 pub mod sample;
+pub mod spatial_case;
 pub mod table;
 pub mod watch;
 

@@ -44,7 +44,8 @@ struct Block {
 #[derive(Debug, Clone, Copy)]
 struct Slots {
     t: usize,
-    x: usize,
+    /// The planar tip position (a spatial log has none: its overshoot is not watched).
+    x: Option<usize>,
     qd: Slot,
     tau: Slot,
 }
@@ -221,7 +222,7 @@ impl RecordSink for Watch {
     fn begin(&mut self, layout: &crate::record::Layout, _rows: usize) -> Result<(), SinkError> {
         let s = Slots {
             t: layout.slot(&T)?.offset,
-            x: layout.slot(&TIP)?.offset,
+            x: layout.find(&TIP).map(|s| s.offset),
             qd: layout.slot(&QD)?,
             tau: layout.slot(&TAU)?,
         };
@@ -275,8 +276,8 @@ impl RecordSink for Watch {
         {
             *p = p.max(v.abs());
         }
-        if let Some((x0, d)) = self.target {
-            let x = Vector2::new(row[s.x], row[s.x + 1]);
+        if let (Some((x0, d)), Some(xo)) = (self.target, s.x) {
+            let x = Vector2::new(row[xo], row[xo + 1]);
             self.max_along = self.max_along.max((x - x0).dot(&d) / d.norm());
         }
         Ok(())
