@@ -152,3 +152,143 @@ fn spatial_studies_refuse_planar_only_parameters_by_name() {
         "{stderr}"
     );
 }
+
+/// `sweep.csv` of a finished sweep: one map of column to value per case, in case order.
+fn table(dir: &str) -> Vec<std::collections::BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(Path::new(dir).join("sweep.csv")).expect("sweep.csv");
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(str::to_owned))
+                .collect()
+        })
+        .collect()
+}
+
+fn number(row: &std::collections::BTreeMap<String, String>, column: &str) -> f64 {
+    row[column]
+        .parse()
+        .unwrap_or_else(|e| panic!("{column} = {:?}: {e}", row[column]))
+}
+
+#[test]
+fn payload_sweep_sags_m_g_over_gd_in_every_case() {
+    let case = Case::new("spatial-sweep-payload");
+    let (file, v) = payload_scenario(&case, "payload.json", |_| {});
+    let out = case.path("sweep");
+    let started = std::time::Instant::now();
+    let r = case.cosim(&[
+        "sweep",
+        "--scenario",
+        &file,
+        "--vary",
+        "payload=0:2:5",
+        "--out",
+        &out,
+    ]);
+    crate::common::succeeded(&r.output);
+    let g = gravity();
+    let rows = table(&out);
+    assert_eq!(rows.len(), 5);
+    for row in &rows {
+        let m = number(row, "payload");
+        let sag = number(row, "steady_state_error_m");
+        let theory = m * g / gd(&v);
+        println!("payload {m} kg: steady-state error {sag:.9e} m vs m g / Gd = {theory:.9e} m");
+        assert_eq!(row["status"], "ok");
+        // Measured: 1.1e-18 m at 0 kg (round-off of the exact model), at most 4.7e-9
+        // relative beyond (the 4 s run's residual transient, which shrinks with time); the
+        // bound is 1e-7 relative plus 1e-15 m of round-off.
+        assert!(
+            (sag - theory).abs() <= 1e-7 * theory + 1e-15,
+            "payload {m}: {sag} vs {theory}"
+        );
+        // The planar-only columns stay empty.
+        assert_eq!(row["stiffness_x_N_per_m"], "", "{row:?}");
+    }
+    assert!(Path::new(&out).join("sweep.png").is_file());
+    assert!(Path::new(&out).join("report.html").is_file());
+    println!("payload sweep: {:.1} s", started.elapsed().as_secs_f64());
+}
+
+#[test]
+fn monte_carlo_on_a_spatial_arm_counts_the_draws_below_the_margin_and_repeats_with_its_seed() {
+    let case = Case::new("spatial-montecarlo");
+    let (file, v) = payload_scenario(&case, "payload.json", |_| {});
+    let started = std::time::Instant::now();
+    let mc = |seed: &str, out: &str| {
+        let out = case.path(out);
+        let r = case.cosim(&[
+            "sweep",
+            "--scenario",
+            &file,
+            "--samples",
+            "24",
+            "--seed",
+            seed,
+            "--dist",
+            "payload=uniform:0:0.08",
+            "--out",
+            &out,
+        ]);
+        let stdout = crate::common::succeeded(&r.output);
+        (out, stdout)
+    };
+    let (a, stdout) = mc("7", "a");
+    let (b, _) = mc("7", "b");
+    let (c, _) = mc("8", "c");
+    let csv = |d: &str| std::fs::read_to_string(Path::new(d).join("sweep.csv")).expect("csv");
+    assert_eq!(csv(&a), csv(&b), "the same seed gives the same table");
+    assert_ne!(csv(&a), csv(&c), "another seed draws other payloads");
+    // A case is within the 1 mm tolerance exactly when its sag m g / Gd is (the margin above:
+    // m* = 1e-3 Gd / g = 0.0408 kg, inside the drawn 0..0.08 kg).
+    let limit = 1e-3 * gd(&v) / gravity();
+    let rows = table(&a);
+    let below = rows.iter().filter(|r| number(r, "payload") < limit).count();
+    let within = rows
+        .iter()
+        .filter(|r| r["class"] == "within tolerance")
+        .count();
+    println!(
+        "Monte-Carlo 24 cases, payload ~ U(0, 0.08) kg: {within} within 1 mm, {below} draws below T Gd / g = {limit:.6} kg ({:.1} s for three runs)",
+        started.elapsed().as_secs_f64()
+    );
+    assert_eq!(within, below);
+    assert!(0 < within && within < 24, "{within}");
+    assert!(
+        stdout.contains(&format!("({within}/24)")),
+        "the printed fraction counts them: {stdout}"
+    );
+}
+
+#[test]
+fn a_spatial_sweep_refuses_a_planar_only_parameter_before_running() {
+    let case = Case::new("spatial-sweep-planar-only");
+    let (file, _) = payload_scenario(&case, "payload.json", |_| {});
+    let out = case.path("sweep");
+    let r = case.cosim(&[
+        "sweep",
+        "--scenario",
+        &file,
+        "--vary",
+        "torque_noise=0:1:3",
+        "--out",
+        &out,
+    ]);
+    let stderr = String::from_utf8_lossy(&r.output.stderr);
+    assert_eq!(r.output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--vary torque_noise") && stderr.contains("does not apply to spatial arms"),
+        "{stderr}"
+    );
+    assert!(!Path::new(&out).join("cases.jsonl").exists());
+}

@@ -141,6 +141,28 @@ impl Content {
         }
     }
 
+    /// The content of the spatial scenario `base` (parsed from `path`, resolved as
+    /// `resolved`): its JSON, the plant MJCF and a controller parameter file if it names one.
+    pub fn of_spatial(
+        base: &crate::scenario::spatial::SpatialScenario,
+        resolved: &crate::scenario::spatial::SpatialResolved,
+    ) -> Content {
+        use sha2::{Digest, Sha256};
+        let json = serde_json::to_string(base).unwrap_or_default();
+        let mut files = vec![resolved.model_path.clone()];
+        if base.controller_model != "from-mjcf" {
+            let dir = resolved.path.parent().unwrap_or(Path::new("."));
+            files.push(dir.join(&base.controller_model));
+        }
+        Content {
+            scenario_sha256: format!("{:x}", Sha256::digest(json.as_bytes())),
+            files: files
+                .iter()
+                .map(|p| (p.display().to_string(), crate::io::report::sha256_file(p)))
+                .collect(),
+        }
+    }
+
     /// What differs from `other` (`None`: the same content), for a message.
     pub fn differs_from(&self, other: &Content) -> Option<String> {
         let short = |h: &str| h.chars().take(12).collect::<String>();

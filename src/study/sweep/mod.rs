@@ -57,6 +57,7 @@ use crate::model::{PlanarChain, VecN};
 use crate::record::metrics::MetricsSink;
 use crate::scenario::{PlantCache, Resolved, Scenario};
 use crate::study::analysis::{self, AnalysisReport};
+use crate::study::base::StudyBase;
 
 /// Why a sweep cannot run.
 #[derive(Debug, thiserror::Error)]
@@ -160,10 +161,10 @@ fn predicted_error<const N: usize>(r: &Resolved, q: &VecN<N>) -> Option<f64> {
 }
 
 /// Refuses a varied law parameter that none of the sweep's laws reads (the cases would be one).
-fn check_law_params(vary: &[Vary], base: &Scenario) -> Result<(), SweepError> {
+fn check_law_params(vary: &[Vary], kind: &str) -> Result<(), SweepError> {
     let kinds: Vec<String> = match vary.iter().find(|v| v.name == "controller") {
         Some(v) => v.values().iter().map(|x| v.label(*x)).collect(),
-        None => vec![base.controller.kind.clone()],
+        None => vec![kind.to_owned()],
     };
     for v in vary {
         params::check_law_reads("--vary", &v.name, &kinds)
@@ -349,11 +350,14 @@ pub fn run_sweep_with(
         controller: req.controller.clone(),
         sampling: req.sampling.clone(),
         criteria: (!criteria.is_empty()).then_some(criteria),
-        content: Some(journal::Content::of(&base, &resolved_base)),
+        content: Some(resolved_base.content.clone()),
         probes_skipped: false,
     };
     // After the content hash (which is the user's scenario): the cases run without the probes.
-    if !req.probes.unwrap_or(req.sampling.is_none()) && base.analysis.any() {
+    if !req.probes.unwrap_or(req.sampling.is_none())
+        && let StudyBase::Planar(base) = &mut base
+        && base.analysis.any()
+    {
         base.analysis.realized_impedance = false;
         base.analysis.null_space_audit = false;
         meta.probes_skipped = true;
@@ -421,10 +425,10 @@ fn check_arguments(req: &SweepRequest) -> Result<(), SweepError> {
 
 /// The base scenario of every case, checked against the request before any case runs.
 struct Prepared {
-    /// The scenario as read, with the request's controller.
-    base: Scenario,
-    /// It resolved once (a broken scenario fails here, not in every case).
-    resolved_base: crate::scenario::Resolved,
+    /// The scenario as read (planar or spatial), with the request's controller.
+    base: StudyBase,
+    /// What it resolved to once (a broken scenario fails here, not in every case).
+    resolved_base: BaseFacts,
     /// The scenario's criteria, overridden by the request's file.
     criteria: criteria::Criteria,
     /// The steady-state tolerance (m).
@@ -435,20 +439,30 @@ struct Prepared {
 /// parameters the law reads, a grid that fits in memory, delays shorter than the run,
 /// criteria the cases can measure.
 fn prepare(req: &SweepRequest) -> Result<Prepared, SweepError> {
-    let mut base = Scenario::from_file(&req.scenario)?;
-    // A case runs the scenario's own forces: its variants would be dropped without a word.
-    crate::study::check_no_variants(&base, &req.scenario, "sweep")
-        .map_err(|e| SweepError::Argument(e.0))?;
-    if let Some(kind) = &req.controller {
-        base.controller.kind = kind.clone();
+    let mut base = StudyBase::from_file(&req.scenario)?;
+    if let StudyBase::Planar(s) = &base {
+        // A case runs the scenario's own forces: its variants would be dropped without a word.
+        crate::study::check_no_variants(s, &req.scenario, "sweep")
+            .map_err(|e| SweepError::Argument(e.0))?;
     }
-    check_law_params(&req.vary, &base)?;
-    let resolved_base = base.clone().resolve(&req.scenario, None)?;
+    if let Some(kind) = &req.controller {
+        base.set_kind(kind);
+    }
+    check_law_params(&req.vary, base.kind())?;
+    if let StudyBase::Spatial(_) = &base {
+        check_spatial_names(req)?;
+    }
+    let resolved_base = BaseFacts::of(&base, &req.scenario)?;
     params::check_grid_size(&req.vary).map_err(|e| SweepError::Argument(e.0))?;
     check_delays(&req.vary, &resolved_base)?;
+    // A spatial scenario has no criteria of its own: the request's, over the defaults.
+    let own = match &base {
+        StudyBase::Planar(s) => s.criteria.clone(),
+        StudyBase::Spatial(_) => criteria::Criteria::default(),
+    };
     let criteria = match &req.criteria {
-        Some(file) => base.criteria.overridden_by(file),
-        None => base.criteria.clone(),
+        Some(file) => own.overridden_by(file),
+        None => own,
     };
     check_criteria_measurable(&criteria, &resolved_base)?;
     let tolerance = req
@@ -461,6 +475,74 @@ fn prepare(req: &SweepRequest) -> Result<Prepared, SweepError> {
         criteria,
         tolerance,
     })
+}
+
+/// What the checks before any case runs need of the resolved base scenario.
+struct BaseFacts {
+    /// The scenario file.
+    scenario_path: PathBuf,
+    /// The plant MJCF.
+    model_path: PathBuf,
+    /// Control ticks of a run.
+    ticks: usize,
+    /// Control period (s).
+    control_dt: f64,
+    /// Whether a torque limit is known (the scenario's, or the motors').
+    torque_limited: bool,
+    /// The content hashes `--resume` and `cosim merge` compare.
+    content: journal::Content,
+}
+
+impl BaseFacts {
+    /// Resolves `base` (read from `path`) once.
+    fn of(base: &StudyBase, path: &Path) -> Result<BaseFacts, SweepError> {
+        Ok(match base {
+            StudyBase::Planar(s) => {
+                let r = s.as_ref().clone().resolve(path, None)?;
+                BaseFacts {
+                    scenario_path: path.to_path_buf(),
+                    model_path: r.model_path.clone(),
+                    ticks: r.ticks,
+                    control_dt: r.control_dt(),
+                    torque_limited: r.torque_limit.is_some(),
+                    content: journal::Content::of(s, &r),
+                }
+            }
+            StudyBase::Spatial(s) => {
+                let r = s.as_ref().clone().resolve(path, None)?;
+                BaseFacts {
+                    scenario_path: path.to_path_buf(),
+                    model_path: r.model_path.clone(),
+                    ticks: r.ticks,
+                    control_dt: r.control_dt(),
+                    torque_limited: s.torque_limit.is_some(),
+                    content: journal::Content::of_spatial(s, &r),
+                }
+            }
+        })
+    }
+
+    /// The control ticks as the delay messages print them.
+    fn control_dt(&self) -> f64 {
+        self.control_dt
+    }
+}
+
+/// Refuses, before any case runs, a varied or drawn parameter that does not apply to spatial
+/// arms (every case would be an error).
+fn check_spatial_names(req: &SweepRequest) -> Result<(), SweepError> {
+    let names = req.vary.iter().map(|v| (v.name.as_str(), "--vary")).chain(
+        req.sampling
+            .iter()
+            .flat_map(|s| s.dists.iter().map(|d| (d.name.as_str(), "--dist"))),
+    );
+    for (name, flag) in names {
+        if let Some(p) = crate::study::parameters::find(name) {
+            p.applies_spatially()
+                .map_err(|e| SweepError::Argument(format!("{flag} {name}: {e}")))?;
+        }
+    }
+    Ok(())
 }
 
 /// Writes `sweep-meta.json` and starts the journal: with `--resume` (after checking that the
@@ -511,7 +593,7 @@ fn open_journal(
 
 /// What every case of a sweep shares.
 struct CaseContext<'a> {
-    base: &'a Scenario,
+    base: &'a StudyBase,
     scenario: &'a Path,
     speed_bound: f64,
     stream_path: &'a Path,
@@ -538,7 +620,8 @@ fn run_cases(
     pool.install(|| {
         todo.par_iter().for_each(|(i, params)| {
             let row = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                run_case(ctx.base, ctx.scenario, *i, params, &cache, ctx.speed_bound)
+                ctx.base
+                    .run_case(ctx.scenario, *i, params, &cache, ctx.speed_bound)
             })) {
                 Ok(r) => r,
                 Err(p) => CaseRow {
@@ -654,7 +737,7 @@ fn clean_stale(out: &Path, resume: bool, stream_path: &Path) -> Result<(), Sweep
 /// that case an error; say so before any case runs (a study whose every case is an error would
 /// otherwise end with success "n/a"). Draws that also vary the control period are left to
 /// each case.
-fn check_drawn_delays(cases: &[Vec<(String, f64)>], base: &Resolved) -> Result<(), SweepError> {
+fn check_drawn_delays(cases: &[Vec<(String, f64)>], base: &BaseFacts) -> Result<(), SweepError> {
     let varies_period = |c: &Vec<(String, f64)>| c.iter().any(|(n, _)| n == "control_period");
     let long = |c: &Vec<(String, f64)>| {
         c.iter()
@@ -685,16 +768,16 @@ fn check_drawn_delays(cases: &[Vec<(String, f64)>], base: &Resolved) -> Result<(
 /// `actuator_limits_known`); without one every case has no torque use to judge.
 fn check_criteria_measurable(
     criteria: &criteria::Criteria,
-    base: &Resolved,
+    base: &BaseFacts,
 ) -> Result<(), SweepError> {
     if matches!(
         criteria.peak_torque,
         Some(criteria::TorqueBound::Named(criteria::TorqueLimit::Limit))
-    ) && base.torque_limit.is_none()
+    ) && !base.torque_limited
     {
         return Err(SweepError::Argument(format!(
             "{}: the criterion (scenario or --criteria) \"peak_torque\": \"limit\" cannot be judged: the scenario has no torque limit (no `torque_limit`, and no motor ctrlrange/forcerange with `actuator_limits_known`); give a bound in N m, or a torque limit",
-            base.path.display()
+            base.scenario_path.display()
         )));
     }
     Ok(())
@@ -702,7 +785,7 @@ fn check_criteria_measurable(
 
 /// A delay as long as the run is refused by every case; say it once, before any case runs.
 /// (When the control period is varied too, each case checks its own length.)
-fn check_delays(vary: &[Vary], base: &Resolved) -> Result<(), SweepError> {
+fn check_delays(vary: &[Vary], base: &BaseFacts) -> Result<(), SweepError> {
     if vary.iter().any(|v| v.name == "control_period") {
         return Ok(());
     }
