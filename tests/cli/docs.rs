@@ -170,6 +170,18 @@ const PLANS: &[(&str, Plan)] = &[
         Run(0),
     ),
     (
+        "cosim margin --scenario scenarios/panda7-payload.json --param payload --criterion steady-state --tolerance 0.05 --duration 4",
+        Run(0),
+    ),
+    (
+        "cosim sweep --scenario scenarios/panda7-payload.json --vary payload=0:2:5 --out out/panda7-sweep-payload",
+        Run(0),
+    ),
+    (
+        "cosim sweep --scenario scenarios/panda7-payload.json --samples 24 --seed 7 --dist payload=uniform:0:0.08 --out out/panda7-mc",
+        Run(0),
+    ),
+    (
         "cargo run --release --bin cosim -- run --scenario scenarios/panda7-paper.json",
         Run(0),
     ),
