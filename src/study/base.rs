@@ -77,6 +77,14 @@ impl StudyBase {
         }
     }
 
+    /// Actuation delay (control ticks).
+    pub(crate) fn delay_ticks(&self) -> usize {
+        match self {
+            StudyBase::Planar(s) => s.delay_ticks,
+            StudyBase::Spatial(s) => s.delay_ticks,
+        }
+    }
+
     /// The value of `p` in the scenario.
     ///
     /// # Errors

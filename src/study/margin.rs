@@ -228,7 +228,7 @@ pub fn nominal(s: &Scenario, name: &str) -> Result<f64, MarginError> {
 }
 
 /// The value of `name` in a planar or spatial base scenario, as [`nominal`].
-fn nominal_of(base: &StudyBase, name: &str) -> Result<f64, MarginError> {
+pub(crate) fn nominal_of(base: &StudyBase, name: &str) -> Result<f64, MarginError> {
     let p = searchable(name)?;
     if let StudyBase::Spatial(_) = base {
         p.applies_spatially()

@@ -396,10 +396,21 @@ fn vectors_that_do_not_fit_are_refused_by_field() {
     });
     case.run_scenario(&planar)
         .rejects(&["controller.jm_columns: for spatial arms only"]);
-    // A planar command on a spatial file names what it is.
+    // A planar-only command on a spatial file names what it is (the studies take it:
+    // studies.rs).
     let file = scenario(&case, "panda7-paper.json", |_| {});
-    case.cosim(&["compare", "--scenario", &file, "--out", &case.path("cmp")])
-        .rejects(&["task: a spatial scenario"]);
+    case.cosim(&[
+        "bench",
+        "--scenario",
+        &file,
+        "--steps",
+        "1000",
+        "--reps",
+        "3",
+        "--sweep-steps",
+        "100",
+    ])
+    .rejects(&["task: a spatial scenario"]);
 }
 
 /// The wall (scenarios/panda7-wall.json, models/panda7_wall.xml: the wall's face at

@@ -1,7 +1,8 @@
-//! Studies on spatial arms through the real binary (`cosim margin`, `cosim sweep`) on the
-//! shipped 7-DOF arm (models/panda7.xml, RK4 at 1 ms, the exact controller model `from-mjcf`)
-//! with Jacobian-transpose impedance: the payload margins and the per-case sag against the
-//! law's statics, a Monte-Carlo run's success count and its reproducibility, and the
+//! Studies on spatial arms through the real binary (`cosim margin`, `cosim sweep`, `cosim
+//! compare`) on the shipped 7-DOF arm (models/panda7.xml, RK4 at 1 ms, the exact controller
+//! model `from-mjcf`), mostly with Jacobian-transpose impedance: the payload margins and the
+//! per-case sag against the law's statics, a Monte-Carlo run's success count and its
+//! reproducibility, the leaderboard of the spatial laws, and the
 //! parameters that do not apply to a spatial arm refused by name.
 //!
 //! The theory (docs/controllers.md, jt-impedance): the law commands
@@ -291,4 +292,131 @@ fn a_spatial_sweep_refuses_a_planar_only_parameter_before_running() {
         "{stderr}"
     );
     assert!(!Path::new(&out).join("cases.jsonl").exists());
+}
+
+/// One law's entry of a `leaderboard.json`.
+fn entry<'a>(board: &'a Value, law: &str) -> &'a Value {
+    board["entries"]
+        .as_array()
+        .expect("entries")
+        .iter()
+        .find(|e| e["controller"] == law)
+        .unwrap_or_else(|| panic!("no {law} in the leaderboard"))
+}
+
+/// The criterion's `up` payload bracket of a leaderboard entry: (holds_at, fails_at).
+fn payload_bracket(e: &Value) -> (f64, f64) {
+    let m = e["margins"]
+        .as_array()
+        .expect("margins")
+        .iter()
+        .find(|m| m["param"] == "payload")
+        .expect("a payload margin");
+    let o = &m["up"]["outcome"];
+    assert_eq!(o["kind"], "boundary", "{m}");
+    (
+        o["holds_at"].as_f64().expect("holds_at"),
+        o["fails_at"].as_f64().expect("fails_at"),
+    )
+}
+
+/// `cosim compare` on the paper's 3-D experiment, shortened (2 s runs: every impedance law here
+/// is settled to within 1e-4 of the 1 mm tolerance by then, the 4 s file's nominal errors being
+/// below 1e-11 m; 16 Monte-Carlo cases; the payload alone), so that it takes seconds rather
+/// than the minutes of the full leaderboard. Theory: the paper's law resists an unmeasured
+/// force with its inner stiffness Kp_ctrl Υ (docs/equations.md §3.4), so its payload margin is
+/// T Kp_ctrl Υ / g; jt-impedance's is T Gd / g (module docs); pd-gravity does not implement the
+/// target impedance and ranks after both. The Monte-Carlo success of jt-impedance counts the
+/// draws below its margin (the same draws as `cosim sweep` with the same seed and --dist).
+#[test]
+fn compare_ranks_the_spatial_laws_with_margins_from_their_statics() {
+    let case = Case::new("spatial-compare");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/panda7-paper.json"))
+        .expect("shipped scenario");
+    let mut v: Value = serde_json::from_str(&text).expect("parses");
+    v["plant"]["model"] = json!(format!("{ROOT}/models/panda7.xml"));
+    let file = case.write("paper.json", &v.to_string());
+    let started = std::time::Instant::now();
+    let (samples, seed, dist) = ("16", "3", "payload=uniform:0:0.08");
+    let r = case.cosim(&[
+        "compare",
+        "--scenario",
+        &file,
+        "--controllers",
+        "paper,jt-impedance,pd-gravity",
+        "--params",
+        "payload",
+        "--dist",
+        dist,
+        "--samples",
+        samples,
+        "--seed",
+        seed,
+        "--duration",
+        "2",
+        "--out",
+        &case.path("cmp"),
+    ]);
+    crate::common::succeeded(&r.output);
+    let elapsed = started.elapsed().as_secs_f64();
+    let board = crate::common::read_json(Path::new(&case.path("cmp")).join("leaderboard.json"));
+    let g = gravity();
+    let target: cosim::control::ImpedanceTarget<3> =
+        serde_json::from_value(v["controller"]["target"].clone()).expect("target");
+    let upsilon = target.factorise().expect("over-damped").upsilon()[(0, 0)];
+    let kp = v["controller"]["kp_ctrl"].as_f64().expect("kp_ctrl");
+    let tolerance = 1e-3;
+    for (law, theory) in [
+        ("paper", tolerance * kp * upsilon / g),
+        ("jt-impedance", tolerance * gd(&v) / g),
+    ] {
+        let (holds, fails) = payload_bracket(entry(&board, law));
+        println!(
+            "compare {law}: payload margin [holds {holds:.6}, fails {fails:.6}] kg vs theory {theory:.6} kg"
+        );
+        // The leaderboard brackets to 1e-2 relative; the 2 s runs' residual transient is below
+        // 1e-4 of the tolerance, so the theory lies inside the bracket to that.
+        assert!(
+            holds <= theory * (1.0 + 1e-4) && theory <= fails * (1.0 + 1e-4),
+            "{law}: [{holds}, {fails}] vs {theory}"
+        );
+        assert!((0.5 * (holds + fails) - theory).abs() < 1e-2 * theory);
+    }
+    let rank = |law: &str| entry(&board, law)["rank"].as_u64().expect("rank");
+    assert_eq!(
+        (rank("paper"), rank("jt-impedance"), rank("pd-gravity")),
+        (1, 2, 3)
+    );
+    assert_eq!(entry(&board, "pd-gravity")["criterion_applies"], false);
+    // The same draws through cosim sweep.
+    let out = case.path("draws");
+    let r = case.cosim(&[
+        "sweep",
+        "--scenario",
+        &file,
+        "--samples",
+        samples,
+        "--seed",
+        seed,
+        "--dist",
+        dist,
+        "--out",
+        &out,
+    ]);
+    crate::common::succeeded(&r.output);
+    let draws: Vec<f64> = table(&out).iter().map(|r| number(r, "payload")).collect();
+    // A case is within 1 mm exactly when its sag m g / Gd is (the 2 s runs settle to 1e-4 of
+    // the tolerance: a draw that close to the boundary has a chance of 1e-4 · 16 / 2).
+    let limit = tolerance * gd(&v) / g;
+    let below = draws.iter().filter(|m| **m <= limit).count();
+    let success = &entry(&board, "jt-impedance")["success"];
+    println!(
+        "compare jt-impedance Monte-Carlo: {}/{} within 1 mm, {below} draws below T Gd / g; paper {}/{} ({elapsed:.1} s)",
+        success["k"],
+        success["n"],
+        entry(&board, "paper")["success"]["k"],
+        entry(&board, "paper")["success"]["n"]
+    );
+    assert_eq!(success["k"].as_u64(), Some(below as u64));
+    assert_eq!(entry(&board, "paper")["success"]["k"].as_u64(), Some(16));
 }

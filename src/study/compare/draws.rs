@@ -7,14 +7,15 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 
 use super::{CompareError, CompareProgress, CompareRequest, draw_text, reference_of};
-use crate::scenario::{PlantCache, Scenario};
+use crate::scenario::PlantCache;
+use crate::study::base::StudyBase;
 use crate::study::margin::{self, Criterion};
 use crate::study::sweep::criteria::DEFAULT_JOINT_SPEED;
 use crate::study::sweep::montecarlo::Fraction;
-use crate::study::sweep::{Dist, DistSpec, Domain, Sampling, run_case};
+use crate::study::sweep::{Dist, DistSpec, Domain, Sampling};
 
 /// The Monte-Carlo draws: the given distributions, the default envelope for the others.
-pub(super) fn sampling(req: &CompareRequest, base: &Scenario) -> Result<Sampling, CompareError> {
+pub(super) fn sampling(req: &CompareRequest, base: &StudyBase) -> Result<Sampling, CompareError> {
     let mut dists = Vec::new();
     for p in &req.params {
         if let Some(d) = req.dists.iter().find(|d| &d.name == p) {
@@ -24,7 +25,7 @@ pub(super) fn sampling(req: &CompareRequest, base: &Scenario) -> Result<Sampling
         if p == "control_period" {
             continue;
         }
-        let v0 = margin::nominal(base, p).map_err(|e| CompareError::Argument(e.to_string()))?;
+        let v0 = margin::nominal_of(base, p).map_err(|e| CompareError::Argument(e.to_string()))?;
         let r = reference_of(p).unwrap_or(1.0);
         let dist = match Domain::of(p) {
             Some(Domain::Whole) => Dist::UniformInt {
@@ -71,7 +72,7 @@ struct Case {
 
 #[allow(clippy::too_many_arguments)]
 pub(super) fn run(
-    law: &Scenario,
+    law: &StudyBase,
     req: &CompareRequest,
     applies: bool,
     tolerance: f64,
@@ -86,7 +87,7 @@ pub(super) fn run(
             .par_iter()
             .enumerate()
             .map(|(i, c)| {
-                let row = run_case(law, &req.scenario, i, c, cache, DEFAULT_JOINT_SPEED);
+                let row = law.run_case(&req.scenario, i, c, cache, DEFAULT_JOINT_SPEED);
                 done.fetch_add(1, Ordering::Relaxed);
                 progress.run_done();
                 let crit = margin::verdict(req.criterion, tolerance, &row).ok();

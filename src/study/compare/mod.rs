@@ -24,10 +24,11 @@ pub mod report;
 use serde::Serialize;
 use std::path::PathBuf;
 
+use super::base::StudyBase;
 use super::margin::{self, Criterion, MarginError, MarginRequest, Side, SideOutcome, Verdict};
 use super::sweep::criteria::DEFAULT_JOINT_SPEED;
 use super::sweep::montecarlo::Fraction;
-use super::sweep::{DistSpec, Sampling, run_case};
+use super::sweep::{DistSpec, Sampling};
 use crate::scenario::{PlantCache, Scenario, ScenarioError};
 
 /// Why a comparison cannot run or finish.
@@ -338,20 +339,19 @@ pub fn compare(
     req: &CompareRequest,
     progress: &dyn CompareProgress,
 ) -> Result<Leaderboard, CompareError> {
-    let tolerance = check(req)?;
-    let mut base = Scenario::from_file(&req.scenario)?;
-    crate::study::check_no_variants(&base, &req.scenario, "comparison")
-        .map_err(|e| CompareError::Argument(e.0))?;
-    base.criteria.check().map_err(|e| {
-        CompareError::Argument(format!("{}: criteria: {}", req.scenario.display(), e.0))
-    })?;
-    let tolerance = margin::tolerance_for(req.criterion, req.tolerance, tolerance, &base.criteria);
-    base.analysis.realized_impedance = false;
-    base.analysis.null_space_audit = false;
+    let checked = check(req)?;
+    let (base, tolerance) = match StudyBase::from_file(&req.scenario)? {
+        StudyBase::Planar(s) => {
+            let (s, tolerance) = planar_base(req, *s, checked)?;
+            (StudyBase::Planar(Box::new(s)), tolerance)
+        }
+        // A spatial scenario has no variants, criteria or probes.
+        spatial => (spatial, checked),
+    };
     // The scenario must resolve before anything runs (a bad one is an error, not a case).
-    let resolved = base.clone().resolve(&req.scenario, None)?;
+    let timing = base.timing(&req.scenario)?;
     let cache = PlantCache::default();
-    check_laws_start(req, &base, &resolved, &cache)?;
+    check_laws_start(req, &base, &timing, &cache)?;
     let sampling = draws::sampling(req, &base)?;
     let cases = sampling.cases().map_err(|e| CompareError::Argument(e.0))?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -379,21 +379,39 @@ pub fn compare(
     })
 }
 
+/// A planar base scenario checked (no variants, valid criteria), its probes off, with the
+/// criterion's tolerance (`checked`: the flag's or the default).
+fn planar_base(
+    req: &CompareRequest,
+    mut base: Scenario,
+    checked: f64,
+) -> Result<(Scenario, f64), CompareError> {
+    crate::study::check_no_variants(&base, &req.scenario, "comparison")
+        .map_err(|e| CompareError::Argument(e.0))?;
+    base.criteria.check().map_err(|e| {
+        CompareError::Argument(format!("{}: criteria: {}", req.scenario.display(), e.0))
+    })?;
+    let tolerance = margin::tolerance_for(req.criterion, req.tolerance, checked, &base.criteria);
+    base.analysis.realized_impedance = false;
+    base.analysis.null_space_audit = false;
+    Ok((base, tolerance))
+}
+
 /// Every law must be able to start on the scenario before any margin runs: a law that cannot
 /// (pd-gravity with no posture at x0, a gain of the wrong shape) is refused up front, naming
 /// it, instead of after the other laws' searches (issue 21: 5 s of work, then nothing). Each
 /// law runs for the delay plus two control ticks, the shortest run the scenario allows.
 fn check_laws_start(
     req: &CompareRequest,
-    base: &Scenario,
-    resolved: &crate::scenario::Resolved,
+    base: &StudyBase,
+    timing: &super::base::Timing,
     cache: &PlantCache,
 ) -> Result<(), CompareError> {
     for kind in &req.controllers {
         let mut law = base.clone();
-        law.controller.kind = kind.clone();
-        law.duration = resolved.control_dt() * (base.delay_ticks as f64 + 2.0);
-        let row = run_case(&law, &req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
+        law.set_kind(kind);
+        law.set_duration(timing.control_dt * (base.delay_ticks() as f64 + 2.0));
+        let row = law.run_case(&req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
         if row.status == "error" {
             return Err(CompareError::Argument(format!(
                 "{}: {}",
@@ -406,17 +424,17 @@ fn check_laws_start(
 }
 
 fn run_verdict(
-    base: &Scenario,
+    base: &StudyBase,
     req: &CompareRequest,
     cache: &PlantCache,
     criterion: Criterion,
     tolerance: f64,
     progress: &dyn CompareProgress,
 ) -> Result<Verdict, CompareError> {
-    let row = run_case(base, &req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
+    let row = base.run_case(&req.scenario, 0, &[], cache, DEFAULT_JOINT_SPEED);
     progress.run_done();
     margin::verdict(criterion, tolerance, &row).map_err(|m| CompareError::Margin {
-        controller: base.controller.kind.clone(),
+        controller: base.kind().to_owned(),
         error: MarginError::NotMeasurable(m.0),
     })
 }
@@ -424,7 +442,7 @@ fn run_verdict(
 #[allow(clippy::too_many_arguments)]
 fn one_law(
     req: &CompareRequest,
-    base: &Scenario,
+    base: &StudyBase,
     kind: &str,
     tolerance: f64,
     cases: &[Vec<(String, f64)>],
@@ -434,7 +452,7 @@ fn one_law(
 ) -> Result<Entry, CompareError> {
     let name = kind.to_owned();
     let mut law = base.clone();
-    law.controller.kind = name.clone();
+    law.set_kind(&name);
     let applies = criterion_applies(kind, req.criterion);
     let Nominal {
         verdict: nominal,
@@ -470,7 +488,7 @@ fn one_law(
     Ok(Entry {
         controller: name,
         rank: 0,
-        duration: law.duration,
+        duration: law.duration(),
         duration_rule,
         criterion_applies: applies,
         nominal,
@@ -501,19 +519,19 @@ struct Nominal {
 /// [`MAX_DOUBLINGS`] times), else the scenario's; `law.duration` is set to it.
 fn choose_duration(
     req: &CompareRequest,
-    law: &mut Scenario,
+    law: &mut StudyBase,
     applies: bool,
     tolerance: f64,
     cache: &PlantCache,
     progress: &dyn CompareProgress,
 ) -> Result<Nominal, CompareError> {
-    let name = law.controller.kind.clone();
+    let name = law.kind().to_owned();
     let mut runs = 0;
     let mut notes = Vec::new();
     progress.stage(&name, "choosing the duration");
     let mut trail = Vec::new();
     if let Some(d) = req.duration {
-        law.duration = d;
+        law.set_duration(d);
     }
     let mut nominal = run_verdict(law, req, cache, req.criterion, tolerance, progress)?;
     runs += 1;
@@ -522,13 +540,13 @@ fn choose_duration(
     } else if req.criterion == Criterion::SteadyState && applies {
         let settled = |v: &Verdict| v.holds && v.value.is_some_and(|e| e <= tolerance / 10.0);
         let mut doublings = 0;
-        trail.push(format!("{} s: {}", law.duration, nominal.why));
+        trail.push(format!("{} s: {}", law.duration(), nominal.why));
         while !settled(&nominal) && doublings < MAX_DOUBLINGS {
-            law.duration *= 2.0;
+            law.set_duration(law.duration() * 2.0);
             doublings += 1;
             nominal = run_verdict(law, req, cache, req.criterion, tolerance, progress)?;
             runs += 1;
-            trail.push(format!("{} s: {}", law.duration, nominal.why));
+            trail.push(format!("{} s: {}", law.duration(), nominal.why));
         }
         if !settled(&nominal) {
             notes.push(format!(
@@ -548,7 +566,7 @@ fn choose_duration(
             )
         }
     } else {
-        format!("the scenario's {} s", law.duration)
+        format!("the scenario's {} s", law.duration())
     };
     if !applies {
         notes.push(format!(
@@ -579,12 +597,12 @@ struct LawMargins {
 /// its stability margins' rows marked not applicable in the criterion's place).
 fn law_margins(
     req: &CompareRequest,
-    law: &Scenario,
+    law: &StudyBase,
     applies: bool,
     tolerance: f64,
     progress: &dyn CompareProgress,
 ) -> Result<LawMargins, CompareError> {
-    let name = law.controller.kind.clone();
+    let name = law.kind().to_owned();
     let forward = Forward(progress);
     let search = |criterion: Criterion| -> Result<margin::MarginReport, CompareError> {
         let mreq = MarginRequest {
@@ -594,7 +612,7 @@ fn law_margins(
             tolerance: (criterion != Criterion::Stable).then_some(tolerance),
             precision: req.precision,
             controller: Some(name.clone()),
-            duration: Some(law.duration),
+            duration: Some(law.duration()),
             threads: req.threads,
         };
         margin::find_margins(&mreq, &forward).map_err(|error| CompareError::Margin {
