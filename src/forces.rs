@@ -391,6 +391,11 @@ impl Envelope {
         self.unit().edges()
     }
 
+    /// When it acts: `(on, off)` per window (s); see [`ForceProfile::windows`].
+    pub fn windows(&self) -> Vec<(f64, f64)> {
+        self.unit().windows()
+    }
+
     /// Checks every number.
     ///
     /// # Errors

@@ -3,10 +3,11 @@
 //! its registry entry ([`crate::control::Law::build_spatial`]) on the controller's own model,
 //! and the stages, hands them to [`simulate_spatial`], and writes `timeseries.csv` (one column
 //! per task component), `summary.json` ([`SpatialSummary`]: the final tip against the law's
-//! static prediction `x0 + Gd⁻¹ f`) and `timeseries.png`.
+//! static prediction `x0 + Gd⁻¹ f`, and the files written), `timeseries.png` and the figures of
+//! [`crate::io::spatial_output`] (`poses.png`: the arm in a front and a top view).
 //!
-//! Still planar-only: `poses.png`, `response.png`, `animation.gif`, `report.html`, the
-//! analysis probes, variants and `--controller a,b` comparisons.
+//! Still planar-only: `response.png`, `animation.gif`, `report.html`, the analysis probes,
+//! variants and `--controller a,b` comparisons.
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::laws::{self, SpatialLawContext};
 use crate::control::{ImpedanceTarget, MomentumObserver};
 use crate::cosim::{PlantKind, SetupError};
+use crate::io::figures::views::ArmFrame;
 use crate::io::output::{self, OutputError};
 use crate::model::spatial::SpatialChain;
 use crate::model::spatial::ik::{IkTarget, SpatialIk};
@@ -25,9 +27,10 @@ use crate::record::{CsvSink, Layout, MemorySink, RecordSink, SinkError, TimeSeri
 use crate::runner::{RunError, RunRequest};
 use crate::scenario::spatial::{SpatialMeasurement, SpatialResolved, SpatialScenario, SpatialTask};
 use crate::sim::{
-    Abort, Actuation, SpatialAnalyticPlant, SpatialLoopSetup, SpatialMujocoPlant, SpatialNoise,
-    SpatialOutcome, SpatialPoint, SpatialReference, SpatialSensing, SpatialStages, TaskGeometry,
-    WrenchSource, simulate_spatial, snapshot_times,
+    Abort, Actuation, MAX_LOADS, SpatialAnalyticPlant, SpatialAppliedLoad, SpatialLoopSetup,
+    SpatialMujocoPlant, SpatialNoise, SpatialOutcome, SpatialPoint, SpatialReference,
+    SpatialSensing, SpatialSnapshots, SpatialStages, TaskGeometry, WrenchSource, simulate_spatial,
+    snapshot_times,
 };
 
 /// A task model the spatial runner builds for both sides (the plant's geometry and the
@@ -115,6 +118,8 @@ pub struct SpatialSummary {
     pub unknowns: Vec<String>,
     /// The command that reproduces the run.
     pub reproduce: String,
+    /// The files the run wrote into its directory (names; `summary.json` last, written last).
+    pub files: Vec<String>,
 }
 
 /// RMS and max of |e| and the peak torques, streamed.
@@ -166,6 +171,44 @@ pub struct SpatialRun {
     pub outcome: SpatialOutcome,
     /// The statics at the end.
     pub statics: Statics,
+    /// The arm at each snapshot in 3-D, with the loads acting then (for the figures).
+    pub frames: Vec<ArmFrame>,
+}
+
+/// The arm of each snapshot as the figures draw it: the base (the chain's origin), the link
+/// origins and the tip, and each load (at most [`MAX_LOADS`], as the loop applies them) at the
+/// point it acts on, at the snapshot's time.
+fn arm_frames<const N: usize>(
+    chain: &SpatialChain<N>,
+    snapshots: &SpatialSnapshots,
+    loads: &[SpatialAppliedLoad],
+) -> Vec<ArmFrame> {
+    (0..snapshots.times.len())
+        .map(|i| {
+            let t = snapshots.times[i];
+            let pose = snapshots.pose(i);
+            let tip = pose.last().copied().unwrap_or_else(Vector3::zeros);
+            let q = VecN::<N>::from_column_slice(snapshots.joints(i));
+            let mut points = Vec::with_capacity(pose.len() + 1);
+            points.push(Vector3::zeros());
+            points.extend_from_slice(pose);
+            let forces = loads
+                .iter()
+                .take(MAX_LOADS)
+                .map(|l| {
+                    let w = l.at(t);
+                    let at = match w.at {
+                        SpatialPoint::Tip => tip,
+                        SpatialPoint::Link { link, point } => {
+                            chain.point_position(link, &point, &q).unwrap_or(tip)
+                        }
+                    };
+                    (at, w.force)
+                })
+                .collect();
+            ArmFrame { t, points, forces }
+        })
+        .collect()
 }
 
 fn setup_error(r: &SpatialResolved, message: String) -> SetupError {
@@ -359,7 +402,12 @@ fn run_nm<const N: usize, const M: usize, A: SpatialTaskModel<N, M>, S: RecordSi
         }
     };
     let statics = statics::<N, M, A>(r, &geometry, &reference, &q_end, duration);
-    Ok(SpatialRun { outcome, statics })
+    let frames = arm_frames(&plant_chain, &outcome.poses, &r.loads);
+    Ok(SpatialRun {
+        outcome,
+        statics,
+        frames,
+    })
 }
 
 /// [`Statics`] at the final state `q` (at time `t_end`).
@@ -468,7 +516,7 @@ pub fn execute_spatial(req: &RunRequest) -> Result<SpatialRunRecord, RunError> {
     let log = figure_copy.into_series();
     let mut files = vec![csv_path];
     let not_written = |e: OutputError| RunError::NotWritten(e.to_string());
-    let summary = summarize(req, &r, &run, &metrics);
+    let mut summary = summarize(req, &r, &run, &metrics);
     if req.figures {
         let p = dir.join("timeseries.png");
         output::draw_atomically(&p, |tmp| {
@@ -489,10 +537,30 @@ pub fn execute_spatial(req: &RunRequest) -> Result<SpatialRunRecord, RunError> {
         })
         .map_err(not_written)?;
         files.push(p);
+        let figures = crate::io::spatial_output::SpatialFigures {
+            frames: &run.frames,
+            x0: position(&run.statics.x0),
+            predicted: Some(position(&run.statics.predicted)),
+            windows: windows(&r),
+            title: format!("{}, {}", file_name(&req.scenario), summary.controller),
+            status: if summary.abort.is_some() {
+                " (STOPPED)"
+            } else {
+                ""
+            },
+        };
+        crate::io::spatial_output::write_spatial_figures(&dir, &figures, &mut files)
+            .map_err(not_written)?;
     }
+    let s = dir.join("summary.json");
+    summary.files = files
+        .iter()
+        .chain(std::iter::once(&s))
+        .filter_map(|p| p.file_name())
+        .map(|f| f.to_string_lossy().into_owned())
+        .collect();
     let text =
         serde_json::to_string_pretty(&summary).map_err(|e| RunError::NotWritten(e.to_string()))?;
-    let s = dir.join("summary.json");
     crate::io::files::write_atomically(&s, (text + "\n").as_bytes())
         .map_err(|e| RunError::NotWritten(format!("{}: {e}", s.display())))?;
     files.push(s);
@@ -501,6 +569,26 @@ pub fn execute_spatial(req: &RunRequest) -> Result<SpatialRunRecord, RunError> {
         dir,
         files,
     })
+}
+
+/// The first three task coordinates (the tip position; m = 3 and 6 both start with it).
+fn position(v: &[f64]) -> Vector3<f64> {
+    crate::io::spatial_output::position(v).unwrap_or_else(|| Vector3::repeat(f64::NAN))
+}
+
+/// When the loads act (s), sorted.
+fn windows(r: &SpatialResolved) -> Vec<(f64, f64)> {
+    let mut w: Vec<(f64, f64)> = r.loads.iter().flat_map(|l| l.profile.windows()).collect();
+    w.sort_by(|a, b| a.0.total_cmp(&b.0));
+    w
+}
+
+/// The scenario's file name, for titles.
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |f| crate::io::display::visible(&f.to_string_lossy()),
+    )
 }
 
 fn summarize(
@@ -555,6 +643,7 @@ fn summarize(
         peak_tau: metrics.peak_tau.clone(),
         unknowns: r.unknowns.iter().map(ToString::to_string).collect(),
         reproduce,
+        files: Vec::new(),
     }
 }
 

@@ -282,8 +282,9 @@ pub struct SpatialStages<const N: usize> {
     pub actuation: Actuation<N>,
 }
 
-/// The arm in 3-D at chosen moments: per snapshot the time and N + 1 points (the origin of each
-/// link's frame, base to tip, then the tip site), world frame, m.
+/// The arm in 3-D at chosen moments: per snapshot the time, N + 1 points (the origin of each
+/// link's frame, base to tip, then the tip site), world frame, m, and the joint angles (so that
+/// the points other loads act at can be found afterwards).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SpatialSnapshots {
     /// Time of each snapshot, s.
@@ -292,12 +293,20 @@ pub struct SpatialSnapshots {
     pub points_per_pose: usize,
     /// The points, `points_per_pose` per snapshot, in order.
     pub points: Vec<Vector3<f64>>,
+    /// The joint angles, N per snapshot, in order (rad).
+    pub q: Vec<f64>,
 }
 
 impl SpatialSnapshots {
     /// The points of snapshot `i`.
     pub fn pose(&self, i: usize) -> &[Vector3<f64>] {
         &self.points[i * self.points_per_pose..(i + 1) * self.points_per_pose]
+    }
+
+    /// The joint angles of snapshot `i` (rad).
+    pub fn joints(&self, i: usize) -> &[f64] {
+        let n = self.points_per_pose.saturating_sub(1);
+        &self.q[i * n..(i + 1) * n]
     }
 }
 
@@ -493,6 +502,7 @@ impl<'a> SnapshotTaker<'a> {
                 times: Vec::with_capacity(times.len()),
                 points_per_pose: n + 1,
                 points: Vec::with_capacity(times.len() * (n + 1)),
+                q: Vec::with_capacity(times.len() * n),
             },
         }
     }
@@ -513,6 +523,7 @@ impl<'a> SnapshotTaker<'a> {
             }
         }
         self.out.points.push(chain.tip_pose(q).position);
+        self.out.q.extend_from_slice(q.as_slice());
     }
 }
 

@@ -2,8 +2,8 @@
 //! against MuJoCo 2.2.2 and its own identities (`chain`), the analytic and the MuJoCo spatial
 //! plants (`analytic_plant`, `mujoco_plant`, `tip`), inverse kinematics (`ik`), the laws in m
 //! dimensions (`laws`), the momentum observer (`observer`), sensing and actuation (`sensing`)
-//! and 3-D perturbations (`perturb`), and the shipped spatial scenarios through `cosim run`
-//! (`run`). Most run on the shipped 7-DOF `models/panda7.xml`.
+//! and 3-D perturbations (`perturb`), the shipped spatial scenarios through `cosim run`
+//! (`run`) and the figures of a spatial run (`figures`). Most run on the shipped 7-DOF `models/panda7.xml`.
 //!
 //! One test binary, one module per theme; `common` is what every test binary shares. Every
 //! comparison prints its measured numbers: `cargo test --release --test spatial -- --nocapture`,
@@ -14,6 +14,7 @@ mod common;
 
 mod analytic_plant;
 mod chain;
+mod figures;
 mod ik;
 mod laws;
 mod mujoco_plant;

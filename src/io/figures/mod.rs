@@ -26,7 +26,9 @@ mod poses;
 mod response;
 mod run;
 pub mod spatial;
+mod spatial_poses;
 mod sweep;
+pub mod views;
 
 pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
 pub use benchmark::benchmark_figure;
@@ -40,6 +42,7 @@ pub use run::{
     controllers_figure, errors_figure, errors_figure_zoomed, force_levels_figure, torques_figure,
     torques_figure_zoomed,
 };
+pub use spatial_poses::{SPATIAL_POSES_SIZE, SpatialPoses, spatial_poses_figure};
 pub use sweep::{SweepMarks, sweep_line_figure};
 
 use std::ops::Range;
@@ -489,6 +492,8 @@ enum Swatch {
     LineDot(RGBColor),
     Square(RGBColor),
     Cross(RGBColor),
+    /// An open circle (a marker drawn as a ring).
+    Ring(RGBColor),
     /// A heading line with no sample.
     Heading,
 }
@@ -543,6 +548,7 @@ fn draw_legend(area: &Area<'_>, entries: &[Entry], top: i32) -> Result<(), Fail>
                 c.filled(),
             ))?,
             Swatch::Cross(c) => area.draw(&Cross::new((mid, y), 6, c.stroke_width(3)))?,
+            Swatch::Ring(c) => area.draw(&Circle::new((mid, y), 6, c.stroke_width(2)))?,
             Swatch::Heading => {}
         }
         let tx = if matches!(e.swatch, Swatch::Heading) {

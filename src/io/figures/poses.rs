@@ -11,8 +11,8 @@ use super::{
 };
 
 const POSES_SIZE: (u32, u32) = (1200, 1000);
-const TIP_TRACE: RGBColor = RGBColor(230, 85, 13);
-const TARGET_RED: RGBColor = RGBColor(200, 20, 20);
+pub(super) const TIP_TRACE: RGBColor = RGBColor(230, 85, 13);
+pub(super) const TARGET_RED: RGBColor = RGBColor(200, 20, 20);
 
 /// Most poses drawn in one stroboscopic picture.
 const MAX_POSES: usize = 12;
@@ -70,7 +70,7 @@ pub fn pose_moments(
 
 /// Light-to-dark blue ramp for pose times: early poses stay visible on white, late ones read as
 /// "on top".
-fn pose_color(f: f64) -> RGBColor {
+pub(super) fn pose_color(f: f64) -> RGBColor {
     const STOPS: [(f64, [f64; 3]); 3] = [
         (0.0, [170.0, 205.0, 235.0]),
         (0.5, [49.0, 130.0, 189.0]),

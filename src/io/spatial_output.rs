@@ -1,0 +1,78 @@
+//! Writes the figures of a spatial run beside its `timeseries.png`: `poses.png` (the arm at the
+//! run's events in the front and top views, each with a zoom on the tip). Owns the choice of
+//! the moments drawn (the planar rule, [`crate::io::figures::pose_moments`], on the front
+//! view's snapshots) and the titles; the drawing is in [`crate::io::figures`].
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+
+use crate::io::figures::views::{ArmFrame, Projection};
+use crate::io::output::{OutputError, draw_atomically};
+
+/// What the spatial figures need of a run.
+#[derive(Debug, Clone)]
+pub struct SpatialFigures<'a> {
+    /// The arm at every snapshot (3-D).
+    pub frames: &'a [ArmFrame],
+    /// The task target x0 (its position part, m).
+    pub x0: Vector3<f64>,
+    /// The static prediction x0 + Gd⁻¹ f (its position part, m).
+    pub predicted: Option<Vector3<f64>>,
+    /// When the loads act (s), sorted.
+    pub windows: Vec<(f64, f64)>,
+    /// The start of every title: scenario file and law.
+    pub title: String,
+    /// `""` or `" (STOPPED)"`.
+    pub status: &'a str,
+}
+
+/// The first three values of a task vector as a position, if it has them.
+pub fn position(v: &[f64]) -> Option<Vector3<f64>> {
+    (v.len() >= 3).then(|| Vector3::new(v[0], v[1], v[2]))
+}
+
+/// The indices of the frames `poses.png` draws: the planar rule on the front view.
+pub fn moments(f: &SpatialFigures<'_>) -> Vec<usize> {
+    let base = f
+        .frames
+        .first()
+        .and_then(|a| a.points.first().copied())
+        .unwrap_or_else(Vector3::zeros);
+    let front = Projection::front(&base, &f.x0);
+    let snaps: Vec<crate::sim::Snapshot> = f.frames.iter().map(|a| front.snapshot(a)).collect();
+    crate::io::figures::pose_moments(&snaps, &f.windows, None)
+}
+
+/// Writes `poses.png` into `dir`; the files written are appended to `files`.
+///
+/// # Errors
+/// [`OutputError::Plot`] naming the figure.
+pub fn write_spatial_figures(
+    dir: &Path,
+    f: &SpatialFigures<'_>,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), OutputError> {
+    if f.frames.is_empty() {
+        return Ok(());
+    }
+    let plot = |e: crate::io::figures::PlotError| OutputError::Plot(e.to_string());
+    let moments = moments(f);
+    let spec = crate::io::figures::SpatialPoses {
+        frames: f.frames,
+        moments: &moments,
+        x0: f.x0,
+        predicted: f.predicted,
+    };
+    let p = dir.join("poses.png");
+    draw_atomically(&p, |tmp| {
+        crate::io::figures::spatial_poses_figure(
+            &spec,
+            &format!("{}: arm poses{}", f.title, f.status),
+            tmp,
+        )
+        .map_err(plot)
+    })?;
+    files.push(p);
+    Ok(())
+}
