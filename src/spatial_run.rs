@@ -173,6 +173,10 @@ pub struct SpatialRun {
     pub statics: Statics,
     /// The arm at each snapshot in 3-D, with the loads acting then (for the figures).
     pub frames: Vec<ArmFrame>,
+    /// Gd⁻¹ of the target, m × m row-major (zeros for a singular Gd).
+    pub gd_inverse: Vec<f64>,
+    /// The posture q* the law was given (rad).
+    pub posture: Vec<f64>,
 }
 
 /// The arm of each snapshot as the figures draw it: the base (the chain's origin), the link
@@ -403,10 +407,20 @@ fn run_nm<const N: usize, const M: usize, A: SpatialTaskModel<N, M>, S: RecordSi
     };
     let statics = statics::<N, M, A>(r, &geometry, &reference, &q_end, duration);
     let frames = arm_frames(&plant_chain, &outcome.poses, &r.loads);
+    let gd_inverse = reference
+        .target
+        .gd
+        .try_inverse()
+        .unwrap_or_else(nalgebra::SMatrix::zeros)
+        .transpose()
+        .as_slice()
+        .to_vec();
     Ok(SpatialRun {
         outcome,
         statics,
         frames,
+        gd_inverse,
+        posture: posture.as_slice().to_vec(),
     })
 }
 
@@ -538,7 +552,8 @@ pub fn execute_spatial(req: &RunRequest) -> Result<SpatialRunRecord, RunError> {
         .map_err(not_written)?;
         files.push(p);
         let figures = crate::io::spatial_output::SpatialFigures {
-            frames: &run.frames,
+            log: &log,
+            run: &run,
             x0: position(&run.statics.x0),
             predicted: Some(position(&run.statics.predicted)),
             windows: windows(&r),

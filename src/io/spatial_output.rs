@@ -1,5 +1,6 @@
 //! Writes the figures of a spatial run beside its `timeseries.png`: `poses.png` (the arm at the
-//! run's events in the front and top views, each with a zoom on the tip). Owns the choice of
+//! run's events in the front and top views, each with a zoom on the tip) and `response.png`
+//! (each task component against x_imp and x0 + Gd⁻¹ f). Owns the choice of
 //! the moments drawn (the planar rule, [`crate::io::figures::pose_moments`], on the front
 //! view's snapshots) and the titles; the drawing is in [`crate::io::figures`].
 
@@ -7,14 +8,18 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
-use crate::io::figures::views::{ArmFrame, Projection};
+use crate::io::figures::views::Projection;
 use crate::io::output::{OutputError, draw_atomically};
+use crate::record::TimeSeries;
+use crate::spatial_run::SpatialRun;
 
 /// What the spatial figures need of a run.
 #[derive(Debug, Clone)]
 pub struct SpatialFigures<'a> {
-    /// The arm at every snapshot (3-D).
-    pub frames: &'a [ArmFrame],
+    /// The log kept for the figures.
+    pub log: &'a TimeSeries,
+    /// The run (its snapshots as [`crate::io::figures::views::ArmFrame`]s, Gd⁻¹, the posture).
+    pub run: &'a SpatialRun,
     /// The task target x0 (its position part, m).
     pub x0: Vector3<f64>,
     /// The static prediction x0 + Gd⁻¹ f (its position part, m).
@@ -35,12 +40,13 @@ pub fn position(v: &[f64]) -> Option<Vector3<f64>> {
 /// The indices of the frames `poses.png` draws: the planar rule on the front view.
 pub fn moments(f: &SpatialFigures<'_>) -> Vec<usize> {
     let base = f
+        .run
         .frames
         .first()
         .and_then(|a| a.points.first().copied())
         .unwrap_or_else(Vector3::zeros);
     let front = Projection::front(&base, &f.x0);
-    let snaps: Vec<crate::sim::Snapshot> = f.frames.iter().map(|a| front.snapshot(a)).collect();
+    let snaps: Vec<crate::sim::Snapshot> = f.run.frames.iter().map(|a| front.snapshot(a)).collect();
     crate::io::figures::pose_moments(&snaps, &f.windows, None)
 }
 
@@ -53,13 +59,13 @@ pub fn write_spatial_figures(
     f: &SpatialFigures<'_>,
     files: &mut Vec<PathBuf>,
 ) -> Result<(), OutputError> {
-    if f.frames.is_empty() {
+    if f.run.frames.is_empty() {
         return Ok(());
     }
     let plot = |e: crate::io::figures::PlotError| OutputError::Plot(e.to_string());
     let moments = moments(f);
     let spec = crate::io::figures::SpatialPoses {
-        frames: f.frames,
+        frames: &f.run.frames,
         moments: &moments,
         x0: f.x0,
         predicted: f.predicted,
@@ -69,6 +75,28 @@ pub fn write_spatial_figures(
         crate::io::figures::spatial_poses_figure(
             &spec,
             &format!("{}: arm poses{}", f.title, f.status),
+            tmp,
+        )
+        .map_err(plot)
+    })?;
+    files.push(p);
+    let first_edge = f.windows.iter().map(|w| w.0).reduce(f64::min);
+    let spec = crate::io::figures::SpatialResponseSpec {
+        x0: f.run.statics.x0.clone(),
+        gd_inverse: f.run.gd_inverse.clone(),
+        posture: f.run.posture.clone(),
+        windows: f.windows.clone(),
+        zoom: first_edge.map(|t| (t, t + crate::sim::snapshots::DENSE_SPAN)),
+    };
+    let p = dir.join("response.png");
+    draw_atomically(&p, |tmp| {
+        crate::io::figures::spatial_response_figure(
+            f.log,
+            &spec,
+            &format!(
+                "{}: desired vs actual, loads, null space{}",
+                f.title, f.status
+            ),
             tmp,
         )
         .map_err(plot)

@@ -65,11 +65,20 @@ fn a_spatial_run_writes_its_figures_and_lists_them() {
     for (name, size) in [
         ("timeseries.png", (1200, 1400)),
         ("poses.png", cosim::io::figures::SPATIAL_POSES_SIZE),
+        // x, y, z, the settle distance, the force, the posture and the paper's ϑ̃.
+        (
+            "response.png",
+            (1600, cosim::io::figures::spatial_response_height(3, true)),
+        ),
     ] {
         assert_eq!(png_size(&out.join(name)), size, "{name}");
         assert!(listed.contains(&name), "{name} not in {listed:?}");
     }
     assert_eq!(listed.last(), Some(&"summary.json"));
+    assert_eq!(
+        cosim::io::figures::spatial_response_height(3, true),
+        52 + 7 * 260
+    );
     for name in &listed {
         assert!(out.join(name).is_file(), "{name} listed but not written");
     }

@@ -27,6 +27,7 @@ mod response;
 mod run;
 pub mod spatial;
 mod spatial_poses;
+mod spatial_response;
 mod sweep;
 pub mod views;
 
@@ -43,6 +44,7 @@ pub use run::{
     torques_figure_zoomed,
 };
 pub use spatial_poses::{SPATIAL_POSES_SIZE, SpatialPoses, spatial_poses_figure};
+pub use spatial_response::{SpatialResponseSpec, spatial_response_figure, spatial_response_height};
 pub use sweep::{SweepMarks, sweep_line_figure};
 
 use std::ops::Range;
