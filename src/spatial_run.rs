@@ -4,10 +4,10 @@
 //! and the stages, hands them to [`simulate_spatial`], and writes `timeseries.csv` (one column
 //! per task component), `summary.json` ([`SpatialSummary`]: the final tip against the law's
 //! static prediction `x0 + Gd⁻¹ f`, and the files written), `timeseries.png` and the figures of
-//! [`crate::io::spatial_output`] (`poses.png`: the arm in a front and a top view).
+//! [`crate::io::spatial_output`] (`response.png`; `poses.png` and `animation.gif`: the arm in a
+//! front and a top view) and `report.html` ([`crate::io::spatial_html`]).
 //!
-//! Still planar-only: `response.png`, `animation.gif`, `report.html`, the analysis probes,
-//! variants and `--controller a,b` comparisons.
+//! Still planar-only: the analysis probes, variants and `--controller a,b` comparisons.
 
 use std::path::{Path, PathBuf};
 
@@ -563,10 +563,20 @@ pub fn execute_spatial(req: &RunRequest) -> Result<SpatialRunRecord, RunError> {
             } else {
                 ""
             },
+            animation: req.animation,
         };
         crate::io::spatial_output::write_spatial_figures(&dir, &figures, &mut files)
             .map_err(not_written)?;
     }
+    files.push(
+        crate::io::spatial_html::write_spatial_report(
+            &dir,
+            &summary,
+            &r.scenario,
+            &run.outcome.layout.column_docs(),
+        )
+        .map_err(not_written)?,
+    );
     let s = dir.join("summary.json");
     summary.files = files
         .iter()

@@ -55,7 +55,7 @@ pub(crate) fn esc(s: &str) -> String {
 }
 
 /// A JSON value in a table cell: numbers to 6 significant digits, lists inline.
-fn cell(v: &serde_json::Value) -> String {
+pub(crate) fn cell(v: &serde_json::Value) -> String {
     match v {
         serde_json::Value::Null => "n/a".to_string(),
         serde_json::Value::Number(n) => n.as_f64().map_or_else(|| n.to_string(), num),
@@ -68,7 +68,7 @@ fn cell(v: &serde_json::Value) -> String {
     }
 }
 
-fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     if x == 0.0 || (1e-3..1e5).contains(&x.abs()) {
         let s = format!("{x:.6}");
         let s = s.trim_end_matches('0').trim_end_matches('.');

@@ -6,8 +6,9 @@
 //!   memory; a streamed run's CSV is written during the loop by [`crate::record::CsvSink`]).
 //! - [`figures`]: the PNG figures and the GIF animation: a small plotting toolkit, run figures,
 //!   sweep figures, the arm animation.
-//! - [`spatial_output`]: the figures of a spatial run (the arm in two orthographic views in
-//!   `poses.png`).
+//! - [`spatial_output`]: the figures of a spatial run (`response.png`; the arm in two
+//!   orthographic views in `poses.png` and `animation.gif`); [`spatial_html`]: its
+//!   `report.html`.
 //! - [`input`]: reading the JSON files a user names (regular files only).
 //! - [`files`]: the one way output folders are written and read back (fresh temporaries with
 //!   `O_EXCL | O_NOFOLLOW` renamed into place; regular files only, bounded reads).
@@ -24,5 +25,6 @@ pub mod input;
 pub mod markdown;
 pub mod output;
 pub mod report;
+pub mod spatial_html;
 pub mod spatial_output;
 pub mod study_report;

@@ -38,6 +38,67 @@ fn png_size(path: &Path) -> (u32, u32) {
     (be(16), be(20))
 }
 
+/// The size of the GIF at `path` and its number of frames; with `COSIM_KEEP_PLOTS` set, its
+/// last frame composed as a PNG beside it (`animation-last.png`), to look at.
+fn gif_frames(path: &Path) -> ((u32, u32), usize) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts.read_info(bytes.as_slice()).expect("a GIF");
+    let (w, h) = (usize::from(dec.width()), usize::from(dec.height()));
+    let mut canvas = vec![255u8; w * h * 4];
+    let mut n = 0;
+    while let Some(f) = dec.read_next_frame().expect("a frame") {
+        let (l, t, fw) = (
+            usize::from(f.left),
+            usize::from(f.top),
+            usize::from(f.width),
+        );
+        for y in 0..usize::from(f.height) {
+            let at = ((t + y) * w + l) * 4;
+            canvas[at..at + fw * 4].copy_from_slice(&f.buffer[y * fw * 4..(y + 1) * fw * 4]);
+        }
+        n += 1;
+    }
+    if let Some(dir) = std::env::var_os("COSIM_KEEP_PLOTS") {
+        let file = std::fs::File::create(Path::new(&dir).join("animation-last.png")).expect("png");
+        let mut enc = png::Encoder::new(file, w as u32, h as u32);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc.write_header().expect("header");
+        wr.write_image_data(&canvas).expect("data");
+    }
+    ((w as u32, h as u32), n)
+}
+
+/// A description that is HTML is shown as text on the page, never as markup.
+#[test]
+fn the_spatial_page_escapes_what_the_scenario_says() {
+    let case = Case::new("spatial-figures-html");
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/panda7-paper.json"))
+        .expect("shipped");
+    let mut v: Value = serde_json::from_str(&text).expect("parses");
+    v["plant"]["model"] = json!(format!("{ROOT}/models/panda7.xml"));
+    v["duration"] = json!(0.05);
+    v["description"] = json!("<script>alert(1)</script><img src=http://127.0.0.1/x>");
+    let file = case.write("evil.json", &serde_json::to_string(&v).expect("json"));
+    let out = case.path("out");
+    let r = case.cosim(&["run", "--scenario", &file, "--out", &out, "--no-figures"]);
+    assert!(
+        r.output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&r.output.stderr)
+    );
+    let page = std::fs::read_to_string(Path::new(&out).join("report.html")).expect("page");
+    assert!(
+        page.contains("&lt;script&gt;alert(1)&lt;/script&gt;&lt;img src=http://127.0.0.1/x&gt;")
+    );
+    assert!(!page.contains("<script>alert") && !page.contains("<img src=http"));
+    // Under --no-figures the page says which pictures it lacks; the one script is its own.
+    assert!(page.contains("Not written for this run: animation.gif, response.png"));
+    assert_eq!(page.matches("<script>").count(), 1);
+}
+
 #[test]
 fn a_spatial_run_writes_its_figures_and_lists_them() {
     let case = Case::new("spatial-figures");
@@ -75,6 +136,31 @@ fn a_spatial_run_writes_its_figures_and_lists_them() {
         assert!(listed.contains(&name), "{name} not in {listed:?}");
     }
     assert_eq!(listed.last(), Some(&"summary.json"));
+    // The animation: the front and the top view side by side, one frame per snapshot.
+    let (w, h) = cosim::io::figures::ANIMATION_SIZE;
+    let (size, frames) = gif_frames(&out.join("animation.gif"));
+    assert_eq!(size, (2 * w, h));
+    let snaps = cosim::sim::snapshot_times(1.0, &[0.0, 0.1]);
+    assert_eq!(frames, snaps.len(), "one frame per snapshot");
+    for name in ["animation.gif", "report.html"] {
+        assert!(listed.contains(&name), "{name} not in {listed:?}");
+    }
+    // The page embeds the four pictures and loads nothing.
+    let page = std::fs::read_to_string(out.join("report.html")).expect("report.html");
+    for name in [
+        "animation.gif",
+        "response.png",
+        "timeseries.png",
+        "poses.png",
+    ] {
+        assert!(
+            page.contains(&format!("<img data-name=\"{name}\"")),
+            "{name}"
+        );
+    }
+    assert!(
+        !page.contains("src=\"http") && !page.contains("href=") && !page.contains("<script src")
+    );
     assert_eq!(
         cosim::io::figures::spatial_response_height(3, true),
         52 + 7 * 260

@@ -153,26 +153,64 @@ pub fn arm_animation(
     })
 }
 
+/// Writes an animation of several views of the same run side by side (each pane
+/// [`ANIMATION_SIZE`], drawn as [`arm_animation`] draws its one view; the frames follow the
+/// first pane's snapshot times): the orthographic views of a spatial arm.
+///
+/// # Errors
+/// As [`arm_animation`]; the panes must have as many snapshots each.
+pub fn arm_animation_views(
+    panes: &[(&[Snapshot], AnimationScene<'_>)],
+    path: &Path,
+) -> Result<(), PlotError> {
+    let bytes = encode_panes(panes).map_err(|f| f.at(path))?;
+    crate::io::output::write_atomically(path, &bytes).map_err(|e| PlotError::Write {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
 /// The GIF bytes.
 fn encode(snapshots: &[Snapshot], scene: &AnimationScene<'_>) -> Result<Vec<u8>, Fail> {
+    encode_panes(&[(snapshots, *scene)])
+}
+
+/// The GIF bytes of `panes` side by side; one pane is drawn straight into the frame.
+fn encode_panes(panes: &[(&[Snapshot], AnimationScene<'_>)]) -> Result<Vec<u8>, Fail> {
     if !font_ready() {
         return Err(Fail::Draw(
             "the embedded DejaVu Sans font was rejected".into(),
         ));
     }
-    if let Some(ideal) = scene.ideal
-        && ideal.len() != snapshots.len()
-    {
-        return Err(Fail::Invalid(format!(
-            "{} ideal points for {} snapshots",
-            ideal.len(),
-            snapshots.len()
-        )));
+    let Some(&(snapshots, _)) = panes.first() else {
+        return Err(Fail::NoData);
+    };
+    for (s, scene) in panes {
+        if s.len() != snapshots.len() {
+            return Err(Fail::Invalid(format!(
+                "panes of {} and {} snapshots",
+                s.len(),
+                snapshots.len()
+            )));
+        }
+        if let Some(ideal) = scene.ideal
+            && ideal.len() != s.len()
+        {
+            return Err(Fail::Invalid(format!(
+                "{} ideal points for {} snapshots",
+                ideal.len(),
+                s.len()
+            )));
+        }
     }
-    let (w, h) = ANIMATION_SIZE;
-    let view = fit(snapshots, scene, (w, h))?;
-    let force_scale = force_scale(snapshots);
-    let zoom = inset(snapshots, scene, &view, (w, h));
+    let (pw, h) = ANIMATION_SIZE;
+    let w = pw * panes.len() as u32;
+    let mut fits = Vec::with_capacity(panes.len());
+    for (s, scene) in panes {
+        let view = fit(s, scene, (pw, h))?;
+        let zoom = inset(s, scene, &view, (pw, h));
+        fits.push((view, force_scale(s), zoom));
+    }
 
     let mut out = Vec::new();
     {
@@ -182,18 +220,40 @@ fn encode(snapshots: &[Snapshot], scene: &AnimationScene<'_>) -> Result<Vec<u8>,
             .map_err(|e| Fail::Draw(format!("GIF encoder: {e}")))?;
         let mut previous: Option<Vec<u8>> = None;
         let mut buf = vec![255u8; w as usize * h as usize * 3];
+        let mut pane = vec![
+            255u8;
+            if panes.len() > 1 {
+                pw as usize * h as usize * 3
+            } else {
+                0
+            }
+        ];
         for (i, s) in snapshots.iter().enumerate() {
             let gap = snapshots.get(i + 1).map_or(1.0, |n| n.t - s.t);
             let real_cs = (gap * 100.0).round();
             let delay = real_cs.clamp(MIN_DELAY_CS as f64, 500.0) as u16;
             let slow = (delay as f64) > real_cs + 0.5 && gap > 0.0;
             buf.fill(255);
-            let views = Views {
-                main: &view,
-                zoom: zoom.as_ref(),
-                force_scale,
-            };
-            draw_frame(&mut buf, (w, h), snapshots, i, scene, &views, slow)?;
+            for (k, ((snaps, scene), (view, force_scale, zoom))) in
+                panes.iter().zip(&fits).enumerate()
+            {
+                let views = Views {
+                    main: view,
+                    zoom: zoom.as_ref(),
+                    force_scale: *force_scale,
+                };
+                if panes.len() == 1 {
+                    draw_frame(&mut buf, (pw, h), snaps, i, scene, &views, slow)?;
+                    continue;
+                }
+                pane.fill(255);
+                draw_frame(&mut pane, (pw, h), snaps, i, scene, &views, slow)?;
+                let row = pw as usize * 3;
+                for y in 0..h as usize {
+                    let at = (y * w as usize + k * pw as usize) * 3;
+                    buf[at..at + row].copy_from_slice(&pane[y * row..(y + 1) * row]);
+                }
+            }
             let (left, top, fw, fh) = match &previous {
                 None => (0, 0, w, h),
                 Some(p) => changed_rect(p, &buf, w, h).unwrap_or((0, 0, 1, 1)),

@@ -31,7 +31,7 @@ mod spatial_response;
 mod sweep;
 pub mod views;
 
-pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation};
+pub use animation::{ANIMATION_SIZE, AnimationScene, arm_animation, arm_animation_views};
 pub use benchmark::benchmark_figure;
 pub use colour_scale::Resolution;
 pub use heatmap::{HeatCell, HeatFacet, HeatMap, MAX_FACETS, heatmap_figure};
