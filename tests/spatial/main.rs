@@ -3,8 +3,9 @@
 //! plants (`analytic_plant`, `mujoco_plant`, `tip`), inverse kinematics (`ik`), the laws in m
 //! dimensions (`laws`), the momentum observer (`observer`), sensing and actuation (`sensing`)
 //! and 3-D perturbations (`perturb`), the shipped spatial scenarios through `cosim run`
-//! (`run`), and the studies on a spatial arm (`studies`: `cosim margin`, `cosim sweep`). Most
-//! run on the shipped 7-DOF `models/panda7.xml`.
+//! (`run`), the figures of a spatial run (`figures`), the studies on a spatial arm (`studies`:
+//! `cosim margin`, `cosim sweep`, `cosim compare`) and a MuJoCo Menagerie-style robot folder
+//! (`menagerie`). Most run on the shipped 7-DOF `models/panda7.xml`.
 //!
 //! One test binary, one module per theme; `common` is what every test binary shares. Every
 //! comparison prints its measured numbers: `cargo test --release --test spatial -- --nocapture`,
@@ -15,6 +16,7 @@ mod common;
 
 mod analytic_plant;
 mod chain;
+mod figures;
 mod ik;
 mod laws;
 mod menagerie;
