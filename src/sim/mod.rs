@@ -27,6 +27,7 @@
 pub mod actuation;
 pub mod mujoco_plant;
 pub mod plant;
+mod row_log;
 pub mod safety;
 pub mod sensing;
 pub mod snapshots;

@@ -19,6 +19,7 @@
 use nalgebra::{SMatrix, SVector, Vector3, Vector6};
 
 use super::actuation::Actuation;
+use super::row_log::{LagChannels, Log, LoopRow};
 use super::spatial_plant::{SpatialLoad, SpatialPlant, SpatialPoint};
 use super::spatial_sensing::{SpatialSensing, SpatialTruth, WrenchSource};
 use super::stepping::{Abort, LoopError};
@@ -27,9 +28,7 @@ use crate::forces::Envelope;
 use crate::model::spatial::SpatialChain;
 use crate::model::{ArmModel, PoseTask, VecN};
 use crate::record::channels::{Q, QD, T, TAU, TAU_APPLIED, TAU_EXTERNAL, TAU_EXTERNAL_MEASURED};
-use crate::record::{
-    Channel, Declare, Fill, Layout, RecordError, RecordSink, Recorder, SinkError, Stage,
-};
+use crate::record::{Channel, Layout, RecordError, RecordSink, Recorder, Stage};
 
 /// Largest number of loads a spatial run may apply (kept on the stack in the loop).
 pub const MAX_LOADS: usize = 8;
@@ -312,18 +311,11 @@ pub struct SpatialOutcome {
     pub layout: Layout,
 }
 
-fn abort<const N: usize>(time: f64, reason: String, q: &VecN<N>, qd: &VecN<N>) -> Abort {
-    Abort {
-        time,
-        reason,
-        q: q.as_slice().to_vec(),
-        qd: qd.as_slice().to_vec(),
-    }
-}
-
 /// What the loop logs at a tick.
 #[derive(Debug, Clone, Copy)]
 struct Row<const N: usize, const M: usize> {
+    /// The task's channel names.
+    channels: &'static TaskChannels,
     t: f64,
     q: VecN<N>,
     qd: VecN<N>,
@@ -340,8 +332,9 @@ struct Row<const N: usize, const M: usize> {
     measured: Vector6<f64>,
 }
 
-impl<const N: usize, const M: usize> Row<N, M> {
-    fn record<W: Recorder>(&self, c: &'static TaskChannels, w: &mut W) {
+impl<const N: usize, const M: usize> LoopRow for Row<N, M> {
+    fn record<W: Recorder>(&self, w: &mut W) {
+        let c = self.channels;
         w.scalar(&T, self.t);
         w.vector(&Q, &self.q);
         w.vector(&QD, &self.qd);
@@ -359,90 +352,6 @@ impl<const N: usize, const M: usize> Row<N, M> {
         w.vector(&TIP_WRENCH, &self.tip);
         w.vector(&OTHER_WRENCH, &self.other);
         w.vector(&MEASURED_WRENCH, &self.measured);
-    }
-}
-
-/// The one-row lag of the impedance error w = Md γ̈ + Cd γ̇ + Gd γ − f (13), γ̈ the forward
-/// difference of the logged ẋ to the next tick (backward at the last row), as the planar loop;
-/// f is the measured task force of the row.
-#[derive(Debug)]
-struct ImpedanceError<const M: usize> {
-    md: SMatrix<f64, M, M>,
-    cd: SMatrix<f64, M, M>,
-    gd: SMatrix<f64, M, M>,
-    x0: SVector<f64, M>,
-    dtc: f64,
-    x: usize,
-    xd: usize,
-    w: usize,
-    f: usize,
-    held: Vec<f64>,
-    has_held: bool,
-    xd_before: Option<SVector<f64, M>>,
-}
-
-impl<const M: usize> ImpedanceError<M> {
-    fn new(
-        reference: &SpatialReference<M>,
-        c: &'static TaskChannels,
-        dtc: f64,
-        layout: &Layout,
-    ) -> Result<Self, RecordError> {
-        Ok(ImpedanceError {
-            md: reference.target.md,
-            cd: reference.target.cd,
-            gd: reference.target.gd,
-            x0: reference.x0,
-            dtc,
-            x: layout.slot(&c.x)?.offset,
-            xd: layout.slot(&c.xd)?.offset,
-            w: layout.slot(&c.w)?.offset,
-            f: layout.slot(&c.f)?.offset,
-            held: vec![0.0; layout.width()],
-            has_held: false,
-            xd_before: None,
-        })
-    }
-
-    fn get(row: &[f64], o: usize) -> SVector<f64, M> {
-        SVector::<f64, M>::from_column_slice(&row[o..o + M])
-    }
-
-    fn fill_held(&mut self, xdd: SVector<f64, M>) {
-        let r = &self.held;
-        let xd = Self::get(r, self.xd);
-        let gamma = Self::get(r, self.x) - self.x0;
-        let f = Self::get(r, self.f);
-        let w = self.md * xdd + self.cd * xd + self.gd * gamma - f;
-        self.held[self.w..self.w + M].copy_from_slice(w.as_slice());
-    }
-
-    #[inline]
-    fn push<S: RecordSink>(&mut self, row: &[f64], sink: &mut S) -> Result<(), SinkError> {
-        if self.has_held {
-            let xd = Self::get(&self.held, self.xd);
-            let xdd = (Self::get(row, self.xd) - xd) / self.dtc;
-            self.fill_held(xdd);
-            sink.row(&self.held)?;
-            self.xd_before = Some(xd);
-        }
-        self.held.copy_from_slice(row);
-        self.has_held = true;
-        Ok(())
-    }
-
-    fn finish<S: RecordSink>(&mut self, sink: &mut S) -> Result<(), SinkError> {
-        if self.has_held {
-            let xd = Self::get(&self.held, self.xd);
-            let xdd = match self.xd_before {
-                Some(prev) => (xd - prev) / self.dtc,
-                None => SVector::zeros(),
-            };
-            self.fill_held(xdd);
-            sink.row(&self.held)?;
-            self.has_held = false;
-        }
-        Ok(())
     }
 }
 
@@ -516,6 +425,262 @@ impl<'a> SnapshotTaker<'a> {
     }
 }
 
+/// The loads' values at the current time: evaluated at each tick and at each physics step after
+/// it, kept on the stack (at most [`MAX_LOADS`]).
+struct LoadValues<'a> {
+    specs: &'a [SpatialAppliedLoad],
+    values: [SpatialLoad; MAX_LOADS],
+}
+
+impl<'a> LoadValues<'a> {
+    /// `specs` holds at most [`MAX_LOADS`] loads.
+    fn new(specs: &'a [SpatialAppliedLoad]) -> Self {
+        let values = [SpatialLoad {
+            at: SpatialPoint::Tip,
+            force: Vector3::zeros(),
+            torque: Vector3::zeros(),
+        }; MAX_LOADS];
+        LoadValues { specs, values }
+    }
+
+    /// Every load at time `t`.
+    #[inline]
+    fn eval(&mut self, t: f64) {
+        for (l, s) in self.values.iter_mut().zip(self.specs) {
+            *l = s.at(t);
+        }
+    }
+
+    /// The values of the last [`LoadValues::eval`].
+    #[inline]
+    fn values(&self) -> &[SpatialLoad] {
+        &self.values[..self.specs.len()]
+    }
+
+    /// The wrench `[F; T]` of the loads at the tip.
+    #[inline]
+    fn tip_wrench(&self) -> Vector6<f64> {
+        self.values()
+            .iter()
+            .filter(|l| l.at == SpatialPoint::Tip)
+            .map(|l| {
+                Vector6::new(
+                    l.force.x, l.force.y, l.force.z, l.torque.x, l.torque.y, l.torque.z,
+                )
+            })
+            .sum()
+    }
+}
+
+/// What a control tick leaves for the physics steps after it: the true state it saw (for an
+/// abort's record and the task map of the tip wrench).
+struct Ticked<const N: usize> {
+    q: VecN<N>,
+    qd: VecN<N>,
+}
+
+/// What the spatial loop carries from tick to tick besides the plant, the controller, the
+/// stages and the sink.
+struct SpatialLoop<'s, 'a, const N: usize, const M: usize, G> {
+    setup: &'s SpatialLoopSetup<'a, G>,
+    /// Control period, s.
+    dtc: f64,
+    loads: LoadValues<'a>,
+    ideal: IdealImpedance<M>,
+    /// What the actuation stage delivered at the previous tick (the observer's input).
+    tau_applied: VecN<N>,
+    /// Whether the 6-axis sensor's reading drives the ideal response.
+    sensor_drives_ideal: bool,
+    log: Log<M>,
+    poses: SnapshotTaker<'s>,
+}
+
+impl<'s, 'a, const N: usize, const M: usize, G: TaskGeometry<N, M>> SpatialLoop<'s, 'a, N, M, G> {
+    /// The loop at the plant's initial state (q0, q̇0), which the controller has accepted: the
+    /// ideal response starts at the task's x and ẋ, the channels are declared.
+    fn new<C: Controller<N, M>>(
+        setup: &'s SpatialLoopSetup<'a, G>,
+        reference: &SpatialReference<M>,
+        (q0, qd0): (VecN<N>, VecN<N>),
+        controller: &C,
+        sensing: &SpatialSensing<N>,
+    ) -> Result<Self, RecordError> {
+        let specs = &setup.loads[..setup.loads.len().min(MAX_LOADS)];
+        let dtc = setup.physics_dt * setup.control_every as f64;
+        let channels = setup.geometry.channels();
+        let k0 = setup.geometry.task_kinematics(&q0, &qd0);
+        let ideal = IdealImpedance::new(&reference.factors, reference.x0, k0.x, k0.xd);
+        let first = Row::<N, M> {
+            channels,
+            t: 0.0,
+            q: q0,
+            qd: qd0,
+            x: k0.x,
+            xd: k0.xd,
+            x_imp: ideal.x,
+            f: SVector::zeros(),
+            tau: VecN::zeros(),
+            tau_applied: VecN::zeros(),
+            tau_e: VecN::zeros(),
+            tau_e_measured: VecN::zeros(),
+            tip: Vector6::zeros(),
+            other: Vector6::zeros(),
+            measured: Vector6::zeros(),
+        };
+        let lag = LagChannels {
+            x: &channels.x,
+            xd: &channels.xd,
+            w: &channels.w,
+            f: &channels.f,
+        };
+        Ok(SpatialLoop {
+            setup,
+            dtc,
+            loads: LoadValues::new(specs),
+            ideal,
+            tau_applied: VecN::zeros(),
+            sensor_drives_ideal: matches!(sensing.source(), WrenchSource::Sensor { .. }),
+            log: Log::declare(
+                &first,
+                controller,
+                &reference.target,
+                reference.x0,
+                dtc,
+                lag,
+            )?,
+            poses: SnapshotTaker::new(setup.snapshots, N),
+        })
+    }
+
+    /// Control tick `k`: the state checked, the task kinematics, the true interaction,
+    /// sensing, the law, actuation and the row. `Ok(Err(abort))` if the run stops here.
+    #[inline(always)]
+    fn control_tick<P: SpatialPlant<N>, C: Controller<N, M>, S: RecordSink>(
+        &mut self,
+        k: usize,
+        plant: &mut P,
+        controller: &mut C,
+        stages: &mut SpatialStages<N>,
+        sink: &mut S,
+    ) -> Result<Result<Ticked<N>, Abort>, LoopError<C::Error>> {
+        let (geometry, dtc) = (self.setup.geometry, self.dtc);
+        let chain = geometry.chain();
+        let t = k as f64 * dtc;
+        let q = plant.q();
+        let qd = plant.qd();
+        let stop = |reason: String| Ok(Err(Abort::at(t, reason, &q, &qd)));
+        if !super::safety::finite_state(&q, &qd) {
+            return stop("non-finite joint state".to_string());
+        }
+        let kin = geometry.task_kinematics(&q, &qd);
+        sink.lap(Stage::Kinematics);
+        self.loads.eval(t);
+        let (tip, other, tau_e) = interaction(chain, &q, &kin.tip_jacobian, self.loads.values());
+        let truth = SpatialTruth {
+            q,
+            qd,
+            jacobian: kin.tip_jacobian,
+            tip_wrench: tip,
+            tau_e,
+        };
+        sink.lap(Stage::Interaction);
+        let measured = match stages.sensing.sense(dtc, &truth, plant, &self.tau_applied) {
+            Ok(m) => m,
+            Err(e) => return stop(e.to_string()),
+        };
+        let sensed = Sensed {
+            t,
+            dt: dtc,
+            q: measured.q,
+            qd: measured.qd,
+            f: geometry.task_force(&measured.q, &measured.wrench),
+            tau_e: measured.tau_e,
+        };
+        sink.lap(Stage::Sensing);
+        let tau = match controller.tick(&sensed) {
+            Ok(tau) => tau,
+            Err(e) => return stop(format!("controller: {e}")),
+        };
+        sink.lap(Stage::Law);
+        let applied = stages.actuation.actuate(k, &tau);
+        plant.set_torque(&stages.actuation.deliver(&applied));
+        self.tau_applied = applied;
+        let plant_applied = match plant.applied_torque() {
+            Ok(t) => t,
+            Err(e) => return stop(format!("plant: {e}")),
+        };
+        sink.lap(Stage::Actuation);
+
+        let row = Row {
+            channels: geometry.channels(),
+            t,
+            q,
+            qd,
+            x: kin.x,
+            xd: kin.xd,
+            x_imp: self.ideal.x,
+            f: sensed.f,
+            tau,
+            tau_applied: plant_applied,
+            tau_e,
+            tau_e_measured: measured.tau_e,
+            tip,
+            other,
+            measured: measured.wrench,
+        };
+        self.log.write(&row, controller, sink)?;
+        self.poses.offer(t, dtc, chain, &q);
+        sink.lap(Stage::Record);
+        Ok(Ok(Ticked { q, qd }))
+    }
+
+    /// The `control_every` physics steps after the tick at `t`: the loads at each step's time
+    /// (the tick's own values at the first), the plant stepped, the ideal response advanced.
+    /// `Some(abort)` if the run stops here.
+    #[inline(always)]
+    fn physics_steps<P: SpatialPlant<N>, S: RecordSink>(
+        &mut self,
+        t: f64,
+        ticked: &Ticked<N>,
+        plant: &mut P,
+        sink: &mut S,
+    ) -> Option<Abort> {
+        let (geometry, dt) = (self.setup.geometry, self.setup.physics_dt);
+        let (q, qd) = (&ticked.q, &ticked.qd);
+        // The ideal response is driven by the tip wrench acting: with the 6-axis sensor what it
+        // reads at the tick (a wall's contact included), held over the period; otherwise the
+        // applied tip loads at each physics step. Mapped to the task at the tick's true q.
+        let held = if self.sensor_drives_ideal {
+            match plant.tip_wrench_sensor() {
+                Ok(w) => Some(geometry.task_force(q, &w)),
+                Err(e) => return Some(Abort::at(t, format!("tip sensor: {e}"), q, qd)),
+            }
+        } else {
+            None
+        };
+        for s in 0..self.setup.control_every {
+            let ts = t + s as f64 * dt;
+            if s > 0 {
+                self.loads.eval(ts);
+            }
+            let stop = |reason: String| Some(Abort::at(ts, reason, q, qd));
+            if let Err(e) = plant
+                .set_loads(self.loads.values())
+                .and_then(|()| plant.step())
+            {
+                return stop(format!("plant: {e}"));
+            }
+            sink.lap(Stage::Physics);
+            let f_ideal = held.unwrap_or_else(|| geometry.task_force(q, &self.loads.tip_wrench()));
+            if let Err(e) = self.ideal.step(&f_ideal, dt) {
+                return stop(format!("ideal impedance: {e}"));
+            }
+            sink.lap(Stage::Ideal);
+        }
+        None
+    }
+}
+
 /// Runs the spatial loop: `controller` drives `plant` for `setup.ticks` control ticks; every
 /// row goes to `sink`, `setup.ticks + 1` of them for a completed run (the last is the final
 /// state). A non-finite state, a sensing, controller, plant or ideal-response error stops the
@@ -539,194 +704,35 @@ where
     C: Controller<N, M>,
     S: RecordSink,
 {
-    let specs = &setup.loads[..setup.loads.len().min(MAX_LOADS)];
-    let (dt, every, ticks) = (setup.physics_dt, setup.control_every, setup.ticks);
-    let dtc = dt * every as f64;
-    let geometry = setup.geometry;
-    let chain = geometry.chain();
-    let channels = geometry.channels();
-
     let q0 = plant.q();
     let qd0 = plant.qd();
     controller.start(&q0, &qd0).map_err(LoopError::Start)?;
-    let k0 = geometry.task_kinematics(&q0, &qd0);
-    let mut ideal = IdealImpedance::new(&reference.factors, reference.x0, k0.x, k0.xd);
+    let mut run = SpatialLoop::new(setup, reference, (q0, qd0), controller, &stages.sensing)?;
+    sink.begin(&run.log.layout, setup.ticks + 1)?;
 
-    // Declare the channels: the loop's, then the controller's, by the functions that write them.
-    let mut values = Row::<N, M> {
-        t: 0.0,
-        q: q0,
-        qd: qd0,
-        x: k0.x,
-        xd: k0.xd,
-        x_imp: ideal.x,
-        f: SVector::zeros(),
-        tau: VecN::zeros(),
-        tau_applied: VecN::zeros(),
-        tau_e: VecN::zeros(),
-        tau_e_measured: VecN::zeros(),
-        tip: Vector6::zeros(),
-        other: Vector6::zeros(),
-        measured: Vector6::zeros(),
-    };
-    let mut declare = Declare::new();
-    values.record(channels, &mut declare);
-    let harness_slots = declare.len();
-    controller.record(&mut declare);
-    let layout = declare.finish()?;
-    let mut row = vec![0.0; layout.width()];
-    let mut lag = ImpedanceError::new(reference, channels, dtc, &layout)?;
-    sink.begin(&layout, ticks + 1)?;
-
-    let mut poses = SnapshotTaker::new(setup.snapshots, N);
-    let mut loads = [SpatialLoad {
-        at: SpatialPoint::Tip,
-        force: Vector3::zeros(),
-        torque: Vector3::zeros(),
-    }; MAX_LOADS];
-    let loads = &mut loads[..specs.len()];
-    let eval = |loads: &mut [SpatialLoad], t: f64| {
-        for (l, s) in loads.iter_mut().zip(specs) {
-            *l = s.at(t);
-        }
-    };
-    let sensor_drives_ideal = matches!(stages.sensing.source(), WrenchSource::Sensor { .. });
-    let mut tau_applied = VecN::<N>::zeros();
     let mut stopped = None;
-
-    'ticks: for k in 0..=ticks {
-        let t = k as f64 * dtc;
-        let q = plant.q();
-        let qd = plant.qd();
-        if !super::safety::finite_state(&q, &qd) {
-            stopped = Some(abort(t, "non-finite joint state".to_string(), &q, &qd));
+    for k in 0..=setup.ticks {
+        let ticked = match run.control_tick(k, plant, controller, stages, sink)? {
+            Ok(ticked) => ticked,
+            Err(a) => {
+                stopped = Some(a);
+                break;
+            }
+        };
+        if k == setup.ticks {
             break;
         }
-        let kin = geometry.task_kinematics(&q, &qd);
-        sink.lap(Stage::Kinematics);
-        eval(loads, t);
-        let (tip, other, tau_e) = interaction(chain, &q, &kin.tip_jacobian, loads);
-        let truth = SpatialTruth {
-            q,
-            qd,
-            jacobian: kin.tip_jacobian,
-            tip_wrench: tip,
-            tau_e,
-        };
-        sink.lap(Stage::Interaction);
-        let measured = match stages.sensing.sense(dtc, &truth, plant, &tau_applied) {
-            Ok(m) => m,
-            Err(e) => {
-                stopped = Some(abort(t, e.to_string(), &q, &qd));
-                break;
-            }
-        };
-        let sensed = Sensed {
-            t,
-            dt: dtc,
-            q: measured.q,
-            qd: measured.qd,
-            f: geometry.task_force(&measured.q, &measured.wrench),
-            tau_e: measured.tau_e,
-        };
-        sink.lap(Stage::Sensing);
-        let tau = match controller.tick(&sensed) {
-            Ok(tau) => tau,
-            Err(e) => {
-                stopped = Some(abort(t, format!("controller: {e}"), &q, &qd));
-                break;
-            }
-        };
-        sink.lap(Stage::Law);
-        let applied = stages.actuation.actuate(k, &tau);
-        plant.set_torque(&stages.actuation.deliver(&applied));
-        tau_applied = applied;
-        let plant_applied = match plant.applied_torque() {
-            Ok(t) => t,
-            Err(e) => {
-                stopped = Some(abort(t, format!("plant: {e}"), &q, &qd));
-                break;
-            }
-        };
-        sink.lap(Stage::Actuation);
-
-        values = Row {
-            t,
-            q,
-            qd,
-            x: kin.x,
-            xd: kin.xd,
-            x_imp: ideal.x,
-            f: sensed.f,
-            tau,
-            tau_applied: plant_applied,
-            tau_e,
-            tau_e_measured: measured.tau_e,
-            tip,
-            other,
-            measured: measured.wrench,
-        };
-        let mut fill = Fill::new(&layout, 0, &mut row);
-        values.record(channels, &mut fill);
-        fill.finish()?;
-        let mut fill = Fill::new(&layout, harness_slots, &mut row);
-        controller.record(&mut fill);
-        fill.finish()?;
-        lag.push(&row, sink)?;
-        poses.offer(t, dtc, chain, &q);
-        sink.lap(Stage::Record);
-        if k == ticks {
+        let t = k as f64 * run.dtc;
+        if let Some(a) = run.physics_steps(t, &ticked, plant, sink) {
+            stopped = Some(a);
             break;
-        }
-
-        // The ideal response is driven by the tip wrench acting: with the 6-axis sensor what it
-        // reads at the tick (a wall's contact included), held over the period; otherwise the
-        // applied tip loads at each physics step. Mapped to the task at the tick's true q.
-        let held = if sensor_drives_ideal {
-            match plant.tip_wrench_sensor() {
-                Ok(w) => Some(geometry.task_force(&q, &w)),
-                Err(e) => {
-                    stopped = Some(abort(t, format!("tip sensor: {e}"), &q, &qd));
-                    break;
-                }
-            }
-        } else {
-            None
-        };
-        for s in 0..every {
-            let ts = t + s as f64 * dt;
-            if s > 0 {
-                eval(loads, ts);
-            }
-            if let Err(e) = plant.set_loads(loads).and_then(|()| plant.step()) {
-                stopped = Some(abort(ts, format!("plant: {e}"), &q, &qd));
-                break 'ticks;
-            }
-            sink.lap(Stage::Physics);
-            let f_ideal = held.unwrap_or_else(|| {
-                let tip: Vector6<f64> = loads
-                    .iter()
-                    .filter(|l| l.at == SpatialPoint::Tip)
-                    .map(|l| {
-                        Vector6::new(
-                            l.force.x, l.force.y, l.force.z, l.torque.x, l.torque.y, l.torque.z,
-                        )
-                    })
-                    .sum();
-                geometry.task_force(&q, &tip)
-            });
-            if let Err(e) = ideal.step(&f_ideal, dt) {
-                stopped = Some(abort(ts, format!("ideal impedance: {e}"), &q, &qd));
-                break 'ticks;
-            }
-            sink.lap(Stage::Ideal);
         }
     }
-    lag.finish(sink)?;
+    run.log.lag.finish(sink)?;
     sink.end()?;
     Ok(SpatialOutcome {
-        poses: poses.out,
+        poses: run.poses.out,
         abort: stopped,
-        layout,
+        layout: run.log.layout,
     })
 }

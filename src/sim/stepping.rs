@@ -13,6 +13,7 @@ use serde::Serialize;
 
 use super::actuation::Actuation;
 use super::plant::{ForcePoint, Plant, PointForce};
+use super::row_log::{LagChannels, Log, LoopRow};
 use super::safety::{Workspace, finite_state};
 use super::sensing::FilterForce;
 use super::sensing::{Sensing, Truth};
@@ -25,7 +26,7 @@ use crate::record::channels::{
     QD, QD_MEASURED, T, TAU, TAU_APPLIED, TAU_EXTERNAL, TAU_EXTERNAL_MEASURED, TIP, TIP_VELOCITY,
     TRACKING_ERROR,
 };
-use crate::record::{Declare, Fill, Layout, RecordError, RecordSink, Recorder, SinkError, Stage};
+use crate::record::{Layout, RecordError, RecordSink, Recorder, SinkError, Stage};
 
 /// Largest number of forces a run may apply (kept on the stack in the loop).
 pub const MAX_FORCES: usize = 8;
@@ -87,7 +88,8 @@ pub struct Abort {
 }
 
 impl Abort {
-    fn at<const N: usize>(time: f64, reason: String, q: &VecN<N>, qd: &VecN<N>) -> Self {
+    /// The run stopped at `time` for `reason`, the true state then (q, q̇).
+    pub(super) fn at<const N: usize>(time: f64, reason: String, q: &VecN<N>, qd: &VecN<N>) -> Self {
         Abort {
             time,
             reason,
@@ -147,7 +149,7 @@ struct HarnessRow<const N: usize> {
     f_sensor: Option<Vector2<f64>>,
 }
 
-impl<const N: usize> HarnessRow<N> {
+impl<const N: usize> LoopRow for HarnessRow<N> {
     /// Declares and writes the harness channels (one function for both).
     fn record<W: Recorder>(&self, w: &mut W) {
         w.scalar(&T, self.t);
@@ -173,123 +175,6 @@ impl<const N: usize> HarnessRow<N> {
         if let Some(f) = &self.f_sensor {
             w.vector(&F_SENSOR, f);
         }
-    }
-}
-
-/// Writes the loop's own channels ([`HarnessRow::record`]) at consecutive columns from the
-/// first: where [`Declare`] put them, since it gives each channel the columns after the
-/// previous one's, in call order, and the loop's channels are a fixed list (the force sensor's
-/// is there or not for the whole run). So the loop's part of the row needs no per-channel
-/// check against the layout, unlike a controller's ([`Fill`]); [`HarnessColumns::complete`] checks
-/// that the writes ended at the last column.
-struct HarnessColumns<'a> {
-    row: &'a mut [f64],
-    at: usize,
-}
-
-impl<'a> HarnessColumns<'a> {
-    fn new(row: &'a mut [f64]) -> Self {
-        HarnessColumns { row, at: 0 }
-    }
-
-    /// Every column written, none beyond.
-    fn complete(&self) -> bool {
-        self.at == self.row.len()
-    }
-}
-
-impl Recorder for HarnessColumns<'_> {
-    #[inline]
-    fn record(&mut self, _channel: &'static crate::record::Channel, values: &[f64]) {
-        let end = self.at + values.len();
-        if let Some(columns) = self.row.get_mut(self.at..end) {
-            columns.copy_from_slice(values);
-        }
-        self.at = end;
-    }
-}
-
-/// The recording stage's one-row lag: w = Md γ̈ + Cd γ̇ + Gd γ − f (13) needs γ̈, taken as the
-/// forward difference of the logged tip velocity to the next tick (backward at the last row), so
-/// each row goes to the sink when the next one exists.
-#[derive(Debug)]
-struct ImpedanceError {
-    md: Matrix2<f64>,
-    cd: Matrix2<f64>,
-    gd: Matrix2<f64>,
-    x0: Vector2<f64>,
-    dtc: f64,
-    x: usize,
-    xd: usize,
-    w: usize,
-    f: usize,
-    held: Vec<f64>,
-    has_held: bool,
-    /// ẋ of the row before the held one.
-    xd_before: Option<Vector2<f64>>,
-}
-
-impl ImpedanceError {
-    fn new(reference: &Reference, dtc: f64, layout: &Layout) -> Result<Self, RecordError> {
-        Ok(ImpedanceError {
-            md: reference.target.md,
-            cd: reference.target.cd,
-            gd: reference.target.gd,
-            x0: reference.x0,
-            dtc,
-            x: layout.slot(&TIP)?.offset,
-            xd: layout.slot(&TIP_VELOCITY)?.offset,
-            w: layout.slot(&IMPEDANCE_ERROR)?.offset,
-            f: layout.slot(&F_FILTER)?.offset,
-            held: vec![0.0; layout.width()],
-            has_held: false,
-            xd_before: None,
-        })
-    }
-
-    fn pair(row: &[f64], o: usize) -> Vector2<f64> {
-        Vector2::new(row[o], row[o + 1])
-    }
-
-    fn fill_held(&mut self, xdd: Vector2<f64>) {
-        let r = &self.held;
-        let xd = Self::pair(r, self.xd);
-        let gamma = Self::pair(r, self.x) - self.x0;
-        let f = Self::pair(r, self.f);
-        let w = self.md * xdd + self.cd * xd + self.gd * gamma - f;
-        self.held[self.w] = w.x;
-        self.held[self.w + 1] = w.y;
-    }
-
-    /// Sends the held row (its w from `row`'s ẋ) and holds `row` in its place. The buffers are
-    /// swapped, not copied: the loop writes every slot of the row before each push (its own
-    /// channels, and the controller's, checked by [`Fill::finish_all`]).
-    #[inline]
-    fn push<S: RecordSink>(&mut self, row: &mut Vec<f64>, sink: &mut S) -> Result<(), SinkError> {
-        if self.has_held {
-            let xd = Self::pair(&self.held, self.xd);
-            let xdd = (Self::pair(row, self.xd) - xd) / self.dtc;
-            self.fill_held(xdd);
-            sink.row(&self.held)?;
-            self.xd_before = Some(xd);
-        }
-        std::mem::swap(&mut self.held, row);
-        self.has_held = true;
-        Ok(())
-    }
-
-    fn finish<S: RecordSink>(&mut self, sink: &mut S) -> Result<(), SinkError> {
-        if self.has_held {
-            let xd = Self::pair(&self.held, self.xd);
-            let xdd = match self.xd_before {
-                Some(prev) => (xd - prev) / self.dtc,
-                None => Vector2::zeros(),
-            };
-            self.fill_held(xdd);
-            sink.row(&self.held)?;
-            self.has_held = false;
-        }
-        Ok(())
     }
 }
 
@@ -328,6 +213,282 @@ pub struct Stages<const N: usize> {
     pub actuation: Actuation<N>,
 }
 
+/// The external forces' values at the current time: evaluated at each tick and at each physics
+/// step after it, kept on the stack (at most [`MAX_FORCES`]).
+struct ForceValues<'a> {
+    specs: &'a [AppliedForce],
+    values: [PointForce; MAX_FORCES],
+}
+
+impl<'a> ForceValues<'a> {
+    /// `specs` holds at most [`MAX_FORCES`] forces.
+    fn new(specs: &'a [AppliedForce]) -> Self {
+        let mut values = [PointForce {
+            at: ForcePoint::Tip,
+            force: Vector2::zeros(),
+        }; MAX_FORCES];
+        for (v, f) in values.iter_mut().zip(specs) {
+            v.at = f.at;
+        }
+        ForceValues { specs, values }
+    }
+
+    /// Every force at time `t`.
+    #[inline]
+    fn eval(&mut self, t: f64) {
+        for (v, f) in self.values.iter_mut().zip(self.specs) {
+            v.force = f.profile.at(t);
+        }
+    }
+
+    /// The values of the last [`ForceValues::eval`].
+    #[inline]
+    fn values(&self) -> &[PointForce] {
+        &self.values[..self.specs.len()]
+    }
+
+    /// The sum of the forces at the tip.
+    #[inline]
+    fn at_tip(&self) -> Vector2<f64> {
+        self.values()
+            .iter()
+            .filter(|v| v.at == ForcePoint::Tip)
+            .map(|v| v.force)
+            .sum()
+    }
+}
+
+/// What a control tick leaves for the physics steps after it: the true state it saw (for an
+/// abort's record) and the filtered force the controller was told.
+struct Ticked<const N: usize> {
+    q: VecN<N>,
+    qd: VecN<N>,
+    f_filter: Vector2<f64>,
+}
+
+/// What the loop carries from tick to tick besides the plant, the controller, the stages and
+/// the sink.
+struct PlanarLoop<'s, 'a, const N: usize> {
+    setup: &'s LoopSetup<'a, N>,
+    /// Control period, s.
+    dtc: f64,
+    /// Gd⁻¹ (zeros if singular), for explaining a controller's error.
+    gd_inv: Matrix2<f64>,
+    forces: ForceValues<'a>,
+    ideal: IdealImpedance,
+    /// What the actuation stage delivered at the previous tick (the observer's input).
+    tau_applied: VecN<N>,
+    log: Log<2>,
+    poses: SnapshotRecorder,
+}
+
+impl<'s, 'a, const N: usize> PlanarLoop<'s, 'a, N> {
+    /// The loop at the plant's initial state (q0, q̇0), which the controller has accepted: the
+    /// ideal response starts at the tip's x and ẋ, the channels are declared.
+    fn new<C: Controller<N>>(
+        setup: &'s LoopSetup<'a, N>,
+        q0: VecN<N>,
+        qd0: VecN<N>,
+        controller: &C,
+        stages: &Stages<N>,
+    ) -> Result<Self, RecordError> {
+        let forces = &setup.forces[..setup.forces.len().min(MAX_FORCES)];
+        let dtc = setup.physics_dt * setup.control_every as f64;
+        let reference = setup.reference;
+        let gd_inv = reference
+            .target
+            .gd
+            .try_inverse()
+            .unwrap_or_else(Matrix2::zeros);
+        let k0 = setup.geometry.kinematics(&q0, &qd0);
+        let ideal = IdealImpedance::new(&reference.factors, reference.x0, k0.x, k0.xd);
+        let first = HarnessRow {
+            t: 0.0,
+            q: q0,
+            qd: qd0,
+            x: k0.x,
+            xd: k0.xd,
+            x_imp: ideal.x,
+            tau: VecN::zeros(),
+            tau_applied: VecN::zeros(),
+            tau_e: VecN::zeros(),
+            tau_e_measured: VecN::zeros(),
+            f_tip: Vector2::zeros(),
+            f_other: Vector2::zeros(),
+            f_filter: Vector2::zeros(),
+            q_measured: q0,
+            qd_measured: qd0,
+            f_measured: Vector2::zeros(),
+            f_raw: Vector2::zeros(),
+            f_sensor: stages.sensing.tip_force_acting(),
+        };
+        Ok(PlanarLoop {
+            setup,
+            dtc,
+            gd_inv,
+            forces: ForceValues::new(forces),
+            ideal,
+            tau_applied: VecN::zeros(),
+            log: Log::declare(
+                &first,
+                controller,
+                &reference.target,
+                reference.x0,
+                dtc,
+                LagChannels {
+                    x: &TIP,
+                    xd: &TIP_VELOCITY,
+                    w: &IMPEDANCE_ERROR,
+                    f: &F_FILTER,
+                },
+            )?,
+            poses: SnapshotRecorder::new(setup.snapshots, N, forces.len()),
+        })
+    }
+
+    /// Control tick `k`: the state checked, the true interaction, sensing, the law, the
+    /// workspace check, actuation and the row. `Ok(Err(abort))` if the run stops here.
+    #[inline(always)]
+    fn control_tick<P: Plant<N>, C: Controller<N>, S: RecordSink>(
+        &mut self,
+        k: usize,
+        plant: &mut P,
+        controller: &mut C,
+        stages: &mut Stages<N>,
+        sink: &mut S,
+    ) -> Result<Result<Ticked<N>, Abort>, LoopError<C::Error>> {
+        let (setup, dtc) = (self.setup, self.dtc);
+        let (geometry, reference) = (setup.geometry, setup.reference);
+        let t = k as f64 * dtc;
+        let q = plant.q();
+        let qd = plant.qd();
+        let stop = |reason: String| Ok(Err(Abort::at(t, reason, &q, &qd)));
+        if !finite_state(&q, &qd) {
+            return stop("non-finite joint state".to_string());
+        }
+        let (kin, joints) = geometry.kinematics_and_joints(&q, &qd);
+        sink.lap(Stage::Kinematics);
+        self.forces.eval(t);
+        let values = self.forces.values();
+        let (f_tip, f_other, tau_e) = interaction(geometry, &q, &kin.jacobian, values);
+        let truth = Truth {
+            q,
+            qd,
+            jacobian: kin.jacobian,
+            f_tip,
+            tau_e,
+        };
+        sink.lap(Stage::Interaction);
+        let sensed = match stages
+            .sensing
+            .sense(t, dtc, &truth, plant, &self.tau_applied)
+        {
+            Ok(s) => s,
+            Err(e) => return stop(e.to_string()),
+        };
+        sink.lap(Stage::Sensing);
+        let tau = match controller.tick(&sensed) {
+            Ok(tau) => tau,
+            Err(e) => {
+                return stop(setup.workspace.explain_controller_error(
+                    &e,
+                    &reference.x0,
+                    &self.gd_inv,
+                    &sensed.f,
+                    &self.ideal.x,
+                ));
+            }
+        };
+        sink.lap(Stage::Law);
+        if let Some(reason) = setup.workspace.check_ideal(&self.ideal.x) {
+            return stop(reason);
+        }
+        sink.lap(Stage::Checks);
+        let applied = stages.actuation.actuate(k, &tau);
+        plant.set_torque(&stages.actuation.deliver(&applied));
+        // What the controller's side believes it applied (the observer's input) is the
+        // actuation stage's output; the log records what the plant's actuators let through.
+        self.tau_applied = applied;
+        let plant_applied = match plant.applied_torque() {
+            Ok(t) => t,
+            Err(e) => return stop(format!("plant: {e}")),
+        };
+        sink.lap(Stage::Actuation);
+
+        let row = HarnessRow {
+            t,
+            q,
+            qd,
+            x: kin.x,
+            xd: kin.xd,
+            x_imp: self.ideal.x,
+            tau,
+            tau_applied: plant_applied,
+            tau_e,
+            tau_e_measured: sensed.tau_e,
+            f_tip,
+            f_other,
+            f_filter: sensed.f,
+            q_measured: sensed.q,
+            qd_measured: sensed.qd,
+            f_measured: stages.sensing.reading().1,
+            f_raw: stages.sensing.reading().0,
+            f_sensor: stages.sensing.tip_force_acting(),
+        };
+        self.log.write(&row, controller, sink)?;
+        self.poses
+            .offer(t, dtc, geometry, &q, &joints, kin.x, self.forces.values());
+        sink.lap(Stage::Record);
+        Ok(Ok(Ticked {
+            q,
+            qd,
+            f_filter: sensed.f,
+        }))
+    }
+
+    /// The `control_every` physics steps after the tick at `t`: the forces at each step's
+    /// time (the tick's own values at the first), the plant stepped, the ideal response
+    /// advanced. `Some(abort)` if the run stops here.
+    #[inline(always)]
+    fn physics_steps<P: Plant<N>, S: RecordSink>(
+        &mut self,
+        t: f64,
+        ticked: &Ticked<N>,
+        plant: &mut P,
+        sensing: &Sensing<N>,
+        sink: &mut S,
+    ) -> Option<Abort> {
+        let dt = self.setup.physics_dt;
+        for s in 0..self.setup.control_every {
+            let ts = t + s as f64 * dt;
+            if s > 0 {
+                self.forces.eval(ts);
+            }
+            let stop = |reason: String| Some(Abort::at(ts, reason, &ticked.q, &ticked.qd));
+            if let Err(e) = plant
+                .set_forces(self.forces.values())
+                .and_then(|_| plant.step())
+            {
+                return stop(format!("plant: {e}"));
+            }
+            sink.lap(Stage::Physics);
+            // The ideal response is driven by the force actually acting at the tip: with a force
+            // sensor that is what it measures (a wall's contact force included), held over the
+            // control period like the sensor's reading; otherwise the applied tip forces.
+            let f_ideal = match (sensing.filter(), sensing.tip_force_acting()) {
+                (FilterForce::Tip, Some(acting)) => acting,
+                (FilterForce::Tip, None) => self.forces.at_tip(),
+                (FilterForce::All, _) => ticked.f_filter,
+            };
+            if let Err(e) = self.ideal.step(&f_ideal, dt) {
+                return stop(format!("ideal impedance: {e}"));
+            }
+            sink.lap(Stage::Ideal);
+        }
+        None
+    }
+}
+
 /// Runs the loop: `controller` drives `plant` for `setup.ticks` control ticks; every row goes to
 /// `sink`, `setup.ticks + 1` of them for a completed run (the last one is the final state, at
 /// t = ticks · control period). A run that goes wrong (non-finite state, a controller error, the plant's error, the
@@ -349,209 +510,38 @@ where
     C: Controller<N>,
     S: RecordSink,
 {
-    let forces = &setup.forces[..setup.forces.len().min(MAX_FORCES)];
-    let (dt, every, ticks) = (setup.physics_dt, setup.control_every, setup.ticks);
-    let dtc = dt * every as f64;
-    let geometry = setup.geometry;
-    let reference = setup.reference;
-    let gd_inv = reference
-        .target
-        .gd
-        .try_inverse()
-        .unwrap_or_else(Matrix2::zeros);
-
     let q0 = plant.q();
     let qd0 = plant.qd();
     controller.start(&q0, &qd0).map_err(LoopError::Start)?;
-    let k0 = geometry.kinematics(&q0, &qd0);
-    let mut ideal = IdealImpedance::new(&reference.factors, reference.x0, k0.x, k0.xd);
-
-    // Declare the channels: the harness's, then the controller's, by the functions that write them.
-    let mut row_values = HarnessRow {
-        t: 0.0,
-        q: q0,
-        qd: qd0,
-        x: k0.x,
-        xd: k0.xd,
-        x_imp: ideal.x,
-        tau: VecN::zeros(),
-        tau_applied: VecN::zeros(),
-        tau_e: VecN::zeros(),
-        tau_e_measured: VecN::zeros(),
-        f_tip: Vector2::zeros(),
-        f_other: Vector2::zeros(),
-        f_filter: Vector2::zeros(),
-        q_measured: q0,
-        qd_measured: qd0,
-        f_measured: Vector2::zeros(),
-        f_raw: Vector2::zeros(),
-        f_sensor: stages.sensing.tip_force_acting(),
-    };
-    let mut declare = Declare::new();
-    row_values.record(&mut declare);
-    let harness_slots = declare.len();
-    let harness_width = declare.width();
-    controller.record(&mut declare);
-    let layout = declare.finish()?;
-    let mut row = vec![0.0; layout.width()];
-    let mut lag = ImpedanceError::new(reference, dtc, &layout)?;
-    sink.begin(&layout, ticks + 1)?;
-
-    let mut poses = SnapshotRecorder::new(setup.snapshots, N, forces.len());
-    let mut values = [PointForce {
-        at: ForcePoint::Tip,
-        force: Vector2::zeros(),
-    }; MAX_FORCES];
-    for (v, f) in values.iter_mut().zip(forces) {
-        v.at = f.at;
-    }
-    let values = &mut values[..forces.len()];
-    let eval = |values: &mut [PointForce], t: f64| {
-        for (v, f) in values.iter_mut().zip(forces) {
-            v.force = f.profile.at(t);
-        }
-    };
-    let mut tau_applied = VecN::<N>::zeros();
-    let mut abort = None;
+    let mut run = PlanarLoop::new(setup, q0, qd0, controller, stages)?;
+    sink.begin(&run.log.layout, setup.ticks + 1)?;
 
     // Ticks 0..=ticks: the last one logs the final state at t = ticks · dtc (what the
     // controller would command there is logged too, and never applied).
-    'ticks: for k in 0..=ticks {
-        let t = k as f64 * dtc;
-        let q = plant.q();
-        let qd = plant.qd();
-        if !finite_state(&q, &qd) {
-            abort = Some(Abort::at(t, "non-finite joint state".to_string(), &q, &qd));
-            break;
-        }
-        let (kin, joints) = geometry.kinematics_and_joints(&q, &qd);
-        sink.lap(Stage::Kinematics);
-        eval(values, t);
-        let (f_tip, f_other, tau_e) = interaction(geometry, &q, &kin.jacobian, values);
-        let truth = Truth {
-            q,
-            qd,
-            jacobian: kin.jacobian,
-            f_tip,
-            tau_e,
-        };
-        sink.lap(Stage::Interaction);
-        let sensed = match stages.sensing.sense(t, dtc, &truth, plant, &tau_applied) {
-            Ok(s) => s,
-            Err(e) => {
-                abort = Some(Abort::at(t, e.to_string(), &q, &qd));
+    let mut abort = None;
+    for k in 0..=setup.ticks {
+        let ticked = match run.control_tick(k, plant, controller, stages, sink)? {
+            Ok(ticked) => ticked,
+            Err(a) => {
+                abort = Some(a);
                 break;
             }
         };
-        sink.lap(Stage::Sensing);
-        let tau = match controller.tick(&sensed) {
-            Ok(tau) => tau,
-            Err(e) => {
-                let reason = setup.workspace.explain_controller_error(
-                    &e,
-                    &reference.x0,
-                    &gd_inv,
-                    &sensed.f,
-                    &ideal.x,
-                );
-                abort = Some(Abort::at(t, reason, &q, &qd));
-                break;
-            }
-        };
-        sink.lap(Stage::Law);
-        if let Some(reason) = setup.workspace.check_ideal(&ideal.x) {
-            abort = Some(Abort::at(t, reason, &q, &qd));
+        if k == setup.ticks {
             break;
         }
-        sink.lap(Stage::Checks);
-        let applied = stages.actuation.actuate(k, &tau);
-        plant.set_torque(&stages.actuation.deliver(&applied));
-        // What the controller's side believes it applied (the observer's input) is the
-        // actuation stage's output; the log records what the plant's actuators let through.
-        tau_applied = applied;
-        let plant_applied = match plant.applied_torque() {
-            Ok(t) => t,
-            Err(e) => {
-                abort = Some(Abort::at(t, format!("plant: {e}"), &q, &qd));
-                break;
-            }
-        };
-        sink.lap(Stage::Actuation);
-
-        row_values = HarnessRow {
-            t,
-            q,
-            qd,
-            x: kin.x,
-            xd: kin.xd,
-            x_imp: ideal.x,
-            tau,
-            tau_applied: plant_applied,
-            tau_e,
-            tau_e_measured: sensed.tau_e,
-            f_tip,
-            f_other,
-            f_filter: sensed.f,
-            q_measured: sensed.q,
-            qd_measured: sensed.qd,
-            f_measured: stages.sensing.reading().1,
-            f_raw: stages.sensing.reading().0,
-            f_sensor: stages.sensing.tip_force_acting(),
-        };
-        let mut columns = HarnessColumns::new(&mut row[..harness_width]);
-        row_values.record(&mut columns);
-        if !columns.complete() {
-            // Not reached (the loop's channels are a fixed list): the checked fill says what
-            // changed.
-            let mut fill = Fill::new(&layout, 0, &mut row);
-            row_values.record(&mut fill);
-            fill.finish_all()?;
-        }
-        let mut fill = Fill::new(&layout, harness_slots, &mut row);
-        controller.record(&mut fill);
-        fill.finish_all()?;
-        lag.push(&mut row, sink)?;
-        poses.offer(t, dtc, geometry, &q, &joints, kin.x, values);
-        sink.lap(Stage::Record);
-        if k == ticks {
+        let t = k as f64 * run.dtc;
+        if let Some(a) = run.physics_steps(t, &ticked, plant, &stages.sensing, sink) {
+            abort = Some(a);
             break;
-        }
-
-        for s in 0..every {
-            let ts = t + s as f64 * dt;
-            if s > 0 {
-                eval(values, ts);
-            }
-            if let Err(e) = plant.set_forces(values).and_then(|_| plant.step()) {
-                abort = Some(Abort::at(ts, format!("plant: {e}"), &q, &qd));
-                break 'ticks;
-            }
-            sink.lap(Stage::Physics);
-            // The ideal response is driven by the force actually acting at the tip: with a force
-            // sensor that is what it measures (a wall's contact force included), held over the
-            // control period like the sensor's reading; otherwise the applied tip forces.
-            let f_ideal = match (stages.sensing.filter(), stages.sensing.tip_force_acting()) {
-                (FilterForce::Tip, Some(acting)) => acting,
-                (FilterForce::Tip, None) => values
-                    .iter()
-                    .filter(|v| v.at == ForcePoint::Tip)
-                    .map(|v| v.force)
-                    .sum(),
-                (FilterForce::All, _) => sensed.f,
-            };
-            if let Err(e) = ideal.step(&f_ideal, dt) {
-                abort = Some(Abort::at(ts, format!("ideal impedance: {e}"), &q, &qd));
-                break 'ticks;
-            }
-            sink.lap(Stage::Ideal);
         }
     }
-    lag.finish(sink)?;
+    run.log.lag.finish(sink)?;
     sink.end()?;
     Ok(Outcome {
-        poses: poses.finish(),
+        poses: run.poses.finish(),
         abort,
-        layout,
+        layout: run.log.layout,
     })
 }
 
@@ -559,6 +549,8 @@ where
 mod tests {
     use super::*;
     use crate::model::VecN;
+    use crate::record::{Declare, Fill};
+    use crate::sim::row_log::HarnessColumns;
 
     /// The loop's own channels land in the same columns through [`HarnessColumns`] as through
     /// the checked [`Fill`], with and without the force sensor's channel.
