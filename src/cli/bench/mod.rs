@@ -23,6 +23,9 @@
 //!   and every registered law as a run builds and boxes it), n = 3 and 4.
 //! - The spatial model set of the shipped 7-DOF arm ([`spatial`]): M, C, g, J and J̇ q̇ at the
 //!   flange in one `SpatialChain::<7>::dynamics` call, wall and on-CPU time.
+//! - The paper's law on that arm with a 3-D task in the spatial loop ([`spatial_loop`]:
+//!   `scenarios/panda7-paper.json`, its stages timed in place, the law's tick among them)
+//!   against bare RK4 `mj_step` of the arm, interleaved (target loop ≤ 1.3 × bare).
 //! - A sweep: the scenario's first force scaled over `sweep_cases` levels, each case resolved
 //!   before the clock starts, run on a rayon pool of 1 thread and of all cores.
 //! - Set-up cost per case, each timed right after a whole case (as a sweep worker meets it):
@@ -38,6 +41,7 @@ mod loops;
 pub mod micro;
 pub mod report;
 pub mod spatial;
+pub mod spatial_loop;
 
 use loops::full_loop;
 use micro::{law_ticks, micro_dynamics, micro_tick};
@@ -292,6 +296,17 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
     rk4.law_tick_alone_us = alone;
 
     let spatial = spatial::spatial_row(calls, micro_reps)?;
+    // Run from the repository (as the planar default scenario is found); skipped elsewhere.
+    let spatial_path = Path::new(spatial_loop::SCENARIO);
+    let spatial_loop = if spatial_path.is_file() {
+        Some(spatial_loop::spatial_loop(
+            spatial_path,
+            opts.steps,
+            opts.reps,
+        )?)
+    } else {
+        None
+    };
     let threads = if opts.threads == 0 {
         machine.logical_cores
     } else {
@@ -311,7 +326,15 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
     let written = base.clone().resolve(path, None)?;
     let output = output_report(&written, &scratch)?;
     drop(scratch);
-    let targets = targets(&euler, &rk4, &analytic, &spatial, &sweep, &monte_carlo);
+    let mut targets = targets(&euler, &rk4, &analytic, &spatial, &sweep, &monte_carlo);
+    if let Some(l) = &spatial_loop {
+        targets.push(Target {
+            quantity: "spatial_loop.loop_over_bare (7-DOF, 3-D task, RK4)".to_string(),
+            limit: format!("<= {}", spatial_loop::TARGET_LOOP_OVER_BARE),
+            measured: l.loop_over_bare,
+            holds: l.holds,
+        });
+    }
     let mut machine = machine;
     machine.loadavg_1min_at_end = loadavg();
     Ok(BenchReport {
@@ -323,6 +346,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport, BenchError> {
         analytic,
         controller,
         spatial,
+        spatial_loop,
         sweep,
         monte_carlo,
         setup,

@@ -333,6 +333,9 @@ pub struct BenchReport {
     pub controller: ControllerReport,
     /// The 7-DOF spatial model set.
     pub spatial: super::spatial::SpatialBenchReport,
+    /// The paper's law on the 7-DOF arm in the spatial loop against bare RK4 (`None` when
+    /// `scenarios/panda7-paper.json` is not found from the working directory).
+    pub spatial_loop: Option<super::spatial_loop::SpatialLoopReport>,
     /// Sweep.
     pub sweep: SweepReport,
     /// A Monte-Carlo sample through the study's own per-case code against bare MuJoCo.
@@ -515,6 +518,16 @@ impl BenchReport {
             "ns/eval",
         );
         super::spatial::table_rows(&mut s, &self.spatial);
+        match &self.spatial_loop {
+            Some(l) => super::spatial_loop::table_rows(&mut s, l),
+            None => {
+                let _ = writeln!(
+                    s,
+                    "spatial loop: skipped ({} not found from the working directory)",
+                    super::spatial_loop::SCENARIO
+                );
+            }
+        }
         let c = &self.controller;
         let _ = writeln!(s, "paper controller tick (model + task + null space + τ)");
         row(
