@@ -16,6 +16,7 @@ use super::report::{Spread, StageTime};
 use super::{BenchError, other};
 use crate::cosim::PlantKind;
 use crate::model::VecN;
+use crate::model::spatial::SpatialChain;
 use crate::record::stages::{STAGES, clock_read_ns};
 use crate::record::{NullSink, Profiled, Stage};
 use crate::scenario::spatial::{SpatialResolved, SpatialScenario};
@@ -78,12 +79,17 @@ fn resolve(path: &Path, steps: usize) -> Result<SpatialResolved, BenchError> {
     Ok(s.resolve(path, None)?)
 }
 
-/// Bare RK4 steps of the arm from the scenario's start (the plant built before the clock).
+/// Bare RK4 steps of the arm from the scenario's start (the plant built before the clock),
+/// held by the constant gravity torque of the start: an arm left to fall would run into its
+/// joint limits, and MuJoCo's constraint solver would make each bare step dearer than the
+/// controlled arm's (measured 30.0 against 21.9 µs per step in place).
 fn bare(r: &SpatialResolved, steps: usize) -> Result<f64, BenchError> {
     let q0 = VecN::<7>::from_column_slice(&r.q0);
     let qd0 = VecN::<7>::from_column_slice(&r.qd0);
+    let chain = SpatialChain::<7>::new(&r.arm.params).map_err(|e| other(e.to_string()))?;
     let mut p = SpatialMujocoPlant::<7>::new(&r.model, &r.arm, &q0, &qd0)
         .map_err(|e| other(e.to_string()))?;
+    Plant::set_torque(&mut p, &chain.gravity_torque(&q0));
     let t = Instant::now();
     for _ in 0..steps {
         Plant::step(&mut p).map_err(|e| other(e.to_string()))?;
