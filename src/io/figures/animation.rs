@@ -401,8 +401,14 @@ fn draw_frame(
         .filter(|p| finite(p))
         .map(|p| view.px(*p))
         .collect();
-    if arm.len() > 1 {
-        root.draw(&PathElement::new(arm.clone(), ARM.stroke_width(5)))?;
+    // A thick polyline is joined with mitres: where a projected arm folds back on itself (a
+    // top view of a 7-DOF arm) the mitre of the near-180° turn is a spike far beyond the joint,
+    // so the line is broken at every turn sharper than 120° (the joint circles below cover
+    // the ends). An arm without such a fold is drawn as one polyline, as before.
+    for piece in unfolded(&arm) {
+        if piece.len() > 1 {
+            root.draw(&PathElement::new(piece, ARM.stroke_width(5)))?;
+        }
     }
     for (k, p) in arm.iter().enumerate() {
         if k == 0 {
@@ -493,6 +499,32 @@ fn draw_frame(
 }
 
 /// The zoomed inset: the tip's path so far, x0, x_imp and the tip now, with a scale bar.
+/// `points` (a repeated point dropped: it has no direction) cut into polylines at every turn
+/// sharper than 120°.
+fn unfolded(points: &[(i32, i32)]) -> Vec<Vec<(i32, i32)>> {
+    let mut points = points.to_vec();
+    points.dedup();
+    let mut pieces: Vec<Vec<(i32, i32)>> = vec![Vec::new()];
+    for (k, &p) in points.iter().enumerate() {
+        let piece = pieces.last_mut().expect("one piece at least");
+        if let (Some(&a), Some(&c)) = (piece.last(), points.get(k + 1)) {
+            let (u, v) = ((p.0 - a.0, p.1 - a.1), (c.0 - p.0, c.1 - p.1));
+            let (nu, nv) = (
+                f64::from(u.0).hypot(f64::from(u.1)),
+                f64::from(v.0).hypot(f64::from(v.1)),
+            );
+            let cos = f64::from(u.0 * v.0 + u.1 * v.1) / (nu * nv);
+            piece.push(p);
+            if nu == 0.0 || nv == 0.0 || cos < -0.5 {
+                pieces.push(vec![p]);
+            }
+            continue;
+        }
+        piece.push(p);
+    }
+    pieces
+}
+
 fn draw_inset(
     root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     snapshots: &[Snapshot],
@@ -612,6 +644,20 @@ mod tests {
         assert!(u32::from(frames[1].1) * u32::from(frames[1].2) < 640 * 560);
         assert_eq!(scale_bar_length(0.37), 0.2);
         assert_eq!(scale_bar_length(7.0), 5.0);
+    }
+
+    #[test]
+    fn an_arm_is_cut_only_where_it_folds_back() {
+        // A straight-ish arm stays one polyline; a fold of 180° and a repeated point cut it.
+        let straight = [(0, 0), (10, 0), (20, 5), (30, 5)];
+        assert_eq!(unfolded(&straight), vec![straight.to_vec()]);
+        let folded = [(0, 0), (10, 0), (2, 1), (2, 8)];
+        assert_eq!(
+            unfolded(&folded),
+            vec![vec![(0, 0), (10, 0)], vec![(10, 0), (2, 1), (2, 8)]]
+        );
+        let repeated = [(0, 0), (10, 0), (10, 0), (20, 0)];
+        assert_eq!(unfolded(&repeated), vec![vec![(0, 0), (10, 0), (20, 0)]]);
     }
 
     #[test]
