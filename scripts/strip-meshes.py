@@ -32,7 +32,7 @@ def default_classes(root):
     classes = {}
 
     def walk(node, parent):
-        name = node.get("class", "main") if parent is not None or node.get("class") else "main"
+        name = node.get("class", "main")
         geom = node.find("geom")
         classes[name] = (geom.get("type") if geom is not None else None, parent)
         for child in node.findall("default"):
